@@ -1,0 +1,22 @@
+# Finds the design-card packages, all from Debian 12 (scripts/install-deps.sh).
+include_guard(GLOBAL)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+if(NOT GIST_CORE_ONLY)
+  find_package(embree 3 REQUIRED)
+  find_package(assimp REQUIRED)
+  find_package(CLI11 REQUIRED)
+  find_package(Threads REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(OSMesa REQUIRED IMPORTED_TARGET osmesa)
+endif()
+
+if(GIST_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(GIST_BUILD_BENCHMARKS AND NOT GIST_CORE_ONLY)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,13 @@
+// Registration of the `gist` subcommands (one file per command).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include "gist/harness/cli_context.h"
+
+namespace gist::harness {
+
+// Each adds its subcommand to `app`; the callback stores its exit code in *exit_code.
+void AddGenerateCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+
+}  // namespace gist::harness

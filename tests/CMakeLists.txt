@@ -1,0 +1,21 @@
+include(GoogleTest)
+
+# One test binary per module folder, mirroring the source tree.
+function(gist_test_binary name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  gist_target_options(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+gist_test_binary(gist_core_tests gist_core gist_core)
+if(NOT GIST_CORE_ONLY)
+  gist_test_binary(scenes_tests scenes gist_scenes)
+  gist_test_binary(generators_tests generators gist_generators)
+  gist_test_binary(harness_tests harness gist_harness)
+  add_subdirectory(integration)
+endif()

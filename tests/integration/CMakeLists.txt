@@ -1,0 +1,10 @@
+# End-to-end tests of the `gist` command on small generated stores.
+add_test(NAME cli.generate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/generate_cli_test.sh $<TARGET_FILE:gist>)
+set_tests_properties(cli.generate PROPERTIES LABELS integration TIMEOUT 300)
+
+# The core builds as a project of its own with only Eigen, OpenCV and
+# nlohmann-json, and an #include of simulator code from core fails to compile.
+add_test(NAME core_builds_alone
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/core_builds_alone_test.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/core_alone)
+set_tests_properties(core_builds_alone PROPERTIES LABELS integration TIMEOUT 600)
