@@ -26,9 +26,13 @@ void BM_GenerateStore(benchmark::State& state, const char* preset) {
   state.counters["placements"] = static_cast<double>(placements);
 }
 
-BENCHMARK_CAPTURE(BM_GenerateStore, Preset/ci-small, "ci-small")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_GenerateStore, Preset/paper-grocery, "paper-grocery")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_GenerateStore, Preset/warehouse, "warehouse")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(BM_GenerateStore, Preset / ci - small, "ci-small")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GenerateStore, Preset / paper - grocery, "paper-grocery")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_GenerateStore, Preset / warehouse, "warehouse")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 }  // namespace
 }  // namespace gist::generators

@@ -18,7 +18,8 @@ int64_t Micro(double m) { return static_cast<int64_t>(std::llround(m * 1e6)); }
 }  // namespace
 
 RouteOracle::RouteOracle(const scenes::Scene& scene, double turn_threshold_deg)
-    : entrance_heading_(std::cos(scene.entrance.yaw_rad), std::sin(scene.entrance.yaw_rad)),
+    : entrance_heading_(std::cos(scene.entrance.yaw_rad),
+                        std::sin(scene.entrance.yaw_rad)),
       cos_threshold_(std::cos(turn_threshold_deg * M_PI / 180.0)) {
   std::map<int, int> index_of;
   for (const auto& n : scene.aisle_graph.nodes) {
@@ -39,11 +40,16 @@ RouteOracle::RouteOracle(const scenes::Scene& scene, double turn_threshold_deg)
     leaving[edges_[e].first].push_back(static_cast<int>(2 * e));
     leaving[edges_[e].second].push_back(static_cast<int>(2 * e + 1));
   }
-  auto from = [&](int s) { return s % 2 == 0 ? edges_[s / 2].first : edges_[s / 2].second; };
-  auto to = [&](int s) { return s % 2 == 0 ? edges_[s / 2].second : edges_[s / 2].first; };
+  auto from = [&](int s) {
+    return s % 2 == 0 ? edges_[s / 2].first : edges_[s / 2].second;
+  };
+  auto to = [&](int s) {
+    return s % 2 == 0 ? edges_[s / 2].second : edges_[s / 2].first;
+  };
   auto dir = [&](int s) -> Eigen::Vector2d {
     Eigen::Vector2d d = nodes_[to(s)] - nodes_[from(s)];
-    return d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d::Zero();
+    return d.norm() > 0 ? Eigen::Vector2d(d.normalized())
+                        : Eigen::Vector2d::Zero();
   };
   auto turn = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.dot(b) < cos_threshold_ ? 1 : 0;
@@ -51,10 +57,12 @@ RouteOracle::RouteOracle(const scenes::Scene& scene, double turn_threshold_deg)
 
   using Key = std::tuple<int64_t, int, int>;  // (µm, turns, state)
   std::priority_queue<Key, std::vector<Key>, std::greater<>> queue;
-  std::vector<std::pair<int64_t, int>> best(states_.size(), {INT64_MAX, INT32_MAX});
+  std::vector<std::pair<int64_t, int>> best(states_.size(),
+                                            {INT64_MAX, INT32_MAX});
   for (int s : leaving[entrance_node_]) {
     const double len = (nodes_[to(s)] - nodes_[from(s)]).norm();
-    const std::pair<int64_t, int> key{Micro(len), turn(entrance_heading_, dir(s))};
+    const std::pair<int64_t, int> key{Micro(len),
+                                      turn(entrance_heading_, dir(s))};
     if (key < best[s]) {
       best[s] = key;
       states_[s] = State{len, key.second, -1};
@@ -87,7 +95,8 @@ int RouteOracle::NearestEdge(const Eigen::Vector2d& p, double* t_out) const {
     const Eigen::Vector2d a = nodes_[edges_[e].first];
     const Eigen::Vector2d ab = nodes_[edges_[e].second] - a;
     const double len2 = ab.squaredNorm();
-    const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    const double t =
+        len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
     const double d2 = (a + t * ab - p).squaredNorm();
     if (d2 < best_d2 - 1e-12) {
       best_d2 = d2;
@@ -112,10 +121,15 @@ GroundTruthRoute RouteOracle::Finish(int e, double t) const {
   auto turn = [&](const Eigen::Vector2d& x, const Eigen::Vector2d& y) {
     return x.dot(y) < cos_threshold_ ? 1 : 0;
   };
-  auto to = [&](int s) { return s % 2 == 0 ? edges_[s / 2].second : edges_[s / 2].first; };
-  auto from = [&](int s) { return s % 2 == 0 ? edges_[s / 2].first : edges_[s / 2].second; };
+  auto to = [&](int s) {
+    return s % 2 == 0 ? edges_[s / 2].second : edges_[s / 2].first;
+  };
+  auto from = [&](int s) {
+    return s % 2 == 0 ? edges_[s / 2].first : edges_[s / 2].second;
+  };
 
-  // Candidates: arrive at `a` (or b) by any state, then walk along the edge to the goal.
+  // Candidates: arrive at `a` (or b) by any state, then walk along the edge to
+  // the goal.
   struct Candidate {
     int64_t dist_um;
     int turns;
@@ -133,21 +147,27 @@ GroundTruthRoute RouteOracle::Finish(int e, double t) const {
       candidates.push_back({Micro(along), tr, -1, along});
     }
     for (size_t s = 0; s < states_.size(); ++s) {
-      if (to(static_cast<int>(s)) != end || !std::isfinite(states_[s].dist)) continue;
-      // Arriving along this very edge from the other end and walking back is not a route.
+      if (to(static_cast<int>(s)) != end || !std::isfinite(states_[s].dist))
+        continue;
+      // Arriving along this very edge from the other end and walking back is
+      // not a route.
       if (static_cast<int>(s) / 2 == e && moves) continue;
       Eigen::Vector2d in = nodes_[end] - nodes_[from(static_cast<int>(s))];
       in.normalize();
       const int tr = moves ? turn(in, d) : 0;
       const double dist = states_[s].dist + along;
-      candidates.push_back({Micro(dist), states_[s].turns + tr, static_cast<int>(s), dist});
+      candidates.push_back(
+          {Micro(dist), states_[s].turns + tr, static_cast<int>(s), dist});
     }
   }
   if (candidates.empty()) return {};
-  const Candidate& c = *std::min_element(
-      candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
-        return std::tie(x.dist_um, x.turns, x.state) < std::tie(y.dist_um, y.turns, y.state);
-      });
+  const Candidate& c =
+      *std::min_element(candidates.begin(),
+                        candidates.end(),
+                        [](const Candidate& x, const Candidate& y) {
+                          return std::tie(x.dist_um, x.turns, x.state) <
+                                 std::tie(y.dist_um, y.turns, y.state);
+                        });
   GroundTruthRoute route;
   route.reachable = true;
   route.length_m = c.dist;
@@ -161,7 +181,8 @@ GroundTruthRoute RouteOracle::Finish(int e, double t) const {
   route.polyline_m.assign(reversed.rbegin(), reversed.rend());
   // Drop a zero-length last hop (goal exactly on a node).
   if (route.polyline_m.size() >= 2 &&
-      (route.polyline_m.back() - route.polyline_m[route.polyline_m.size() - 2]).norm() < 1e-9) {
+      (route.polyline_m.back() - route.polyline_m[route.polyline_m.size() - 2])
+              .norm() < 1e-9) {
     route.polyline_m.pop_back();
   }
   return route;

@@ -5,10 +5,9 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
-
-#include <opencv2/imgproc.hpp>
 
 #include "gist/common/json_reader.h"
 #include "gist/common/random.h"
@@ -24,9 +23,10 @@ using Eigen::Vector3d;
 using scenes::Fixture;
 using scenes::FixtureType;
 
-constexpr double kSlotStepM = 0.3;     // spacing of candidate scenario positions
-constexpr double kSegmentMaxM = 3.0;   // zone assignment granularity along a face
-constexpr double kBayM = 1.2;          // shelving bay width
+constexpr double kSlotStepM = 0.3;  // spacing of candidate scenario positions
+constexpr double kSegmentMaxM =
+    3.0;                       // zone assignment granularity along a face
+constexpr double kBayM = 1.2;  // shelving bay width
 
 // ---------------------------------------------------------------------------
 // Scenario and zone sources.
@@ -63,10 +63,13 @@ Result<ScenarioSet> LoadScenarios(const std::string& name_or_path) {
   if (name_or_path.empty()) return set;
   std::string source = name_or_path;
   nlohmann::json j;
-  if (name_or_path.find('/') == std::string::npos && !name_or_path.ends_with(".json")) {
+  if (name_or_path.find('/') == std::string::npos &&
+      !name_or_path.ends_with(".json")) {
     source = "scenarios/" + name_or_path + ".json";
     auto text = scenes::EmbeddedFile(source);
-    if (!text) return NotFound("scenarios = \"" + name_or_path + "\": no such scenario set");
+    if (!text)
+      return NotFound("scenarios = \"" + name_or_path +
+                      "\": no such scenario set");
     GIST_ASSIGN_OR_RETURN(j, ParseJson(*text, source));
   } else {
     GIST_ASSIGN_OR_RETURN(j, ReadJsonFile(name_or_path));
@@ -77,10 +80,12 @@ Result<ScenarioSet> LoadScenarios(const std::string& name_or_path) {
   r.Required("format_version", version);
   r.Optional("about", about);
   r.Optional("distance_tolerance", set.tolerance);
-  nlohmann::json scenarios = nlohmann::json::array(), probes = nlohmann::json::array();
+  nlohmann::json scenarios = nlohmann::json::array(),
+                 probes = nlohmann::json::array();
   r.Optional("scenarios", scenarios);
   r.Optional("probes", probes);
-  if (auto s = r.Finish(); !s) return std::unexpected(s.error().WithContext(source));
+  if (auto s = r.Finish(); !s)
+    return std::unexpected(s.error().WithContext(source));
   for (size_t i = 0; i < scenarios.size(); ++i) {
     JsonReader e(scenarios[i], "scenarios[" + std::to_string(i) + "]");
     ScenarioSpec s;
@@ -88,7 +93,8 @@ Result<ScenarioSet> LoadScenarios(const std::string& name_or_path) {
     ReadPinned(e, s.product);
     e.Required("distance_m", s.distance_m);
     e.Required("turns", s.turns);
-    if (auto st = e.Finish(); !st) return std::unexpected(st.error().WithContext(source));
+    if (auto st = e.Finish(); !st)
+      return std::unexpected(st.error().WithContext(source));
     s.target = s.product.name;
     set.scenarios.push_back(s);
   }
@@ -98,7 +104,8 @@ Result<ScenarioSet> LoadScenarios(const std::string& name_or_path) {
     ReadPinned(e, p.product);
     e.Optional("bottom_shelf", p.bottom_shelf);
     e.Optional("isolated", p.isolated);
-    if (auto st = e.Finish(); !st) return std::unexpected(st.error().WithContext(source));
+    if (auto st = e.Finish(); !st)
+      return std::unexpected(st.error().WithContext(source));
     set.probes.push_back(p);
   }
   return set;
@@ -111,7 +118,8 @@ Result<std::vector<scenes::Zone>> LoadZones() {
   try {
     std::vector<scenes::Zone> zones;
     for (const auto& z : j.at("zones")) {
-      zones.push_back({z.at("id").get<std::string>(), z.at("name").get<std::string>(),
+      zones.push_back({z.at("id").get<std::string>(),
+                       z.at("name").get<std::string>(),
                        z.at("color").get<scenes::Rgb>()});
     }
     return zones;
@@ -130,7 +138,7 @@ struct Unit {
   int face = 0;
   double from_m = 0, to_m = 0;  // along the face from face.a
   UnitKind kind = UnitKind::kShelf;
-  int order = 0;                // walking order along corridors
+  int order = 0;  // walking order along corridors
   std::string zone;
 };
 
@@ -145,18 +153,24 @@ struct Slot {
 
 UnitKind KindOf(FixtureType t) {
   switch (t) {
-    case FixtureType::kCooler: return UnitKind::kCooler;
-    case FixtureType::kFreezer: return UnitKind::kFreezer;
+    case FixtureType::kCooler:
+      return UnitKind::kCooler;
+    case FixtureType::kFreezer:
+      return UnitKind::kFreezer;
     case FixtureType::kProduceTable:
-    case FixtureType::kProduceBin: return UnitKind::kProduce;
-    default: return UnitKind::kShelf;
+    case FixtureType::kProduceBin:
+      return UnitKind::kProduce;
+    default:
+      return UnitKind::kShelf;
   }
 }
 
 // Where a shopper stands to see face point p: straight out along the face
 // normal onto the nearest corridor centreline running parallel to the face.
-std::optional<Vector2d> ApproachPoint(const std::vector<internal::Corridor>& corridors, const Vector2d& p,
-                                      const Vector2d& n) {
+std::optional<Vector2d> ApproachPoint(
+    const std::vector<internal::Corridor>& corridors,
+    const Vector2d& p,
+    const Vector2d& n) {
   std::optional<Vector2d> best;
   double best_d = 1e18;
   for (const auto& c : corridors) {
@@ -224,8 +238,10 @@ Status Generator::Catalogue() {
   std::vector<PinnedProduct> pinned;
   for (const auto& s : scenario_set_.scenarios) pinned.push_back(s.product);
   for (const auto& p : scenario_set_.probes) pinned.push_back(p.product);
-  auto catalogue = BuildCatalogue(spec_.catalogue, pinned, rng_.Fork("catalogue").Next());
-  if (!catalogue) return std::unexpected(catalogue.error().WithContext("catalogue"));
+  auto catalogue =
+      BuildCatalogue(spec_.catalogue, pinned, rng_.Fork("catalogue").Next());
+  if (!catalogue)
+    return std::unexpected(catalogue.error().WithContext("catalogue"));
   out_.catalogue = std::move(*catalogue);
   for (const auto& sku : out_.catalogue.skus) by_name_.emplace(sku.name, &sku);
   return Ok();
@@ -239,7 +255,8 @@ Status Generator::Plan() {
   scene_.wall_height_m = spec_.store.wall_height_m;
   scene_.entrance = plan_.entrance;
   scene_.fixtures = plan_.fixtures;
-  scene_.aisle_graph = internal::BuildAisleGraph(plan_.corridors, plan_.entrance.p_m);
+  scene_.aisle_graph =
+      internal::BuildAisleGraph(plan_.corridors, plan_.entrance.p_m);
   return Ok();
 }
 
@@ -248,7 +265,8 @@ void Generator::MakeUnits() {
     const Fixture& f = scene_.fixtures[fi];
     for (size_t k = 0; k < f.faces.size(); ++k) {
       const double len = (f.faces[k].b - f.faces[k].a).norm();
-      const int pieces = std::max(1, static_cast<int>(std::ceil(len / kSegmentMaxM - 1e-9)));
+      const int pieces =
+          std::max(1, static_cast<int>(std::ceil(len / kSegmentMaxM - 1e-9)));
       for (int p = 0; p < pieces; ++p) {
         Unit u;
         u.fixture = static_cast<int>(fi);
@@ -260,8 +278,8 @@ void Generator::MakeUnits() {
       }
     }
   }
-  // Walking order: by the corridor a unit faces, then along it, so that a zone's
-  // block covers both sides of an aisle stretch.
+  // Walking order: by the corridor a unit faces, then along it, so that a
+  // zone's block covers both sides of an aisle stretch.
   std::vector<std::tuple<int, double, int>> keys;
   for (size_t i = 0; i < units_.size(); ++i) {
     const Unit& u = units_[i];
@@ -283,10 +301,12 @@ void Generator::MakeUnits() {
         along = t;
       }
     }
-    keys.emplace_back(corridor, corridor % 2 == 0 ? along : -along, static_cast<int>(i));
+    keys.emplace_back(
+        corridor, corridor % 2 == 0 ? along : -along, static_cast<int>(i));
   }
   std::sort(keys.begin(), keys.end());
-  for (size_t r = 0; r < keys.size(); ++r) units_[std::get<2>(keys[r])].order = static_cast<int>(r);
+  for (size_t r = 0; r < keys.size(); ++r)
+    units_[std::get<2>(keys[r])].order = static_cast<int>(r);
 }
 
 void Generator::ScanSlots() {
@@ -295,15 +315,21 @@ void Generator::ScanSlots() {
   for (size_t ui = 0; ui < units_.size(); ++ui) {
     progress_.Advance();
     const Unit& u = units_[ui];
-    if (u.kind == UnitKind::kProduce && scenario_set_.scenarios.empty()) continue;
+    if (u.kind == UnitKind::kProduce && scenario_set_.scenarios.empty())
+      continue;
     const auto& face = scene_.fixtures[u.fixture].faces[u.face];
-    for (double off = u.from_m + kSlotStepM / 2; off < u.to_m; off += kSlotStepM) {
+    for (double off = u.from_m + kSlotStepM / 2; off < u.to_m;
+         off += kSlotStepM) {
       const Vector2d p = FacePoint(face, off);
       auto goal = ApproachPoint(plan_.corridors, p, face.normal);
       if (!goal) continue;
       GroundTruthRoute route = oracle.RouteTo(*goal);
       if (!route.reachable) continue;
-      slots_.push_back({static_cast<int>(ui), off, route.length_m, route.turns, *goal,
+      slots_.push_back({static_cast<int>(ui),
+                        off,
+                        route.length_m,
+                        route.turns,
+                        *goal,
                         std::move(route.polyline_m)});
     }
   }
@@ -313,7 +339,8 @@ void Generator::ScanSlots() {
     std::vector<int> c;
     for (size_t i = 0; i < slots_.size(); ++i) {
       const Slot& slot = slots_[i];
-      if (slot.turns == s.turns && std::abs(slot.distance_m - s.distance_m) <= tol * s.distance_m) {
+      if (slot.turns == s.turns &&
+          std::abs(slot.distance_m - s.distance_m) <= tol * s.distance_m) {
         c.push_back(static_cast<int>(i));
       }
     }
@@ -327,28 +354,37 @@ void Generator::ScanSlots() {
 // scenario targets inside their own zone wins.
 void Generator::AssignZones() {
   std::map<std::string, double> demand;
-  for (const auto& sku : out_.catalogue.skus) demand[sku.zone] += sku.width_m * sku.facings;
+  for (const auto& sku : out_.catalogue.skus)
+    demand[sku.zone] += sku.width_m * sku.facings;
   auto has = [&](UnitKind k) {
-    return std::any_of(units_.begin(), units_.end(), [&](const Unit& u) { return u.kind == k; });
+    return std::any_of(units_.begin(), units_.end(), [&](const Unit& u) {
+      return u.kind == k;
+    });
   };
   const bool cooler = has(UnitKind::kCooler), freezer = has(UnitKind::kFreezer),
              produce = has(UnitKind::kProduce);
   std::vector<std::string> shelf_zones;
   for (const auto& z : scene_.zones) {
-    if ((z.id == "dairy" && cooler) || (z.id == "frozen" && freezer) || (z.id == "produce" && produce)) continue;
+    if ((z.id == "dairy" && cooler) || (z.id == "frozen" && freezer) ||
+        (z.id == "produce" && produce))
+      continue;
     if (demand[z.id] > 0) shelf_zones.push_back(z.id);
   }
   std::vector<int> shelf_units;
   for (size_t i = 0; i < units_.size(); ++i) {
-    if (units_[i].kind == UnitKind::kShelf) shelf_units.push_back(static_cast<int>(i));
+    if (units_[i].kind == UnitKind::kShelf)
+      shelf_units.push_back(static_cast<int>(i));
     if (units_[i].kind == UnitKind::kCooler) units_[i].zone = "dairy";
     if (units_[i].kind == UnitKind::kFreezer) units_[i].zone = "frozen";
     if (units_[i].kind == UnitKind::kProduce) units_[i].zone = "produce";
   }
-  std::sort(shelf_units.begin(), shelf_units.end(),
-            [&](int a, int b) { return units_[a].order < units_[b].order; });
+  std::sort(shelf_units.begin(), shelf_units.end(), [&](int a, int b) {
+    return units_[a].order < units_[b].order;
+  });
   const int levels = spec_.shelving.levels;
-  auto capacity = [&](int u) { return (units_[u].to_m - units_[u].from_m) * levels; };
+  auto capacity = [&](int u) {
+    return (units_[u].to_m - units_[u].from_m) * levels;
+  };
   double total_cap = 0, total_demand = 0;
   for (int u : shelf_units) total_cap += capacity(u);
   for (const auto& z : shelf_zones) total_demand += demand[z];
@@ -356,7 +392,8 @@ void Generator::AssignZones() {
   std::vector<std::string> sku_zone_of_scenario;
   for (const auto& s : scenario_set_.scenarios) {
     auto it = by_name_.find(s.target);
-    sku_zone_of_scenario.push_back(it == by_name_.end() ? "" : it->second->zone);
+    sku_zone_of_scenario.push_back(it == by_name_.end() ? ""
+                                                        : it->second->zone);
   }
   Rng zr = rng_.Fork("zones");
   std::vector<std::string> best_assignment;
@@ -366,10 +403,12 @@ void Generator::AssignZones() {
     std::vector<std::string> order = shelf_zones;
     zr.Shuffle(order);
     for (size_t i = 0; i < units_.size(); ++i) assignment[i] = units_[i].zone;
-    // Cumulative split: unit k goes to the zone whose demand interval holds its midpoint.
+    // Cumulative split: unit k goes to the zone whose demand interval holds its
+    // midpoint.
     double cap_before = 0;
     size_t z = 0;
-    double zone_end = order.empty() ? 0 : demand[order[0]] / total_demand * total_cap;
+    double zone_end =
+        order.empty() ? 0 : demand[order[0]] / total_demand * total_cap;
     for (int u : shelf_units) {
       const double mid = cap_before + capacity(u) / 2;
       while (z + 1 < order.size() && mid > zone_end) {
@@ -381,9 +420,10 @@ void Generator::AssignZones() {
     }
     int score = 0;
     for (size_t s = 0; s < candidates_.size(); ++s) {
-      const bool ok = std::any_of(candidates_[s].begin(), candidates_[s].end(), [&](int slot) {
-        return assignment[slots_[slot].unit] == sku_zone_of_scenario[s];
-      });
+      const bool ok = std::any_of(
+          candidates_[s].begin(), candidates_[s].end(), [&](int slot) {
+            return assignment[slots_[slot].unit] == sku_zone_of_scenario[s];
+          });
       score += ok;
     }
     if (score > best_score) {
@@ -396,8 +436,10 @@ void Generator::AssignZones() {
     units_[i].zone = best_assignment[i];
     zone_units_[units_[i].zone].push_back(static_cast<int>(i));
     auto& face = scene_.fixtures[units_[i].fixture].faces[units_[i].face];
-    if (face.zone.empty()) face.zone = units_[i].zone;
-    else if (face.zone.find(units_[i].zone) == std::string::npos) face.zone += "," + units_[i].zone;
+    if (face.zone.empty())
+      face.zone = units_[i].zone;
+    else if (face.zone.find(units_[i].zone) == std::string::npos)
+      face.zone += "," + units_[i].zone;
   }
 }
 
@@ -406,7 +448,8 @@ void Generator::AssignZones() {
 // zone's shelves are full. SKUs that do not fit are out of stock.
 void Generator::Stock() {
   std::map<std::string, std::vector<const scenes::Sku*>> by_zone;
-  std::set<std::string> reserved;  // scenario targets are placed by PlaceScenarios
+  std::set<std::string>
+      reserved;  // scenario targets are placed by PlaceScenarios
   for (const auto& s : scenario_set_.scenarios) reserved.insert(s.target);
   for (const auto& p : scenario_set_.probes) {
     if (p.isolated) reserved.insert(p.product.name);
@@ -417,21 +460,36 @@ void Generator::Stock() {
   for (auto& [zone, skus] : by_zone) {
     std::vector<int> units = zone_units_[zone];
     if (units.empty()) {
-      // No fixture for this zone (e.g. a warehouse without coolers): shelve it in the
-      // zone with the most room per SKU is overkill; the shelf zones absorb it.
+      // No fixture for this zone (e.g. a warehouse without coolers): shelve it
+      // in the zone with the most room per SKU is overkill; the shelf zones
+      // absorb it.
       continue;
     }
-    std::sort(units.begin(), units.end(), [&](int a, int b) { return units_[a].order < units_[b].order; });
-    std::stable_sort(skus.begin(), skus.end(), [](const scenes::Sku* a, const scenes::Sku* b) {
-      return std::tie(a->category, b->bulky, a->product_type, a->brand, a->size, a->id) <
-             std::tie(b->category, a->bulky, b->product_type, b->brand, b->size, b->id);
+    std::sort(units.begin(), units.end(), [&](int a, int b) {
+      return units_[a].order < units_[b].order;
     });
+    std::stable_sort(skus.begin(),
+                     skus.end(),
+                     [](const scenes::Sku* a, const scenes::Sku* b) {
+                       return std::tie(a->category,
+                                       b->bulky,
+                                       a->product_type,
+                                       a->brand,
+                                       a->size,
+                                       a->id) < std::tie(b->category,
+                                                         a->bulky,
+                                                         b->product_type,
+                                                         b->brand,
+                                                         b->size,
+                                                         b->id);
+                     });
     const Fixture& f0 = scene_.fixtures[units_[units[0]].fixture];
     const int levels = static_cast<int>(f0.shelf_heights_m.size());
     double cap = 0, need = 0;
     for (int u : units) {
       cap += (units_[u].to_m - units_[u].from_m) *
-             static_cast<double>(scene_.fixtures[units_[u].fixture].shelf_heights_m.size());
+             static_cast<double>(
+                 scene_.fixtures[units_[u].fixture].shelf_heights_m.size());
     }
     for (const auto* s : skus) need += s->width_m * s->facings;
     const double scale = need > 0 ? 0.97 * cap / need : 1.0;
@@ -446,13 +504,16 @@ void Generator::Stock() {
       const double len = unit.to_m - unit.from_m;
       const int bays = std::max(1, static_cast<int>(std::lround(len / kBayM)));
       for (int bay = 0; bay < bays && next < skus.size(); ++bay) {
-        const double b0 = unit.from_m + len * bay / bays, b1 = unit.from_m + len * (bay + 1) / bays;
+        const double b0 = unit.from_m + len * bay / bays,
+                     b1 = unit.from_m + len * (bay + 1) / bays;
         for (int level = 0; level < nl && next < skus.size(); ++level) {
           double x = b0;
           while (next < skus.size()) {
             const scenes::Sku& sku = *skus[next];
-            int facings = std::max(1, static_cast<int>(std::lround(sku.facings * scale)));
-            const int fit = static_cast<int>(std::floor((b1 - x + 1e-9) / sku.width_m));
+            int facings =
+                std::max(1, static_cast<int>(std::lround(sku.facings * scale)));
+            const int fit =
+                static_cast<int>(std::floor((b1 - x + 1e-9) / sku.width_m));
             if (fit < 1) break;
             facings = std::min(facings, fit);
             scenes::Placement p;
@@ -464,7 +525,8 @@ void Generator::Stock() {
             p.facings = facings;
             p.width_m = facings * sku.width_m;
             const Vector2d c = FacePoint(face, x + p.width_m / 2);
-            p.position_m = Vector3d(c.x(), c.y(), f.shelf_heights_m[level] + sku.height_m / 2);
+            p.position_m = Vector3d(
+                c.x(), c.y(), f.shelf_heights_m[level] + sku.height_m / 2);
             p.zone = sku.zone;
             scene_.placements.push_back(p);
             x += p.width_m;
@@ -478,7 +540,10 @@ void Generator::Stock() {
 
 // Puts `sku_id` on (unit, level) at `offset`, replacing the run there (or
 // adding one on an empty stretch). Returns the placement index.
-int Generator::ReplaceAt(int unit, double offset, int level, const std::string& sku_id) {
+int Generator::ReplaceAt(int unit,
+                         double offset,
+                         int level,
+                         const std::string& sku_id) {
   const Unit& u = units_[unit];
   const Fixture& f = scene_.fixtures[u.fixture];
   const auto& face = f.faces[u.face];
@@ -488,12 +553,14 @@ int Generator::ReplaceAt(int unit, double offset, int level, const std::string& 
     auto& p = scene_.placements[i];
     if (p.fixture_id != f.id || p.face != u.face || p.level != level) continue;
     if (offset < p.offset_m || offset >= p.offset_m + p.width_m) continue;
-    const int facings = std::max(1, static_cast<int>(std::floor(p.width_m / sku->width_m + 1e-9)));
+    const int facings = std::max(
+        1, static_cast<int>(std::floor(p.width_m / sku->width_m + 1e-9)));
     p.sku_id = sku_id;
     p.facings = facings;
     p.width_m = std::min(p.width_m, facings * sku->width_m);
     const Vector2d c = FacePoint(face, p.offset_m + p.width_m / 2);
-    p.position_m = Vector3d(c.x(), c.y(), f.shelf_heights_m[level] + sku->height_m / 2);
+    p.position_m =
+        Vector3d(c.x(), c.y(), f.shelf_heights_m[level] + sku->height_m / 2);
     p.zone = sku->zone;
     return static_cast<int>(i);
   }
@@ -504,9 +571,11 @@ int Generator::ReplaceAt(int unit, double offset, int level, const std::string& 
   p.level = level;
   p.facings = 1;
   p.width_m = sku->width_m;
-  p.offset_m = std::clamp(offset - p.width_m / 2, u.from_m, std::max(u.from_m, u.to_m - p.width_m));
+  p.offset_m = std::clamp(
+      offset - p.width_m / 2, u.from_m, std::max(u.from_m, u.to_m - p.width_m));
   const Vector2d c = FacePoint(face, p.offset_m + p.width_m / 2);
-  p.position_m = Vector3d(c.x(), c.y(), f.shelf_heights_m[level] + sku->height_m / 2);
+  p.position_m =
+      Vector3d(c.x(), c.y(), f.shelf_heights_m[level] + sku->height_m / 2);
   p.zone = sku->zone;
   scene_.placements.push_back(p);
   return static_cast<int>(scene_.placements.size()) - 1;
@@ -533,7 +602,8 @@ void Generator::PlaceScenarios() {
     };
     const std::vector<int>* pool = &candidates_[s];
     std::vector<int> all;
-    if (pool->empty()) {  // nothing matches: place at the closest route anyway, flagged
+    if (pool->empty()) {  // nothing matches: place at the closest route anyway,
+                          // flagged
       all.resize(slots_.size());
       std::iota(all.begin(), all.end(), 0);
       pool = &all;
@@ -541,14 +611,17 @@ void Generator::PlaceScenarios() {
     for (int i : *pool) {
       const Slot& slot = slots_[i];
       const UnitKind kind = units_[slot.unit].kind;
-      // Frozen goods only in freezers, and nothing else in cold or produce fixtures.
-      const bool cold_ok = (sku->zone == "frozen") == (kind == UnitKind::kFreezer) &&
-                           (sku->zone == "dairy") == (kind == UnitKind::kCooler) &&
-                           kind != UnitKind::kProduce;
+      // Frozen goods only in freezers, and nothing else in cold or produce
+      // fixtures.
+      const bool cold_ok =
+          (sku->zone == "frozen") == (kind == UnitKind::kFreezer) &&
+          (sku->zone == "dairy") == (kind == UnitKind::kCooler) &&
+          kind != UnitKind::kProduce;
       if (!cold_ok || !free_slot(slot)) continue;
       const int out_zone = units_[slot.unit].zone == sku->zone ? 0 : 1;
-      const double miss = std::abs(slot.distance_m - spec.distance_m) +
-                          (pool == &all ? 100.0 * std::abs(slot.turns - spec.turns) : 0.0);
+      const double miss =
+          std::abs(slot.distance_m - spec.distance_m) +
+          (pool == &all ? 100.0 * std::abs(slot.turns - spec.turns) : 0.0);
       const std::tuple<int, double, int> key{out_zone, miss, i};
       if (key < best_key) {
         best_key = key;
@@ -558,16 +631,17 @@ void Generator::PlaceScenarios() {
     if (best >= 0) {
       const Slot& slot = slots_[best];
       used.emplace_back(slot.unit, slot.offset_m);
-      const int nl = static_cast<int>(scene_.fixtures[units_[slot.unit].fixture].shelf_heights_m.size());
+      const int nl = static_cast<int>(
+          scene_.fixtures[units_[slot.unit].fixture].shelf_heights_m.size());
       ReplaceAt(slot.unit, slot.offset_m, std::min(2, nl - 1), sku->id);
       out.distance_m = slot.distance_m;
       out.turns = slot.turns;
       out.goal_m = slot.goal_m;
       out.route_m = slot.route;
       out.in_zone = std::get<0>(best_key) == 0;
-      out.within_tolerance =
-          slot.turns == spec.turns &&
-          std::abs(slot.distance_m - spec.distance_m) <= scenario_set_.tolerance * spec.distance_m;
+      out.within_tolerance = slot.turns == spec.turns &&
+                             std::abs(slot.distance_m - spec.distance_m) <=
+                                 scenario_set_.tolerance * spec.distance_m;
     }
     scene_.scenarios.push_back(out);
   }
@@ -578,28 +652,37 @@ void Generator::PlaceScenarios() {
 void Generator::PlaceProbes() {
   for (const auto& probe : scenario_set_.probes) {
     const scenes::Sku* sku = by_name_.at(probe.product.name);
-    scenes::Probe out{probe.product.name, sku->id, probe.bottom_shelf, probe.isolated};
+    scenes::Probe out{
+        probe.product.name, sku->id, probe.bottom_shelf, probe.isolated};
     if (probe.isolated) {
       auto centre = [&](int u) {
-        const auto& face = scene_.fixtures[units_[u].fixture].faces[units_[u].face];
+        const auto& face =
+            scene_.fixtures[units_[u].fixture].faces[units_[u].face];
         return FacePoint(face, (units_[u].from_m + units_[u].to_m) / 2);
       };
       int best = -1;
       double best_d = -1;
       for (size_t u = 0; u < units_.size(); ++u) {
-        if (units_[u].kind != UnitKind::kShelf || units_[u].zone == sku->zone) continue;
+        if (units_[u].kind != UnitKind::kShelf || units_[u].zone == sku->zone)
+          continue;
         double d = 1e18;
-        for (int o : zone_units_[sku->zone]) d = std::min(d, (centre(o) - centre(static_cast<int>(u))).norm());
+        for (int o : zone_units_[sku->zone])
+          d = std::min(d, (centre(o) - centre(static_cast<int>(u))).norm());
         if (zone_units_[sku->zone].empty()) d = 0;
-        // Farthest is too far (it would sit in a corner); any unit 4 m away is isolated.
-        const double key = std::min(d, 4.0) + 1e-3 * units_[u].order / units_.size();
+        // Farthest is too far (it would sit in a corner); any unit 4 m away is
+        // isolated.
+        const double key =
+            std::min(d, 4.0) + 1e-3 * units_[u].order / units_.size();
         if (key > best_d) {
           best_d = key;
           best = static_cast<int>(u);
         }
       }
       if (best >= 0) {
-        ReplaceAt(best, (units_[best].from_m + units_[best].to_m) / 2, probe.bottom_shelf ? 0 : 2, sku->id);
+        ReplaceAt(best,
+                  (units_[best].from_m + units_[best].to_m) / 2,
+                  probe.bottom_shelf ? 0 : 2,
+                  sku->id);
       }
     }
     scene_.probes.push_back(out);
@@ -618,33 +701,53 @@ void Generator::AddClutter() {
   };
   // Items stand beside a corridor, leaving at least half its width clear.
   auto beside_corridor = [&](double along_min, double size_across) {
-    const auto& cor = plan_.corridors[cr.UniformInt(0, static_cast<int64_t>(plan_.corridors.size()) - 1)];
+    const auto& cor = plan_.corridors[cr.UniformInt(
+        0, static_cast<int64_t>(plan_.corridors.size()) - 1)];
     const Vector2d dir = (cor.b - cor.a).normalized();
     const Vector2d n(-dir.y(), dir.x());
     const double len = (cor.b - cor.a).norm();
-    const double t = cr.Uniform(std::min(along_min, len / 2), std::max(len / 2, len - 0.5));
+    const double t =
+        cr.Uniform(std::min(along_min, len / 2), std::max(len / 2, len - 0.5));
     const double side = cr.Bernoulli(0.5) ? 1 : -1;
     const double off = std::max(0.0, cor.width_m / 2 - size_across / 2 - 0.05);
     return std::pair<Vector2d, Vector2d>{cor.a + t * dir + side * off * n, dir};
   };
-  const scenes::Rgb cart_colors[] = {{200, 30, 30}, {30, 90, 200}, {40, 150, 60}, {230, 180, 20}};
+  const scenes::Rgb cart_colors[] = {
+      {200, 30, 30}, {30, 90, 200}, {40, 150, 60}, {230, 180, 20}};
   for (int i = 0; i < c.carts; ++i) {
     auto [p, dir] = beside_corridor(3.0, 0.55);
-    scene_.clutter.push_back({id(), scenes::ClutterType::kCart, p, {0.9, 0.55},
-                              std::atan2(dir.y(), dir.x()), 1.0, cart_colors[cr.UniformInt(0, 3)], true});
+    scene_.clutter.push_back({id(),
+                              scenes::ClutterType::kCart,
+                              p,
+                              {0.9, 0.55},
+                              std::atan2(dir.y(), dir.x()),
+                              1.0,
+                              cart_colors[cr.UniformInt(0, 3)],
+                              true});
   }
   for (int i = 0; i < c.crate_stacks; ++i) {
     auto [p, dir] = beside_corridor(1.5, 0.4);
-    scene_.clutter.push_back({id(), scenes::ClutterType::kCrateStack, p, {0.6, 0.4},
-                              std::atan2(dir.y(), dir.x()), 0.3 * static_cast<double>(cr.UniformInt(1, 3)),
-                              {static_cast<uint8_t>(cr.UniformInt(120, 200)), 90, 40}, true});
+    scene_.clutter.push_back(
+        {id(),
+         scenes::ClutterType::kCrateStack,
+         p,
+         {0.6, 0.4},
+         std::atan2(dir.y(), dir.x()),
+         0.3 * static_cast<double>(cr.UniformInt(1, 3)),
+         {static_cast<uint8_t>(cr.UniformInt(120, 200)), 90, 40},
+         true});
   }
   for (int i = 0; i < c.promo_displays; ++i) {
     auto [p, dir] = beside_corridor(2.0, std::min(0.8, aw / 2));
-    scene_.clutter.push_back({id(), scenes::ClutterType::kPromoDisplay, p, {0.8, std::min(0.8, aw / 2)},
-                              0.0, 1.5,
+    scene_.clutter.push_back({id(),
+                              scenes::ClutterType::kPromoDisplay,
+                              p,
+                              {0.8, std::min(0.8, aw / 2)},
+                              0.0,
+                              1.5,
                               {static_cast<uint8_t>(cr.UniformInt(0, 255)),
-                               static_cast<uint8_t>(cr.UniformInt(0, 255)), 220},
+                               static_cast<uint8_t>(cr.UniformInt(0, 255)),
+                               220},
                               true});
   }
   const double W = plan_.width_m, D = plan_.depth_m;
@@ -652,9 +755,14 @@ void Generator::AddClutter() {
     const double len = cr.Uniform(2.0, 5.0);
     const bool back = cr.Bernoulli(0.5);
     const Vector2d p = back ? Vector2d(cr.Uniform(len / 2, W - len / 2), D)
-                            : Vector2d(cr.Bernoulli(0.5) ? 0.0 : W, cr.Uniform(len / 2, D - len / 2));
-    scene_.clutter.push_back({id(), scenes::ClutterType::kWallSection, p, {len, 0.0},
-                              back ? 0.0 : M_PI / 2, spec_.store.wall_height_m,
+                            : Vector2d(cr.Bernoulli(0.5) ? 0.0 : W,
+                                       cr.Uniform(len / 2, D - len / 2));
+    scene_.clutter.push_back({id(),
+                              scenes::ClutterType::kWallSection,
+                              p,
+                              {len, 0.0},
+                              back ? 0.0 : M_PI / 2,
+                              spec_.store.wall_height_m,
                               {static_cast<uint8_t>(cr.UniformInt(40, 250)),
                                static_cast<uint8_t>(cr.UniformInt(40, 250)),
                                static_cast<uint8_t>(cr.UniformInt(40, 250))},
@@ -668,39 +776,50 @@ void Generator::Rasterise() {
   const double W = plan_.width_m, D = plan_.depth_m;
   const int cols = static_cast<int>(std::ceil((W + 2 * margin) / r));
   const int rows = static_cast<int>(std::ceil((D + 2 * margin) / r));
-  map::OccupancyGrid grid(cols, rows, r, {-margin, -margin}, map::Cell::kUnknown);
-  grid.FillBox({-0.1, -0.1}, {W + 0.1, D + 0.1}, map::Cell::kOccupied);  // walls
+  map::OccupancyGrid grid(
+      cols, rows, r, {-margin, -margin}, map::Cell::kUnknown);
+  grid.FillBox(
+      {-0.1, -0.1}, {W + 0.1, D + 0.1}, map::Cell::kOccupied);  // walls
   grid.FillBox({0, 0}, {W, D}, map::Cell::kFree);
   // The door.
-  grid.FillBox({scene_.entrance.p_m.x() - 0.6, -0.1}, {scene_.entrance.p_m.x() + 0.6, 0.0},
+  grid.FillBox({scene_.entrance.p_m.x() - 0.6, -0.1},
+               {scene_.entrance.p_m.x() + 0.6, 0.0},
                map::Cell::kFree);
-  for (const auto& f : scene_.fixtures) grid.FillBox(f.min_m, f.max_m, map::Cell::kOccupied);
+  for (const auto& f : scene_.fixtures)
+    grid.FillBox(f.min_m, f.max_m, map::Cell::kOccupied);
   out_.occupancy = grid;
 
   // Zone of every free cell: the zone of the nearest stocked product front.
   cv::Mat seeds(rows, cols, CV_8UC1, cv::Scalar(255));
   std::map<std::pair<int, int>, int> zone_at;  // seed cell → zone index + 1
   std::map<std::string, int> zone_index;
-  for (size_t z = 0; z < scene_.zones.size(); ++z) zone_index[scene_.zones[z].id] = static_cast<int>(z) + 1;
+  for (size_t z = 0; z < scene_.zones.size(); ++z)
+    zone_index[scene_.zones[z].id] = static_cast<int>(z) + 1;
   for (const auto& p : scene_.placements) {
     const Fixture* f = scene_.FindFixture(p.fixture_id);
-    const Vector2d front = p.position_m.head<2>() + 0.1 * f->faces[p.face].normal;
+    const Vector2d front =
+        p.position_m.head<2>() + 0.1 * f->faces[p.face].normal;
     const Eigen::Vector2i cell = grid.CellOf(front);
     if (!grid.Contains(cell.x(), cell.y())) continue;
     seeds.at<uint8_t>(cell.y(), cell.x()) = 0;
-    zone_at.emplace(std::pair{cell.y(), cell.x()}, zone_index[p.zone]);  // first placement wins
+    zone_at.emplace(std::pair{cell.y(), cell.x()},
+                    zone_index[p.zone]);  // first placement wins
   }
   out_.zone_raster = cv::Mat(rows, cols, CV_8UC1, cv::Scalar(0));
   if (zone_at.empty()) return;
   cv::Mat dist, labels;
-  cv::distanceTransform(seeds, dist, labels, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+  cv::distanceTransform(
+      seeds, dist, labels, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
   std::map<int, int> zone_of_label;
-  for (const auto& [cell, z] : zone_at) zone_of_label[labels.at<int>(cell.first, cell.second)] = z;
+  for (const auto& [cell, z] : zone_at)
+    zone_of_label[labels.at<int>(cell.first, cell.second)] = z;
   for (int row = 0; row < rows; ++row) {
     for (int col = 0; col < cols; ++col) {
       if (grid.at(col, row) != map::Cell::kFree) continue;
       auto it = zone_of_label.find(labels.at<int>(row, col));
-      if (it != zone_of_label.end()) out_.zone_raster.at<uint8_t>(row, col) = static_cast<uint8_t>(it->second);
+      if (it != zone_of_label.end())
+        out_.zone_raster.at<uint8_t>(row, col) =
+            static_cast<uint8_t>(it->second);
     }
   }
 }
@@ -723,13 +842,16 @@ Result<GeneratedStore> Generator::Run() {
   AddClutter();
   Rasterise();
   out_.generation_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
   return std::move(out_);
 }
 
 }  // namespace
 
-Result<GeneratedStore> GenerateStore(const StoreSpec& spec, uint64_t seed, Progress& progress) {
+Result<GeneratedStore> GenerateStore(const StoreSpec& spec,
+                                     uint64_t seed,
+                                     Progress& progress) {
   Generator g(spec, seed, progress);
   return g.Run();
 }

@@ -1,10 +1,9 @@
 // Internal to generators/: the floor plan stage of GenerateStore.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "gist/common/random.h"
 #include "gist/common/status.h"
@@ -26,7 +25,8 @@ struct FloorPlan {
   scenes::Pose2 entrance;
   std::vector<scenes::Fixture> fixtures;
   std::vector<Corridor> corridors;
-  // Aisle width and gondola count chosen for this seed (reported, and used by clutter).
+  // Aisle width and gondola count chosen for this seed (reported, and used by
+  // clutter).
   double aisle_width_m = 0;
   int gondolas = 0;
 };

@@ -67,7 +67,10 @@ nlohmann::json WriteSection(Struct s, Visitor visitor) {
 }
 
 template <typename Struct, typename Visitor>
-Status ReadSection(JsonReader& parent, const char* key, Struct& s, Visitor visitor) {
+Status ReadSection(JsonReader& parent,
+                   const char* key,
+                   Struct& s,
+                   Visitor visitor) {
   JsonReader r(parent.Object(key), parent.FieldPath(key));
   visitor(s, [&](const char* k, auto& field) { r.Optional(k, field); });
   return r.Finish();
@@ -82,50 +85,77 @@ std::string Num(double v) {
 }  // namespace
 
 Status StoreSpec::Validate() const {
-  auto bad = [](const std::string& field, double value, const std::string& what) {
-    return InvalidArgument(field + " = " + Num(value) + ": " + what);
-  };
-  auto range = [&](const std::string& field, double value, double lo, double hi) -> Status {
+  auto bad =
+      [](const std::string& field, double value, const std::string& what) {
+        return InvalidArgument(field + " = " + Num(value) + ": " + what);
+      };
+  auto range = [&](const std::string& field,
+                   double value,
+                   double lo,
+                   double hi) -> Status {
     if (!(value >= lo && value <= hi)) {
       return bad(field, value, "must be in [" + Num(lo) + ", " + Num(hi) + "]");
     }
     return Ok();
   };
   if (kind != "grocery" && kind != "warehouse") {
-    return InvalidArgument("kind = \"" + kind + "\": must be \"grocery\" or \"warehouse\"");
+    return InvalidArgument("kind = \"" + kind +
+                           "\": must be \"grocery\" or \"warehouse\"");
   }
   GIST_RETURN_IF_ERROR(range("store.area_m2", store.area_m2, 20, 100000));
   GIST_RETURN_IF_ERROR(range("store.aspect_min", store.aspect_min, 0.5, 3));
-  GIST_RETURN_IF_ERROR(range("store.aspect_max", store.aspect_max, store.aspect_min, 3));
-  GIST_RETURN_IF_ERROR(range("store.wall_height_m", store.wall_height_m, 2.2, 20));
-  GIST_RETURN_IF_ERROR(range("aisles.width_min_m", aisles.width_min_m, 0.6, 4));
-  GIST_RETURN_IF_ERROR(range("aisles.width_max_m", aisles.width_max_m, aisles.width_min_m, 4));
-  GIST_RETURN_IF_ERROR(range("aisles.gondola_depth_m", aisles.gondola_depth_m, 0.3, 3));
-  GIST_RETURN_IF_ERROR(range("aisles.gondola_height_m", aisles.gondola_height_m, 0.5, 12));
-  GIST_RETURN_IF_ERROR(range("aisles.end_cap_depth_m", aisles.end_cap_depth_m, 0, 1));
-  GIST_RETURN_IF_ERROR(range("aisles.front_alley_m", aisles.front_alley_m, 0.8, 5));
-  GIST_RETURN_IF_ERROR(range("aisles.back_alley_m", aisles.back_alley_m, 0.8, 5));
-  GIST_RETURN_IF_ERROR(range("aisles.cross_aisle_m", aisles.cross_aisle_m, 0.8, 5));
-  GIST_RETURN_IF_ERROR(range("aisles.cross_aisle_min", aisles.cross_aisle_min, 0.15, 0.85));
   GIST_RETURN_IF_ERROR(
-      range("aisles.cross_aisle_max", aisles.cross_aisle_max, aisles.cross_aisle_min, 0.85));
+      range("store.aspect_max", store.aspect_max, store.aspect_min, 3));
+  GIST_RETURN_IF_ERROR(
+      range("store.wall_height_m", store.wall_height_m, 2.2, 20));
+  GIST_RETURN_IF_ERROR(range("aisles.width_min_m", aisles.width_min_m, 0.6, 4));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.width_max_m", aisles.width_max_m, aisles.width_min_m, 4));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.gondola_depth_m", aisles.gondola_depth_m, 0.3, 3));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.gondola_height_m", aisles.gondola_height_m, 0.5, 12));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.end_cap_depth_m", aisles.end_cap_depth_m, 0, 1));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.front_alley_m", aisles.front_alley_m, 0.8, 5));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.back_alley_m", aisles.back_alley_m, 0.8, 5));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.cross_aisle_m", aisles.cross_aisle_m, 0.8, 5));
+  GIST_RETURN_IF_ERROR(
+      range("aisles.cross_aisle_min", aisles.cross_aisle_min, 0.15, 0.85));
+  GIST_RETURN_IF_ERROR(range("aisles.cross_aisle_max",
+                             aisles.cross_aisle_max,
+                             aisles.cross_aisle_min,
+                             0.85));
   GIST_RETURN_IF_ERROR(range("shelving.levels", shelving.levels, 1, 10));
   GIST_RETURN_IF_ERROR(range("shelving.bottom_m", shelving.bottom_m, 0, 2));
-  GIST_RETURN_IF_ERROR(range("shelving.top_m", shelving.top_m, shelving.bottom_m, 11));
+  GIST_RETURN_IF_ERROR(
+      range("shelving.top_m", shelving.top_m, shelving.bottom_m, 11));
   if (shelving.top_m >= aisles.gondola_height_m) {
-    return bad("shelving.top_m", shelving.top_m, "must be below aisles.gondola_height_m");
+    return bad("shelving.top_m",
+               shelving.top_m,
+               "must be below aisles.gondola_height_m");
   }
-  GIST_RETURN_IF_ERROR(range("shelving.wall_shelf_depth_m", shelving.wall_shelf_depth_m, 0.2, 2));
+  GIST_RETURN_IF_ERROR(range(
+      "shelving.wall_shelf_depth_m", shelving.wall_shelf_depth_m, 0.2, 2));
   GIST_RETURN_IF_ERROR(range("front.depth_m", front.depth_m, 0, 10));
   GIST_RETURN_IF_ERROR(range("front.checkouts", front.checkouts, 0, 20));
-  GIST_RETURN_IF_ERROR(range("front.produce_tables", front.produce_tables, 0, 50));
-  GIST_RETURN_IF_ERROR(range("cold.cooler_length_m", cold.cooler_length_m, 0, 200));
-  GIST_RETURN_IF_ERROR(range("cold.freezer_length_m", cold.freezer_length_m, 0, 200));
+  GIST_RETURN_IF_ERROR(
+      range("front.produce_tables", front.produce_tables, 0, 50));
+  GIST_RETURN_IF_ERROR(
+      range("cold.cooler_length_m", cold.cooler_length_m, 0, 200));
+  GIST_RETURN_IF_ERROR(
+      range("cold.freezer_length_m", cold.freezer_length_m, 0, 200));
   GIST_RETURN_IF_ERROR(range("cold.depth_m", cold.depth_m, 0.3, 2));
   GIST_RETURN_IF_ERROR(range("clutter.carts", clutter.carts, 0, 1000));
-  GIST_RETURN_IF_ERROR(range("clutter.crate_stacks", clutter.crate_stacks, 0, 1000));
-  GIST_RETURN_IF_ERROR(range("clutter.promo_displays", clutter.promo_displays, 0, 1000));
-  GIST_RETURN_IF_ERROR(range("clutter.wall_sections", clutter.wall_sections, 0, 1000));
+  GIST_RETURN_IF_ERROR(
+      range("clutter.crate_stacks", clutter.crate_stacks, 0, 1000));
+  GIST_RETURN_IF_ERROR(
+      range("clutter.promo_displays", clutter.promo_displays, 0, 1000));
+  GIST_RETURN_IF_ERROR(
+      range("clutter.wall_sections", clutter.wall_sections, 0, 1000));
   GIST_RETURN_IF_ERROR(range("zone_attempts", zone_attempts, 1, 100000));
   if (auto s = catalogue.Validate(); !s) return s;
   return Ok();
@@ -136,44 +166,69 @@ nlohmann::json ToJson(const StoreSpec& spec) {
   j["format_version"] = kStoreSpecFormatVersion;
   j["name"] = spec.name;
   j["kind"] = spec.kind;
-  j["store"] = WriteSection(spec.store, [](auto& s, auto&& v) { VisitStore(s, v); });
-  j["aisles"] = WriteSection(spec.aisles, [](auto& s, auto&& v) { VisitAisles(s, v); });
-  j["shelving"] = WriteSection(spec.shelving, [](auto& s, auto&& v) { VisitShelving(s, v); });
-  j["front"] = WriteSection(spec.front, [](auto& s, auto&& v) { VisitFront(s, v); });
-  j["cold"] = WriteSection(spec.cold, [](auto& s, auto&& v) { VisitCold(s, v); });
-  j["clutter"] = WriteSection(spec.clutter, [](auto& s, auto&& v) { VisitClutter(s, v); });
+  j["store"] =
+      WriteSection(spec.store, [](auto& s, auto&& v) { VisitStore(s, v); });
+  j["aisles"] =
+      WriteSection(spec.aisles, [](auto& s, auto&& v) { VisitAisles(s, v); });
+  j["shelving"] = WriteSection(spec.shelving,
+                               [](auto& s, auto&& v) { VisitShelving(s, v); });
+  j["front"] =
+      WriteSection(spec.front, [](auto& s, auto&& v) { VisitFront(s, v); });
+  j["cold"] =
+      WriteSection(spec.cold, [](auto& s, auto&& v) { VisitCold(s, v); });
+  j["clutter"] =
+      WriteSection(spec.clutter, [](auto& s, auto&& v) { VisitClutter(s, v); });
   j["catalogue"] = ToJson(spec.catalogue);
   j["scenarios"] = spec.scenarios;
   j["zone_attempts"] = spec.zone_attempts;
   return j;
 }
 
-Result<StoreSpec> StoreSpecFromJson(const nlohmann::json& j, const std::string& source) {
+Result<StoreSpec> StoreSpecFromJson(const nlohmann::json& j,
+                                    const std::string& source) {
   StoreSpec spec;
-  auto fail = [&](const Error& e) { return std::unexpected(e.WithContext(source)); };
+  auto fail = [&](const Error& e) {
+    return std::unexpected(e.WithContext(source));
+  };
   JsonReader r(j, "");
   int version = 0;
   r.Required("format_version", version);
   if (r.ok() && version != kStoreSpecFormatVersion) {
-    r.Fail("format_version", "must be " + std::to_string(kStoreSpecFormatVersion));
+    r.Fail("format_version",
+           "must be " + std::to_string(kStoreSpecFormatVersion));
   }
   r.Optional("name", spec.name);
   r.Optional("kind", spec.kind);
   r.Optional("scenarios", spec.scenarios);
   r.Optional("zone_attempts", spec.zone_attempts);
-  if (auto s = ReadSection(r, "store", spec.store, [](auto& x, auto&& v) { VisitStore(x, v); }); !s)
+  if (auto s = ReadSection(
+          r, "store", spec.store, [](auto& x, auto&& v) { VisitStore(x, v); });
+      !s)
     return fail(s.error());
-  if (auto s = ReadSection(r, "aisles", spec.aisles, [](auto& x, auto&& v) { VisitAisles(x, v); }); !s)
+  if (auto s = ReadSection(r,
+                           "aisles",
+                           spec.aisles,
+                           [](auto& x, auto&& v) { VisitAisles(x, v); });
+      !s)
     return fail(s.error());
-  if (auto s = ReadSection(r, "shelving", spec.shelving,
+  if (auto s = ReadSection(r,
+                           "shelving",
+                           spec.shelving,
                            [](auto& x, auto&& v) { VisitShelving(x, v); });
       !s)
     return fail(s.error());
-  if (auto s = ReadSection(r, "front", spec.front, [](auto& x, auto&& v) { VisitFront(x, v); }); !s)
+  if (auto s = ReadSection(
+          r, "front", spec.front, [](auto& x, auto&& v) { VisitFront(x, v); });
+      !s)
     return fail(s.error());
-  if (auto s = ReadSection(r, "cold", spec.cold, [](auto& x, auto&& v) { VisitCold(x, v); }); !s)
+  if (auto s = ReadSection(
+          r, "cold", spec.cold, [](auto& x, auto&& v) { VisitCold(x, v); });
+      !s)
     return fail(s.error());
-  if (auto s = ReadSection(r, "clutter", spec.clutter, [](auto& x, auto&& v) { VisitClutter(x, v); });
+  if (auto s = ReadSection(r,
+                           "clutter",
+                           spec.clutter,
+                           [](auto& x, auto&& v) { VisitClutter(x, v); });
       !s)
     return fail(s.error());
   const nlohmann::json& cat = r.Object("catalogue");
@@ -187,7 +242,8 @@ Result<StoreSpec> StoreSpecFromJson(const nlohmann::json& j, const std::string& 
 
 Result<StoreSpec> LoadStoreSpec(const std::string& name_or_path,
                                 const std::vector<std::string>& overrides) {
-  auto with_overrides = [&](nlohmann::json j, const std::string& source) -> Result<StoreSpec> {
+  auto with_overrides = [&](nlohmann::json j,
+                            const std::string& source) -> Result<StoreSpec> {
     for (const auto& o : overrides) GIST_RETURN_IF_ERROR(ApplyOverride(j, o));
     return StoreSpecFromJson(j, source);
   };
@@ -198,8 +254,10 @@ Result<StoreSpec> LoadStoreSpec(const std::string& name_or_path,
     auto text = scenes::EmbeddedFile(key);
     if (!text) {
       std::string names;
-      for (const auto& n : PresetNames()) names += (names.empty() ? "" : ", ") + n;
-      return NotFound("preset '" + name_or_path + "' does not exist (presets: " + names + ")");
+      for (const auto& n : PresetNames())
+        names += (names.empty() ? "" : ", ") + n;
+      return NotFound("preset '" + name_or_path +
+                      "' does not exist (presets: " + names + ")");
     }
     GIST_ASSIGN_OR_RETURN(auto j, ParseJson(*text, key));
     return with_overrides(std::move(j), key);

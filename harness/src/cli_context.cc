@@ -39,14 +39,24 @@ class TtyProgress final : public Progress {
     const int64_t done = done_.load();
     constexpr int kWidth = 30;
     if (total_ > 0) {
-      const double f = std::min(1.0, static_cast<double>(done) / static_cast<double>(total_));
+      const double f = std::min(
+          1.0, static_cast<double>(done) / static_cast<double>(total_));
       const int filled = static_cast<int>(f * kWidth);
-      std::fprintf(stderr, "\r%-12.12s [%.*s%.*s] %3d%% %lld/%lld", label_.c_str(), filled,
-                   "##############################", kWidth - filled,
-                   "..............................", static_cast<int>(f * 100),
-                   static_cast<long long>(done), static_cast<long long>(total_));
+      std::fprintf(stderr,
+                   "\r%-12.12s [%.*s%.*s] %3d%% %lld/%lld",
+                   label_.c_str(),
+                   filled,
+                   "##############################",
+                   kWidth - filled,
+                   "..............................",
+                   static_cast<int>(f * 100),
+                   static_cast<long long>(done),
+                   static_cast<long long>(total_));
     } else {
-      std::fprintf(stderr, "\r%-12.12s %lld", label_.c_str(), static_cast<long long>(done));
+      std::fprintf(stderr,
+                   "\r%-12.12s %lld",
+                   label_.c_str(),
+                   static_cast<long long>(done));
     }
     std::fflush(stderr);
   }
@@ -66,7 +76,8 @@ CliContext::~CliContext() = default;
 
 void CliContext::Info(std::string_view message) const {
   if (quiet) return;
-  std::fprintf(stderr, "gist: %.*s\n", static_cast<int>(message.size()), message.data());
+  std::fprintf(
+      stderr, "gist: %.*s\n", static_cast<int>(message.size()), message.data());
 }
 
 int CliContext::Fail(std::string_view command, const Error& error) const {
@@ -74,7 +85,10 @@ int CliContext::Fail(std::string_view command, const Error& error) const {
   for (char& c : line) {
     if (c == '\n') c = ' ';
   }
-  std::fprintf(stderr, "gist %.*s: error: %s\n", static_cast<int>(command.size()), command.data(),
+  std::fprintf(stderr,
+               "gist %.*s: error: %s\n",
+               static_cast<int>(command.size()),
+               command.data(),
                line.c_str());
   return 1;
 }
@@ -96,10 +110,12 @@ void CliContext::StartStage(std::string name) {
 }
 
 double CliContext::StopStage() {
-  const double s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start_).count();
+  const double s = std::chrono::duration<double>(
+                       std::chrono::steady_clock::now() - stage_start_)
+                       .count();
   timings_.emplace_back(stage_, s);
-  if (verbose && !quiet) std::fprintf(stderr, "gist: %s took %.3f s\n", stage_.c_str(), s);
+  if (verbose && !quiet)
+    std::fprintf(stderr, "gist: %s took %.3f s\n", stage_.c_str(), s);
   return s;
 }
 

@@ -1,5 +1,6 @@
 // gist: the one command of the GIST harness. `gist --help` lists subcommands.
-// Exit codes: 0 success, 1 failure (one line on stderr says why), 2 usage error.
+// Exit codes: 0 success, 1 failure (one line on stderr says why), 2 usage
+// error.
 #include <cstdio>
 
 #include "commands.h"
@@ -9,8 +10,10 @@
 #endif
 
 int main(int argc, char** argv) {
-  CLI::App app{"GIST: grounded intelligent semantic topology — store simulator, mapping pipeline "
-               "and benchmark harness"};
+  CLI::App app{
+      "GIST: grounded intelligent semantic topology — store simulator, mapping "
+      "pipeline "
+      "and benchmark harness"};
   app.set_version_flag("--version", std::string("gist ") + GIST_VERSION);
   app.require_subcommand(1);
   gist::harness::CliContext ctx;

@@ -6,32 +6,57 @@
 
 namespace gist::scenes {
 
-NLOHMANN_JSON_SERIALIZE_ENUM(Packaging, {{Packaging::kBag, "bag"},
-                                         {Packaging::kBox, "box"},
-                                         {Packaging::kJar, "jar"},
-                                         {Packaging::kCan, "can"},
-                                         {Packaging::kBottle, "bottle"},
-                                         {Packaging::kPouch, "pouch"},
-                                         {Packaging::kTray, "tray"},
-                                         {Packaging::kLoose, "loose"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(Packaging,
+                             {{Packaging::kBag, "bag"},
+                              {Packaging::kBox, "box"},
+                              {Packaging::kJar, "jar"},
+                              {Packaging::kCan, "can"},
+                              {Packaging::kBottle, "bottle"},
+                              {Packaging::kPouch, "pouch"},
+                              {Packaging::kTray, "tray"},
+                              {Packaging::kLoose, "loose"}})
 
 std::string_view PackagingName(Packaging p) {
   switch (p) {
-    case Packaging::kBag: return "bag";
-    case Packaging::kBox: return "box";
-    case Packaging::kJar: return "jar";
-    case Packaging::kCan: return "can";
-    case Packaging::kBottle: return "bottle";
-    case Packaging::kPouch: return "pouch";
-    case Packaging::kTray: return "tray";
-    case Packaging::kLoose: return "loose";
+    case Packaging::kBag:
+      return "bag";
+    case Packaging::kBox:
+      return "box";
+    case Packaging::kJar:
+      return "jar";
+    case Packaging::kCan:
+      return "can";
+    case Packaging::kBottle:
+      return "bottle";
+    case Packaging::kPouch:
+      return "pouch";
+    case Packaging::kTray:
+      return "tray";
+    case Packaging::kLoose:
+      return "loose";
   }
   return "box";
 }
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Sku, id, name, brand, product_type, variant, category, zone,
-                                   packaging, size, width_m, height_m, depth_m, base_color,
-                                   label_color, look_alike_family, facings, organic, bulky)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Sku,
+                                   id,
+                                   name,
+                                   brand,
+                                   product_type,
+                                   variant,
+                                   category,
+                                   zone,
+                                   packaging,
+                                   size,
+                                   width_m,
+                                   height_m,
+                                   depth_m,
+                                   base_color,
+                                   label_color,
+                                   look_alike_family,
+                                   facings,
+                                   organic,
+                                   bulky)
 
 const Sku* Catalogue::Find(const std::string& id) const {
   for (const Sku& s : skus) {
@@ -47,11 +72,13 @@ nlohmann::json CatalogueToJson(const Catalogue& catalogue) {
   return j;
 }
 
-Result<Catalogue> CatalogueFromJson(const nlohmann::json& j, std::string_view source) {
+Result<Catalogue> CatalogueFromJson(const nlohmann::json& j,
+                                    std::string_view source) {
   const std::string where(source);
   if (!j.is_object()) return ParseError(where + ": must be a JSON object");
   Catalogue c;
-  if (!j.contains("format_version") || j["format_version"] != kCatalogueFormatVersion) {
+  if (!j.contains("format_version") ||
+      j["format_version"] != kCatalogueFormatVersion) {
     return InvalidArgument(where + ": format_version must be " +
                            std::to_string(kCatalogueFormatVersion));
   }
@@ -63,11 +90,12 @@ Result<Catalogue> CatalogueFromJson(const nlohmann::json& j, std::string_view so
     try {
       c.skus.push_back(j["skus"][i].get<Sku>());
     } catch (const nlohmann::json::exception& e) {
-      return ParseError(where + ": skus[" + std::to_string(i) + "]: " + e.what());
+      return ParseError(where + ": skus[" + std::to_string(i) +
+                        "]: " + e.what());
     }
     if (!ids.insert(c.skus.back().id).second) {
-      return InvalidArgument(where + ": skus[" + std::to_string(i) + "]: duplicate id '" +
-                             c.skus.back().id + "'");
+      return InvalidArgument(where + ": skus[" + std::to_string(i) +
+                             "]: duplicate id '" + c.skus.back().id + "'");
     }
   }
   return c;

@@ -8,39 +8,73 @@
 
 namespace gist::scenes {
 
-NLOHMANN_JSON_SERIALIZE_ENUM(FixtureType, {{FixtureType::kWallShelf, "wall_shelf"},
-                                           {FixtureType::kGondola, "gondola"},
-                                           {FixtureType::kEndCap, "end_cap"},
-                                           {FixtureType::kProduceTable, "produce_table"},
-                                           {FixtureType::kProduceBin, "produce_bin"},
-                                           {FixtureType::kCooler, "cooler"},
-                                           {FixtureType::kFreezer, "freezer"},
-                                           {FixtureType::kCheckout, "checkout"},
-                                           {FixtureType::kRack, "rack"},
-                                           {FixtureType::kRail, "rail"}})
-NLOHMANN_JSON_SERIALIZE_ENUM(ClutterType, {{ClutterType::kCart, "cart"},
-                                           {ClutterType::kCrateStack, "crate_stack"},
-                                           {ClutterType::kPromoDisplay, "promo_display"},
-                                           {ClutterType::kWallSection, "wall_section"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(FixtureType,
+                             {{FixtureType::kWallShelf, "wall_shelf"},
+                              {FixtureType::kGondola, "gondola"},
+                              {FixtureType::kEndCap, "end_cap"},
+                              {FixtureType::kProduceTable, "produce_table"},
+                              {FixtureType::kProduceBin, "produce_bin"},
+                              {FixtureType::kCooler, "cooler"},
+                              {FixtureType::kFreezer, "freezer"},
+                              {FixtureType::kCheckout, "checkout"},
+                              {FixtureType::kRack, "rack"},
+                              {FixtureType::kRail, "rail"}})
+NLOHMANN_JSON_SERIALIZE_ENUM(ClutterType,
+                             {{ClutterType::kCart, "cart"},
+                              {ClutterType::kCrateStack, "crate_stack"},
+                              {ClutterType::kPromoDisplay, "promo_display"},
+                              {ClutterType::kWallSection, "wall_section"}})
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ShelfFace, a, b, normal, zone)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Fixture, id, type, name, min_m, max_m, height_m,
-                                   shelf_heights_m, faces)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Placement, sku_id, fixture_id, face, level, offset_m, facings,
-                                   width_m, position_m, zone)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Clutter, id, type, center_m, size_m, yaw_rad, height_m, color,
-                                   transient)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(
+    Fixture, id, type, name, min_m, max_m, height_m, shelf_heights_m, faces)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Placement,
+                                   sku_id,
+                                   fixture_id,
+                                   face,
+                                   level,
+                                   offset_m,
+                                   facings,
+                                   width_m,
+                                   position_m,
+                                   zone)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(
+    Clutter, id, type, center_m, size_m, yaw_rad, height_m, color, transient)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Zone, id, name, color)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(AisleGraph::Node, id, p_m, kind)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(AisleGraph::Edge, a, b, length_m)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(AisleGraph, nodes, edges)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Pose2, p_m, yaw_rad)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Scenario, id, target, sku_id, paper_distance_m, paper_turns,
-                                   distance_m, turns, within_tolerance, in_zone, goal_m, route_m)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Probe, target, sku_id, bottom_shelf, isolated)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Scene, format_version, preset, seed, spec, outline_m,
-                                   wall_height_m, entrance, zones, fixtures, placements, clutter,
-                                   aisle_graph, scenarios, probes, catalogue_file)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Scenario,
+                                   id,
+                                   target,
+                                   sku_id,
+                                   paper_distance_m,
+                                   paper_turns,
+                                   distance_m,
+                                   turns,
+                                   within_tolerance,
+                                   in_zone,
+                                   goal_m,
+                                   route_m)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(
+    Probe, target, sku_id, bottom_shelf, isolated)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Scene,
+                                   format_version,
+                                   preset,
+                                   seed,
+                                   spec,
+                                   outline_m,
+                                   wall_height_m,
+                                   entrance,
+                                   zones,
+                                   fixtures,
+                                   placements,
+                                   clutter,
+                                   aisle_graph,
+                                   scenarios,
+                                   probes,
+                                   catalogue_file)
 
 std::string_view FixtureTypeName(FixtureType t) {
   return nlohmann::json(t).get_ref<const std::string&>();
@@ -50,24 +84,29 @@ std::string_view ClutterTypeName(ClutterType t) {
 }
 
 Eigen::Vector2d Scene::min_m() const {
-  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d lo =
+      Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   for (const auto& p : outline_m) lo = lo.cwiseMin(p);
   return outline_m.empty() ? Eigen::Vector2d::Zero() : lo;
 }
 
 Eigen::Vector2d Scene::max_m() const {
-  Eigen::Vector2d hi = Eigen::Vector2d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi =
+      Eigen::Vector2d::Constant(-std::numeric_limits<double>::infinity());
   for (const auto& p : outline_m) hi = hi.cwiseMax(p);
   return outline_m.empty() ? Eigen::Vector2d::Zero() : hi;
 }
 
 const Fixture* Scene::FindFixture(const std::string& id) const {
-  auto it = std::find_if(fixtures.begin(), fixtures.end(), [&](const Fixture& f) { return f.id == id; });
+  auto it = std::find_if(fixtures.begin(),
+                         fixtures.end(),
+                         [&](const Fixture& f) { return f.id == id; });
   return it == fixtures.end() ? nullptr : &*it;
 }
 
 const Zone* Scene::FindZone(const std::string& id) const {
-  auto it = std::find_if(zones.begin(), zones.end(), [&](const Zone& z) { return z.id == id; });
+  auto it = std::find_if(
+      zones.begin(), zones.end(), [&](const Zone& z) { return z.id == id; });
   return it == zones.end() ? nullptr : &*it;
 }
 
@@ -76,8 +115,10 @@ nlohmann::json SceneToJson(const Scene& scene) { return scene; }
 Result<Scene> SceneFromJson(const nlohmann::json& j, std::string_view source) {
   const std::string where(source);
   if (!j.is_object()) return ParseError(where + ": must be a JSON object");
-  if (!j.contains("format_version") || j["format_version"] != kSceneFormatVersion) {
-    return InvalidArgument(where + ": format_version must be " + std::to_string(kSceneFormatVersion));
+  if (!j.contains("format_version") ||
+      j["format_version"] != kSceneFormatVersion) {
+    return InvalidArgument(where + ": format_version must be " +
+                           std::to_string(kSceneFormatVersion));
   }
   try {
     return j.get<Scene>();
@@ -86,7 +127,9 @@ Result<Scene> SceneFromJson(const nlohmann::json& j, std::string_view source) {
   }
 }
 
-std::string SceneToText(const Scene& scene) { return SceneToJson(scene).dump(1) + "\n"; }
+std::string SceneToText(const Scene& scene) {
+  return SceneToJson(scene).dump(1) + "\n";
+}
 
 Result<Scene> ReadScene(const std::filesystem::path& path) {
   GIST_ASSIGN_OR_RETURN(auto j, ReadJsonFile(path.string()));

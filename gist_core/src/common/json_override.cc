@@ -7,7 +7,8 @@ namespace gist {
 Status ApplyOverride(nlohmann::json& config, std::string_view assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string_view::npos || eq == 0) {
-    return InvalidArgument("--set " + std::string(assignment) + ": expected key=value");
+    return InvalidArgument("--set " + std::string(assignment) +
+                           ": expected key=value");
   }
   const std::string key(assignment.substr(0, eq));
   const std::string text(assignment.substr(eq + 1));
@@ -21,10 +22,13 @@ Status ApplyOverride(nlohmann::json& config, std::string_view assignment) {
   size_t start = 0;
   while (true) {
     const size_t dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (part.empty()) return InvalidArgument("--set " + key + ": empty key component");
+    const std::string part = key.substr(
+        start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (part.empty())
+      return InvalidArgument("--set " + key + ": empty key component");
     if (!node->is_object()) {
-      return InvalidArgument("--set " + key + ": '" + key.substr(0, start ? start - 1 : 0) +
+      return InvalidArgument("--set " + key + ": '" +
+                             key.substr(0, start ? start - 1 : 0) +
                              "' is not an object");
     }
     if (dot == std::string::npos) {

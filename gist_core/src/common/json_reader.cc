@@ -5,14 +5,16 @@
 
 namespace gist {
 
-Result<nlohmann::json> ParseJson(std::string_view text, std::string_view source) {
+Result<nlohmann::json> ParseJson(std::string_view text,
+                                 std::string_view source) {
   try {
     return nlohmann::json::parse(text.begin(), text.end());
   } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann's message is "[json.exception.parse_error.101] parse error at line 3, column 5: ...";
-    // keep the part after the bracketed id.
+    // nlohmann's message is "[json.exception.parse_error.101] parse error at
+    // line 3, column 5: ..."; keep the part after the bracketed id.
     std::string what = e.what();
-    if (auto pos = what.find("] "); pos != std::string::npos) what = what.substr(pos + 2);
+    if (auto pos = what.find("] "); pos != std::string::npos)
+      what = what.substr(pos + 2);
     return ParseError(std::string(source) + ": malformed JSON: " + what);
   }
 }
@@ -30,7 +32,8 @@ JsonReader::JsonReader(const nlohmann::json& json, std::string path)
     : json_(json), path_(std::move(path)) {
   if (!json_.is_object()) {
     error_ = Error{ErrorCode::kInvalidArgument,
-                   (path_.empty() ? std::string("document") : path_) + ": must be a JSON object"};
+                   (path_.empty() ? std::string("document") : path_) +
+                       ": must be a JSON object"};
   }
 }
 
@@ -53,14 +56,19 @@ const nlohmann::json& JsonReader::Object(std::string_view key) {
 
 void JsonReader::Fail(std::string_view key, std::string_view what) {
   if (error_) return;
-  error_ = Error{ErrorCode::kInvalidArgument, FieldPath(key) + ": " + std::string(what)};
+  error_ = Error{ErrorCode::kInvalidArgument,
+                 FieldPath(key) + ": " + std::string(what)};
 }
 
-void JsonReader::CheckRange(std::string_view key, double value, double lo, double hi) {
+void JsonReader::CheckRange(std::string_view key,
+                            double value,
+                            double lo,
+                            double hi) {
   if (error_) return;
   if (!(value >= lo && value <= hi)) {
     std::ostringstream msg;
-    msg << FieldPath(key) << " = " << value << ": must be in [" << lo << ", " << hi << "]";
+    msg << FieldPath(key) << " = " << value << ": must be in [" << lo << ", "
+        << hi << "]";
     error_ = Error{ErrorCode::kInvalidArgument, msg.str()};
   }
 }

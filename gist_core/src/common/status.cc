@@ -24,9 +24,17 @@ Error Error::WithContext(std::string_view context) const {
   return out;
 }
 
-void CheckFailed(const char* file, int line, const char* condition, std::string_view message) {
-  std::fprintf(stderr, "%s:%d: GIST_CHECK(%s) failed: %.*s\n", file, line, condition,
-               static_cast<int>(message.size()), message.data());
+void CheckFailed(const char* file,
+                 int line,
+                 const char* condition,
+                 std::string_view message) {
+  std::fprintf(stderr,
+               "%s:%d: GIST_CHECK(%s) failed: %.*s\n",
+               file,
+               line,
+               condition,
+               static_cast<int>(message.size()),
+               message.data());
   std::abort();
 }
 

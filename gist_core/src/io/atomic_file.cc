@@ -4,10 +4,9 @@
 
 #include <atomic>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <system_error>
 #include <vector>
-
-#include <opencv2/imgcodecs.hpp>
 
 namespace gist::io {
 namespace fs = std::filesystem;
@@ -16,7 +15,8 @@ namespace {
 
 std::string UniqueSuffix() {
   static std::atomic<unsigned> counter{0};
-  return std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
+  return std::to_string(::getpid()) + "-" +
+         std::to_string(counter.fetch_add(1));
 }
 
 }  // namespace
@@ -40,7 +40,8 @@ Status WriteFileAtomic(const fs::path& path, std::string_view data) {
   if (ec) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
-    return IoError(path.string() + ": cannot rename into place: " + ec.message());
+    return IoError(path.string() +
+                   ": cannot rename into place: " + ec.message());
   }
   return Ok();
 }
@@ -55,11 +56,15 @@ Status WriteImageAtomic(const fs::path& path, const cv::Mat& image) {
     return IoError(path.string() + ": image encoding failed: " + e.what());
   }
   return WriteFileAtomic(
-      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+      path,
+      std::string_view(reinterpret_cast<const char*>(bytes.data()),
+                       bytes.size()));
 }
 
 StagedDirectory::StagedDirectory(fs::path final_path, fs::path staging)
-    : final_(std::move(final_path)), staging_(std::move(staging)), active_(true) {}
+    : final_(std::move(final_path)),
+      staging_(std::move(staging)),
+      active_(true) {}
 
 StagedDirectory::StagedDirectory(StagedDirectory&& other) noexcept
     : final_(std::move(other.final_)),
@@ -68,13 +73,16 @@ StagedDirectory::StagedDirectory(StagedDirectory&& other) noexcept
 
 Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path) {
   fs::path target = final_path;
-  if (target.has_filename() == false) target = target.parent_path();  // "out/" → "out"
+  if (target.has_filename() == false)
+    target = target.parent_path();  // "out/" → "out"
   if (target.empty()) return InvalidArgument("output folder: empty path");
   std::error_code ec;
   fs::path parent = target.parent_path();
   if (!parent.empty()) {
     fs::create_directories(parent, ec);
-    if (ec) return IoError(parent.string() + ": cannot create folder: " + ec.message());
+    if (ec)
+      return IoError(parent.string() +
+                     ": cannot create folder: " + ec.message());
   }
   if (fs::exists(target, ec) && !fs::is_directory(target, ec)) {
     return InvalidArgument(target.string() + ": exists and is not a folder");
@@ -82,7 +90,9 @@ Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path) {
   fs::path staging = target;
   staging += ".partial-" + UniqueSuffix();
   fs::create_directory(staging, ec);
-  if (ec) return IoError(staging.string() + ": cannot create folder: " + ec.message());
+  if (ec)
+    return IoError(staging.string() +
+                   ": cannot create folder: " + ec.message());
   return StagedDirectory(target, staging);
 }
 
@@ -93,14 +103,18 @@ StagedDirectory::~StagedDirectory() {
 }
 
 Status StagedDirectory::Commit() {
-  if (!active_) return FailedPrecondition(final_.string() + ": already committed");
+  if (!active_)
+    return FailedPrecondition(final_.string() + ": already committed");
   std::error_code ec;
   fs::path old;
   if (fs::exists(final_, ec)) {
     old = final_;
     old += ".old-" + UniqueSuffix();
     fs::rename(final_, old, ec);
-    if (ec) return IoError(final_.string() + ": cannot move the previous output aside: " + ec.message());
+    if (ec)
+      return IoError(
+          final_.string() +
+          ": cannot move the previous output aside: " + ec.message());
   }
   fs::rename(staging_, final_, ec);
   if (ec) {
@@ -108,7 +122,8 @@ Status StagedDirectory::Commit() {
       std::error_code ignored;
       fs::rename(old, final_, ignored);
     }
-    return IoError(final_.string() + ": cannot rename into place: " + ec.message());
+    return IoError(final_.string() +
+                   ": cannot rename into place: " + ec.message());
   }
   active_ = false;
   if (!old.empty()) fs::remove_all(old, ec);

@@ -8,13 +8,12 @@
 //   GIST_RETURN_IF_ERROR(WriteStore(store, "out/paper-grocery"));
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "gist/common/progress.h"
 #include "gist/common/status.h"
@@ -33,19 +32,22 @@ struct GeneratedStore {
   scenes::Catalogue catalogue;
   // Static structure only (walls, fixtures); transient clutter is not in it.
   map::OccupancyGrid occupancy;
-  // Zone index + 1 per free cell (0 = none), same size as `occupancy`, row 0 at the bottom.
+  // Zone index + 1 per free cell (0 = none), same size as `occupancy`, row 0 at
+  // the bottom.
   cv::Mat zone_raster;
   double generation_time_s = 0.0;
 };
 
-Result<GeneratedStore> GenerateStore(const StoreSpec& spec, uint64_t seed,
+Result<GeneratedStore> GenerateStore(const StoreSpec& spec,
+                                     uint64_t seed,
                                      Progress& progress = NullProgress());
 
 // Writes, into a folder that appears only when complete:
 //   scene.json, catalogue.json, scenarios.csv, products.csv, aisle_graph.json,
-//   occupancy.pgm + occupancy.yaml (ROS map_server), zones.png + zones.json (legend),
-//   store.png (the top-down figure).
-Status WriteStore(const GeneratedStore& store, const std::filesystem::path& out_dir);
+//   occupancy.pgm + occupancy.yaml (ROS map_server), zones.png + zones.json
+//   (legend), store.png (the top-down figure).
+Status WriteStore(const GeneratedStore& store,
+                  const std::filesystem::path& out_dir);
 
 // The ground-truth walking route on the aisle graph from the entrance to a
 // point: lexicographically shortest (length, then turns), where a turn is a
@@ -60,7 +62,8 @@ struct GroundTruthRoute {
 
 class RouteOracle {
  public:
-  explicit RouteOracle(const scenes::Scene& scene, double turn_threshold_deg = 30.0);
+  explicit RouteOracle(const scenes::Scene& scene,
+                       double turn_threshold_deg = 30.0);
   // Route to the point of the aisle graph nearest to `goal_m`.
   GroundTruthRoute RouteTo(const Eigen::Vector2d& goal_m) const;
 
@@ -84,6 +87,7 @@ class RouteOracle {
 
 // Writes the top-down figure: fixtures, products coloured by zone, legend,
 // scale bar, entrance, scenario targets and the aisle graph.
-cv::Mat DrawStoreFigure(const scenes::Scene& scene, const scenes::Catalogue& catalogue);
+cv::Mat DrawStoreFigure(const scenes::Scene& scene,
+                        const scenes::Catalogue& catalogue);
 
 }  // namespace gist::generators

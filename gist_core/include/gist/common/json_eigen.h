@@ -14,10 +14,11 @@ struct adl_serializer<Eigen::Matrix<Scalar, N, 1>> {
   }
   static void from_json(const json& j, Eigen::Matrix<Scalar, N, 1>& v) {
     if (!j.is_array() || j.size() != static_cast<size_t>(N)) {
-      throw json::type_error::create(302, "expected an array of " + std::to_string(N) + " numbers",
-                                     &j);
+      throw json::type_error::create(
+          302, "expected an array of " + std::to_string(N) + " numbers", &j);
     }
-    for (int i = 0; i < N; ++i) v[i] = j.at(static_cast<size_t>(i)).get<Scalar>();
+    for (int i = 0; i < N; ++i)
+      v[i] = j.at(static_cast<size_t>(i)).get<Scalar>();
   }
 };
 

@@ -1,16 +1,16 @@
 // Dotted overrides of a JSON configuration, as `--set a.b=value` on the CLI.
 //
 //   ApplyOverride(config, "topology.turn_threshold_deg=45");  // number
-//   ApplyOverride(config, "name=\"my store\"");               // or plain: name=my-store
+//   ApplyOverride(config, "name=\"my store\"");               // or plain:
+//   name=my-store
 //
 // The value is parsed as JSON when it parses (numbers, true/false, arrays,
 // quoted strings), else taken as a plain string. Intermediate objects are
 // created; whether the key is known is for the strict reader to decide.
 #pragma once
 
-#include <string_view>
-
 #include <nlohmann/json.hpp>
+#include <string_view>
 
 #include "gist/common/status.h"
 

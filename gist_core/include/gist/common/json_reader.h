@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
@@ -18,14 +19,13 @@
 #include <type_traits>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "gist/common/status.h"
 
 namespace gist {
 
 // Parses text as JSON; the error names `source` (a file path, or "--set").
-Result<nlohmann::json> ParseJson(std::string_view text, std::string_view source);
+Result<nlohmann::json> ParseJson(std::string_view text,
+                                 std::string_view source);
 // Reads and parses a JSON file; errors name the path.
 Result<nlohmann::json> ReadJsonFile(const std::string& path);
 
@@ -91,7 +91,9 @@ void JsonReader::Required(std::string_view key, T& out) {
 }
 
 template <typename T>
-void JsonReader::Read(const nlohmann::json& value, std::string_view key, T& out) {
+void JsonReader::Read(const nlohmann::json& value,
+                      std::string_view key,
+                      T& out) {
   if constexpr (std::is_same_v<T, bool>) {
     if (!value.is_boolean()) return Fail(key, "must be true or false");
     out = value.get<bool>();

@@ -29,11 +29,14 @@ class Rng {
 
   // A generator for a named sub-purpose; independent of draws made on this one.
   Rng Fork(std::string_view purpose) const {
-    uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a of the purpose, mixed with the state
+    uint64_t h =
+        0xcbf29ce484222325ull;  // FNV-1a of the purpose, mixed with the state
     for (char c : purpose) h = (h ^ static_cast<uint8_t>(c)) * 0x100000001b3ull;
     return Rng(state_ ^ h);
   }
-  Rng Fork(uint64_t index) const { return Rng(state_ ^ (index * 0xD6E8FEB86659FD93ull + 1)); }
+  Rng Fork(uint64_t index) const {
+    return Rng(state_ ^ (index * 0xD6E8FEB86659FD93ull + 1));
+  }
 
   // Uniform in [0, 1) with 53 random bits.
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
@@ -68,7 +71,9 @@ class Rng {
   template <typename T>
   void Shuffle(std::vector<T>& v) {
     for (size_t i = v.size(); i > 1; --i) {
-      std::swap(v[i - 1], v[static_cast<size_t>(UniformInt(0, static_cast<int64_t>(i) - 1))]);
+      std::swap(
+          v[i - 1],
+          v[static_cast<size_t>(UniformInt(0, static_cast<int64_t>(i) - 1))]);
     }
   }
 

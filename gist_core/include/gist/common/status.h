@@ -6,8 +6,8 @@
 // the file or field and says what is wrong, so a CLI can print it as is:
 //
 //   Result<Scene> scene = ReadScene(path);
-//   if (!scene) return Fail(scene.error());      // "scene.json: store.width_m = -1: must be > 0"
-//   GIST_ASSIGN_OR_RETURN(auto grid, ReadRosMap(yaml_path));
+//   if (!scene) return Fail(scene.error());      // "scene.json: store.width_m
+//   = -1: must be > 0" GIST_ASSIGN_OR_RETURN(auto grid, ReadRosMap(yaml_path));
 //
 // A broken internal invariant (a bug, not bad input) is a GIST_CHECK.
 #pragma once
@@ -22,10 +22,10 @@
 namespace gist {
 
 enum class ErrorCode {
-  kInvalidArgument,  // a value or combination of values that cannot be used
-  kNotFound,         // a file, key or name that does not exist
-  kIo,               // reading or writing failed
-  kParse,            // a file exists but its content is malformed
+  kInvalidArgument,     // a value or combination of values that cannot be used
+  kNotFound,            // a file, key or name that does not exist
+  kIo,                  // reading or writing failed
+  kParse,               // a file exists but its content is malformed
   kFailedPrecondition,  // the input is valid but the operation cannot apply
 };
 
@@ -35,7 +35,8 @@ struct Error {
   ErrorCode code = ErrorCode::kInvalidArgument;
   std::string message;
 
-  // "context: message", e.g. WithContext("scene.json") on "store.width_m: must be > 0".
+  // "context: message", e.g. WithContext("scene.json") on "store.width_m: must
+  // be > 0".
   Error WithContext(std::string_view context) const;
 };
 
@@ -63,33 +64,37 @@ inline std::unexpected<Error> FailedPrecondition(std::string message) {
 }
 inline Status Ok() { return {}; }
 
-[[noreturn]] void CheckFailed(const char* file, int line, const char* condition,
+[[noreturn]] void CheckFailed(const char* file,
+                              int line,
+                              const char* condition,
                               std::string_view message);
 
 }  // namespace gist
 
 // Aborts with a message when an internal invariant is broken (a bug).
-#define GIST_CHECK(condition, message)                                   \
-  do {                                                                   \
-    if (!(condition)) [[unlikely]]                                       \
-      ::gist::CheckFailed(__FILE__, __LINE__, #condition, (message));    \
+#define GIST_CHECK(condition, message)                                \
+  do {                                                                \
+    if (!(condition)) [[unlikely]]                                    \
+      ::gist::CheckFailed(__FILE__, __LINE__, #condition, (message)); \
   } while (false)
 
 #define GIST_CONCAT_INNER_(a, b) a##b
 #define GIST_CONCAT_(a, b) GIST_CONCAT_INNER_(a, b)
 
-// Returns the error of a Status-returning expression from the enclosing function.
-#define GIST_RETURN_IF_ERROR(expr)                                 \
-  do {                                                             \
-    if (auto gist_status_ = (expr); !gist_status_) [[unlikely]]    \
-      return std::unexpected(std::move(gist_status_).error());     \
+// Returns the error of a Status-returning expression from the enclosing
+// function.
+#define GIST_RETURN_IF_ERROR(expr)                              \
+  do {                                                          \
+    if (auto gist_status_ = (expr); !gist_status_) [[unlikely]] \
+      return std::unexpected(std::move(gist_status_).error());  \
   } while (false)
 
-// `GIST_ASSIGN_OR_RETURN(auto x, F())` declares x from F()'s value or returns its error.
+// `GIST_ASSIGN_OR_RETURN(auto x, F())` declares x from F()'s value or returns
+// its error.
 #define GIST_ASSIGN_OR_RETURN(decl, expr) \
   GIST_ASSIGN_OR_RETURN_IMPL_(GIST_CONCAT_(gist_result_, __LINE__), decl, expr)
-#define GIST_ASSIGN_OR_RETURN_IMPL_(tmp, decl, expr)   \
-  auto tmp = (expr);                                  \
-  if (!tmp) [[unlikely]]                              \
-    return std::unexpected(std::move(tmp).error());   \
+#define GIST_ASSIGN_OR_RETURN_IMPL_(tmp, decl, expr) \
+  auto tmp = (expr);                                 \
+  if (!tmp) [[unlikely]]                             \
+    return std::unexpected(std::move(tmp).error());  \
   decl = std::move(tmp).value()

@@ -12,25 +12,28 @@
 #pragma once
 
 #include <filesystem>
-#include <string_view>
-
 #include <opencv2/core.hpp>
+#include <string_view>
 
 #include "gist/common/status.h"
 
 namespace gist::io {
 
 // Writes `data` to `path` via a temporary file in the same folder and rename().
-Status WriteFileAtomic(const std::filesystem::path& path, std::string_view data);
+Status WriteFileAtomic(const std::filesystem::path& path,
+                       std::string_view data);
 
-// Encodes `image` by the extension of `path` (.png, .jpg, .pgm) and writes it atomically.
-Status WriteImageAtomic(const std::filesystem::path& path, const cv::Mat& image);
+// Encodes `image` by the extension of `path` (.png, .jpg, .pgm) and writes it
+// atomically.
+Status WriteImageAtomic(const std::filesystem::path& path,
+                        const cv::Mat& image);
 
 class StagedDirectory {
  public:
   // Creates the staging folder beside `final_path`. Fails when the parent
   // cannot be created or written, naming the folder.
-  static Result<StagedDirectory> Create(const std::filesystem::path& final_path);
+  static Result<StagedDirectory> Create(
+      const std::filesystem::path& final_path);
 
   StagedDirectory(StagedDirectory&& other) noexcept;
   StagedDirectory& operator=(StagedDirectory&&) = delete;
@@ -45,7 +48,8 @@ class StagedDirectory {
   Status Commit();
 
  private:
-  StagedDirectory(std::filesystem::path final_path, std::filesystem::path staging);
+  StagedDirectory(std::filesystem::path final_path,
+                  std::filesystem::path staging);
   std::filesystem::path final_;
   std::filesystem::path staging_;
   bool active_ = false;

@@ -8,12 +8,11 @@
 // is the lower-left corner of the lower-left pixel.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
-#include <vector>
-
-#include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "gist/common/status.h"
 
@@ -25,7 +24,10 @@ class OccupancyGrid {
  public:
   OccupancyGrid() = default;
   // A width×height grid filled with `fill`. GIST_CHECKs positive sizes.
-  OccupancyGrid(int width, int height, double resolution_m, Eigen::Vector2d origin_m,
+  OccupancyGrid(int width,
+                int height,
+                double resolution_m,
+                Eigen::Vector2d origin_m,
                 Cell fill = Cell::kUnknown);
 
   int width() const { return width_; }
@@ -45,7 +47,9 @@ class OccupancyGrid {
   Eigen::Vector2d CenterOf(int col, int row) const;
 
   // Sets every cell whose centre lies in the axis-aligned box [lo, hi].
-  void FillBox(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, Cell value);
+  void FillBox(const Eigen::Vector2d& lo,
+               const Eigen::Vector2d& hi,
+               Cell value);
 
   int64_t Count(Cell value) const;
   const std::vector<Cell>& cells() const { return cells_; }
@@ -55,7 +59,8 @@ class OccupancyGrid {
 
  private:
   size_t Index(int col, int row) const {
-    return static_cast<size_t>(row) * static_cast<size_t>(width_) + static_cast<size_t>(col);
+    return static_cast<size_t>(row) * static_cast<size_t>(width_) +
+           static_cast<size_t>(col);
   }
   int width_ = 0;
   int height_ = 0;
@@ -65,7 +70,8 @@ class OccupancyGrid {
 };
 
 // Writes `<stem>.pgm` and `<stem>.yaml` into `folder` (atomically, each file).
-Status WriteRosMap(const OccupancyGrid& grid, const std::filesystem::path& folder,
+Status WriteRosMap(const OccupancyGrid& grid,
+                   const std::filesystem::path& folder,
                    const std::string& stem);
 
 // Reads a map_server YAML (trinary mode) and the image it names.

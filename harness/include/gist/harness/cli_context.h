@@ -37,7 +37,9 @@ class CliContext {
   // Times a named stage; Stop() records it. Timings are listed in order.
   void StartStage(std::string name);
   double StopStage();
-  const std::vector<std::pair<std::string, double>>& timings() const { return timings_; }
+  const std::vector<std::pair<std::string, double>>& timings() const {
+    return timings_;
+  }
 
  private:
   std::unique_ptr<Progress> progress_;

@@ -6,10 +6,9 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "gist/common/status.h"
 
@@ -31,18 +30,18 @@ struct Sku {
   std::string category;      // catalogue category id: "lentils"
   std::string zone;          // ground-truth zone id: "lentils_beans_pulses"
   Packaging packaging = Packaging::kBox;
-  std::string size;          // as printed: "2 lb", "500 g", "1 L"
-  double width_m = 0.1;      // one facing, along the shelf
-  double height_m = 0.2;     // vertical
-  double depth_m = 0.1;      // into the shelf
+  std::string size;       // as printed: "2 lb", "500 g", "1 L"
+  double width_m = 0.1;   // one facing, along the shelf
+  double height_m = 0.2;  // vertical
+  double depth_m = 0.1;   // into the shelf
   Rgb base_color{200, 200, 200};
   Rgb label_color{40, 40, 40};
   // Products sharing packaging and base colour across categories
   // ("white-bag": sugar, salt, flour); "" when not part of a family.
   std::string look_alike_family;
-  int facings = 1;          // shelf facings, long-tailed over the catalogue
+  int facings = 1;  // shelf facings, long-tailed over the catalogue
   bool organic = false;
-  bool bulky = false;       // heavy bags and tins: stocked on the lower levels
+  bool bulky = false;  // heavy bags and tins: stocked on the lower levels
 };
 
 struct Catalogue {
@@ -60,7 +59,8 @@ void from_json(const nlohmann::json& j, Sku& s);
 
 nlohmann::json CatalogueToJson(const Catalogue& catalogue);
 // Errors name `source` and the offending SKU.
-Result<Catalogue> CatalogueFromJson(const nlohmann::json& j, std::string_view source);
+Result<Catalogue> CatalogueFromJson(const nlohmann::json& j,
+                                    std::string_view source);
 Result<Catalogue> ReadCatalogue(const std::filesystem::path& path);
 
 }  // namespace gist::scenes

@@ -1,7 +1,8 @@
 // The data in scenes/data (presets, catalogue sources, zones, scenarios),
 // compiled into the binary so that `gist` runs from anywhere.
 //
-//   auto text = EmbeddedFile("presets/paper-grocery.json");  // std::nullopt if absent
+//   auto text = EmbeddedFile("presets/paper-grocery.json");  // std::nullopt if
+//   absent
 #pragma once
 
 #include <optional>

@@ -8,13 +8,12 @@
 // world = (x, z, -y); the ROS map frame equals the plan frame.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "gist/common/status.h"
 #include "gist/scenes/catalogue.h"
@@ -24,9 +23,9 @@ namespace gist::scenes {
 inline constexpr int kSceneFormatVersion = 1;
 
 enum class FixtureType {
-  kWallShelf,     // single-sided shelving against a perimeter wall
-  kGondola,       // double-sided island shelving between aisles
-  kEndCap,        // the short display at a gondola's end, facing the cross-aisle
+  kWallShelf,  // single-sided shelving against a perimeter wall
+  kGondola,    // double-sided island shelving between aisles
+  kEndCap,     // the short display at a gondola's end, facing the cross-aisle
   kProduceTable,  // low table of loose produce
   kProduceBin,    // low bin of loose produce
   kCooler,        // upright glass-door refrigerator (dairy)
@@ -41,8 +40,9 @@ enum class FixtureType {
 struct ShelfFace {
   Eigen::Vector2d a = Eigen::Vector2d::Zero();
   Eigen::Vector2d b = Eigen::Vector2d::Zero();
-  Eigen::Vector2d normal = Eigen::Vector2d::UnitY();  // unit, pointing into the aisle
-  std::string zone;                                   // ground-truth zone of what it holds
+  Eigen::Vector2d normal =
+      Eigen::Vector2d::UnitY();  // unit, pointing into the aisle
+  std::string zone;              // ground-truth zone of what it holds
 };
 
 // Axis-aligned in the plan frame (stores are laid out on a grid).
@@ -53,7 +53,8 @@ struct Fixture {
   Eigen::Vector2d min_m = Eigen::Vector2d::Zero();  // footprint lower-left
   Eigen::Vector2d max_m = Eigen::Vector2d::Zero();  // footprint upper-right
   double height_m = 1.9;
-  std::vector<double> shelf_heights_m;  // top surface of each level, bottom first
+  std::vector<double>
+      shelf_heights_m;  // top surface of each level, bottom first
   std::vector<ShelfFace> faces;
 };
 
@@ -61,14 +62,14 @@ struct Fixture {
 struct Placement {
   std::string sku_id;
   std::string fixture_id;
-  int face = 0;            // index into the fixture's faces
-  int level = 0;           // 0 = bottom shelf
-  double offset_m = 0.0;   // start of the run along the face, from face.a
+  int face = 0;           // index into the fixture's faces
+  int level = 0;          // 0 = bottom shelf
+  double offset_m = 0.0;  // start of the run along the face, from face.a
   int facings = 1;
-  double width_m = 0.1;    // of the whole run
+  double width_m = 0.1;  // of the whole run
   // Centre of the run's front, plan x,y and height z above the floor.
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
-  std::string zone;        // ground-truth zone of the product
+  std::string zone;  // ground-truth zone of the product
 };
 
 enum class ClutterType { kCart, kCrateStack, kPromoDisplay, kWallSection };
@@ -78,7 +79,8 @@ struct Clutter {
   std::string id;
   ClutterType type = ClutterType::kCart;
   Eigen::Vector2d center_m = Eigen::Vector2d::Zero();
-  Eigen::Vector2d size_m = Eigen::Vector2d::Ones();  // footprint (wall sections: length × 0)
+  Eigen::Vector2d size_m =
+      Eigen::Vector2d::Ones();  // footprint (wall sections: length × 0)
   double yaw_rad = 0.0;
   double height_m = 1.0;
   Rgb color{200, 40, 40};
@@ -124,9 +126,9 @@ struct Scenario {
   double distance_m = 0.0;  // ground-truth walking route from the entrance
   int turns = 0;
   bool within_tolerance = false;
-  bool in_zone = true;      // placed within its category's zone
+  bool in_zone = true;  // placed within its category's zone
   Eigen::Vector2d goal_m = Eigen::Vector2d::Zero();  // where a shopper stands
-  std::vector<Eigen::Vector2d> route_m;              // entrance → goal polyline
+  std::vector<Eigen::Vector2d> route_m;  // entrance → goal polyline
 };
 
 // A target of the paper's formative probe.

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The whole test suite, from a fresh clone on Debian 12 (as root, or with sudo):
+#   1. installs the Debian packages it needs (idempotent, fast when present),
+#   2. builds everything with warnings as errors and runs every test (ctest),
+#   3. builds the unit tests under AddressSanitizer + UndefinedBehaviorSanitizer and runs them,
+#   4. checks formatting (clang-format) of every C++ file.
+# Build folders: build/ci and build/asan (reused between runs).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+jobs=$(nproc)
+
+bash scripts/install-deps.sh
+
+echo "== release build (warnings as errors)"
+cmake -S . -B build/ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DGIST_WERROR=ON >/dev/null
+cmake --build build/ci -j "$jobs"
+echo "== tests"
+(cd build/ci && ctest -j "$jobs" --output-on-failure --timeout 900)
+
+echo "== unit tests under ASan + UBSan"
+cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGIST_WERROR=ON \
+  -DGIST_SANITIZE=address,undefined -DGIST_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build build/asan -j "$jobs"
+(cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest -j "$jobs" -L unit --output-on-failure --timeout 900)
+
+echo "== formatting"
+bash "$root/scripts/format.sh" --check
+echo "== all checks passed"
