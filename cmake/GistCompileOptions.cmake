@@ -4,6 +4,11 @@ include_guard(GLOBAL)
 function(gist_target_options target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
                                            -Wnon-virtual-dtor -Wno-missing-field-initializers)
+  # GCC 12 at -O3 reports std::string members of aggregates as maybe-uninitialized
+  # when they are not (GCC bug 105562 and relatives); the warning stays off.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
   if(GIST_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

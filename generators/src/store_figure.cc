@@ -158,8 +158,9 @@ cv::Mat DrawStoreFigure(const scenes::Scene& scene,
 
   // Scale bar (5 m, or 20 m for large stores).
   const double bar_m = W > 60 ? 20 : 5;
-  const cv::Point s0(margin, h - 15),
-      s1(margin + static_cast<int>(bar_m * ppm), h - 15);
+  const int map_right = margin + static_cast<int>(W * ppm);
+  const cv::Point s0(map_right - static_cast<int>(bar_m * ppm) - 40, h - 15);
+  const cv::Point s1(map_right - 40, h - 15);
   cv::line(img, s0, s1, cv::Scalar(0, 0, 0), 3);
   cv::line(
       img, s0 + cv::Point(0, -6), s0 + cv::Point(0, 6), cv::Scalar(0, 0, 0), 2);

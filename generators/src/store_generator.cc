@@ -214,7 +214,7 @@ class Generator {
   void AddClutter();
   void Rasterise();
 
-  int ReplaceAt(int unit, double offset, int level, const std::string& sku_id);
+  void ReplaceAt(int unit, double offset, int level, const std::string& sku_id);
 
   const StoreSpec& spec_;
   uint64_t seed_;
@@ -228,6 +228,7 @@ class Generator {
   std::vector<Unit> units_;
   std::vector<Slot> slots_;
   std::map<std::string, const scenes::Sku*> by_name_;
+  std::set<std::string> pinned_names_;  // scenario and probe targets
   std::map<std::string, std::vector<int>> zone_units_;
   // Per scenario: its candidate slots (route matches the paper).
   std::vector<std::vector<int>> candidates_;
@@ -244,6 +245,7 @@ Status Generator::Catalogue() {
     return std::unexpected(catalogue.error().WithContext("catalogue"));
   out_.catalogue = std::move(*catalogue);
   for (const auto& sku : out_.catalogue.skus) by_name_.emplace(sku.name, &sku);
+  for (const auto& p : pinned) pinned_names_.insert(p.name);
   return Ok();
 }
 
@@ -325,11 +327,14 @@ void Generator::ScanSlots() {
       if (!goal) continue;
       GroundTruthRoute route = oracle.RouteTo(*goal);
       if (!route.reachable) continue;
+      // The goal as the oracle snapped it onto the graph, so route and goal
+      // agree.
+      const Vector2d snapped = route.polyline_m.back();
       slots_.push_back({static_cast<int>(ui),
                         off,
                         route.length_m,
                         route.turns,
-                        *goal,
+                        snapped,
                         std::move(route.polyline_m)});
     }
   }
@@ -348,14 +353,23 @@ void Generator::ScanSlots() {
   }
 }
 
-// Zones go to contiguous runs of shelf units in walking order, each run as long
-// as its share of the catalogue's shelf demand. Cold and produce zones go to
-// their fixtures. Several seeded orders are tried; the one that puts the most
-// scenario targets inside their own zone wins.
+// Zones grow as connected regions of shelf units, as stores shelve a section:
+// along a face, round a gondola's end and across the aisle. Cold and produce
+// zones go to their fixtures.
+//
+// Each scenario target seeds its zone at one of its candidate units (where the
+// route from the entrance matches the paper); every other zone is seeded far
+// from the seeds so far. Regions then grow one unit at a time, always the zone
+// least filled relative to its share of the catalogue's shelf demand. Seeded
+// attempts pick the seeds; the attempt that leaves no zone short of room for
+// one facing per SKU, keeps the most targets in their zone and matches the
+// shares best wins.
 void Generator::AssignZones() {
-  std::map<std::string, double> demand;
-  for (const auto& sku : out_.catalogue.skus)
+  std::map<std::string, double> demand, min_need;
+  for (const auto& sku : out_.catalogue.skus) {
     demand[sku.zone] += sku.width_m * sku.facings;
+    min_need[sku.zone] += sku.width_m;
+  }
   auto has = [&](UnitKind k) {
     return std::any_of(units_.begin(), units_.end(), [&](const Unit& u) {
       return u.kind == k;
@@ -366,80 +380,290 @@ void Generator::AssignZones() {
   std::vector<std::string> shelf_zones;
   for (const auto& z : scene_.zones) {
     if ((z.id == "dairy" && cooler) || (z.id == "frozen" && freezer) ||
-        (z.id == "produce" && produce))
+        (z.id == "produce" && produce)) {
       continue;
+    }
     if (demand[z.id] > 0) shelf_zones.push_back(z.id);
   }
-  std::vector<int> shelf_units;
+  std::vector<int> shelf;  // shelf units, by walking order
   for (size_t i = 0; i < units_.size(); ++i) {
     if (units_[i].kind == UnitKind::kShelf)
-      shelf_units.push_back(static_cast<int>(i));
+      shelf.push_back(static_cast<int>(i));
     if (units_[i].kind == UnitKind::kCooler) units_[i].zone = "dairy";
     if (units_[i].kind == UnitKind::kFreezer) units_[i].zone = "frozen";
     if (units_[i].kind == UnitKind::kProduce) units_[i].zone = "produce";
   }
-  std::sort(shelf_units.begin(), shelf_units.end(), [&](int a, int b) {
+  std::sort(shelf.begin(), shelf.end(), [&](int a, int b) {
     return units_[a].order < units_[b].order;
   });
-  const int levels = spec_.shelving.levels;
-  auto capacity = [&](int u) {
-    return (units_[u].to_m - units_[u].from_m) * levels;
-  };
-  double total_cap = 0, total_demand = 0;
-  for (int u : shelf_units) total_cap += capacity(u);
-  for (const auto& z : shelf_zones) total_demand += demand[z];
+  const int n = static_cast<int>(shelf.size());
+  std::map<int, int> pos_of;
+  for (int p = 0; p < n; ++p) pos_of[shelf[p]] = p;
 
-  std::vector<std::string> sku_zone_of_scenario;
-  for (const auto& s : scenario_set_.scenarios) {
-    auto it = by_name_.find(s.target);
-    sku_zone_of_scenario.push_back(it == by_name_.end() ? ""
-                                                        : it->second->zone);
+  // Geometry of each unit: its face segment, normal and capacity.
+  std::vector<Vector2d> ua(n), ub(n), normal(n), centre(n);
+  std::vector<double> cap(n);
+  double total_cap = 0;
+  for (int p = 0; p < n; ++p) {
+    const Unit& u = units_[shelf[p]];
+    const Fixture& f = scene_.fixtures[u.fixture];
+    const auto& face = f.faces[u.face];
+    ua[p] = FacePoint(face, u.from_m);
+    ub[p] = FacePoint(face, u.to_m);
+    normal[p] = face.normal;
+    centre[p] = (ua[p] + ub[p]) / 2;
+    cap[p] =
+        (u.to_m - u.from_m) * static_cast<double>(f.shelf_heights_m.size());
+    total_cap += cap[p];
   }
-  Rng zr = rng_.Fork("zones");
-  std::vector<std::string> best_assignment;
-  int best_score = -1;
-  std::vector<std::string> assignment(units_.size());
-  for (int attempt = 0; attempt < spec_.zone_attempts; ++attempt) {
-    std::vector<std::string> order = shelf_zones;
-    zr.Shuffle(order);
-    for (size_t i = 0; i < units_.size(); ++i) assignment[i] = units_[i].zone;
-    // Cumulative split: unit k goes to the zone whose demand interval holds its
-    // midpoint.
-    double cap_before = 0;
-    size_t z = 0;
-    double zone_end =
-        order.empty() ? 0 : demand[order[0]] / total_demand * total_cap;
-    for (int u : shelf_units) {
-      const double mid = cap_before + capacity(u) / 2;
-      while (z + 1 < order.size() && mid > zone_end) {
-        ++z;
-        zone_end += demand[order[z]] / total_demand * total_cap;
+  auto segment_distance = [&](int i, int j) {
+    auto point_seg =
+        [](const Vector2d& x, const Vector2d& a, const Vector2d& b) {
+          const Vector2d ab = b - a;
+          const double t = std::clamp(
+              (x - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+          return (a + t * ab - x).norm();
+        };
+    return std::min({point_seg(ua[i], ua[j], ub[j]),
+                     point_seg(ub[i], ua[j], ub[j]),
+                     point_seg(ua[j], ua[i], ub[i]),
+                     point_seg(ub[j], ua[i], ub[i])});
+  };
+  // Neighbours: next along a face or round a corner (segments within 0.7 m), or
+  // facing each other across an aisle.
+  const double aisle = plan_.aisle_width_m;
+  std::vector<std::vector<int>> adjacent(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const double d = segment_distance(i, j);
+      bool near = d < 0.7 && normal[i].dot(normal[j]) > -0.5;
+      if (!near && normal[i].dot(normal[j]) < -0.99 &&
+          (centre[j] - centre[i]).dot(normal[i]) > 0 && d <= aisle + 0.3) {
+        const Vector2d t(-normal[i].y(), normal[i].x());
+        const double overlap = std::min(std::max(ua[i].dot(t), ub[i].dot(t)),
+                                        std::max(ua[j].dot(t), ub[j].dot(t))) -
+                               std::max(std::min(ua[i].dot(t), ub[i].dot(t)),
+                                        std::min(ua[j].dot(t), ub[j].dot(t)));
+        near = overlap > 0.3;
       }
-      assignment[u] = order.empty() ? "" : order[z];
-      cap_before += capacity(u);
-    }
-    int score = 0;
-    for (size_t s = 0; s < candidates_.size(); ++s) {
-      const bool ok = std::any_of(
-          candidates_[s].begin(), candidates_[s].end(), [&](int slot) {
-            return assignment[slots_[slot].unit] == sku_zone_of_scenario[s];
-          });
-      score += ok;
-    }
-    if (score > best_score) {
-      best_score = score;
-      best_assignment = assignment;
-      if (score == static_cast<int>(candidates_.size())) break;
+      if (near) {
+        adjacent[i].push_back(j);
+        adjacent[j].push_back(i);
+      }
     }
   }
+
+  std::map<std::string, double> target;
+  double total_demand = 0;
+  for (const auto& z : shelf_zones) total_demand += demand[z];
+  for (const auto& z : shelf_zones)
+    target[z] = demand[z] / total_demand * total_cap;
+
+  // Per scenario on shelves: its zone and candidate positions.
+  std::vector<std::pair<std::string, std::vector<int>>> wants;
+  for (size_t s = 0; s < scenario_set_.scenarios.size(); ++s) {
+    auto it = by_name_.find(scenario_set_.scenarios[s].target);
+    if (it == by_name_.end() || !target.contains(it->second->zone)) continue;
+    std::vector<int> positions;
+    for (int slot : candidates_[s]) {
+      if (auto q = pos_of.find(slots_[slot].unit); q != pos_of.end())
+        positions.push_back(q->second);
+    }
+    std::sort(positions.begin(), positions.end());
+    positions.erase(std::unique(positions.begin(), positions.end()),
+                    positions.end());
+    wants.emplace_back(it->second->zone, std::move(positions));
+  }
+
+  Rng zr = rng_.Fork("zones");
+  std::vector<int> best;        // zone index into shelf_zones per position
+  std::vector<bool> best_seed;  // positions that seed a scenario target's zone
+  std::tuple<double, double> best_key{0, 0};
+  std::map<std::string, int> zone_id;
+  for (size_t z = 0; z < shelf_zones.size(); ++z)
+    zone_id[shelf_zones[z]] = static_cast<int>(z);
+  const int nz = static_cast<int>(shelf_zones.size());
+  for (int attempt = 0; attempt < spec_.zone_attempts; ++attempt) {
+    std::vector<int> zone_of(n, -1);
+    std::vector<double> fill(nz, 0.0);
+    std::vector<bool> seeded(nz, false);
+    std::vector<bool> is_seed(n, false);
+    auto take = [&](int p, int z) {
+      zone_of[p] = z;
+      fill[z] += cap[p];
+    };
+    // Scenario seeds, in a random order; a target whose candidates are all
+    // taken by other zones stays unseeded (it will be placed out of its zone).
+    std::vector<size_t> order(wants.size());
+    std::iota(order.begin(), order.end(), 0);
+    zr.Shuffle(order);
+    int satisfied = 0;
+    for (size_t w : order) {
+      const int z = zone_id[wants[w].first];
+      const auto& list = wants[w].second;
+      // Prefer a unit already of this zone, else a free one.
+      std::vector<int> own, free;
+      for (int p : list) {
+        if (zone_of[p] == z) own.push_back(p);
+        if (zone_of[p] < 0) free.push_back(p);
+      }
+      if (!own.empty()) {
+        ++satisfied;
+        for (int p : own) is_seed[p] = true;
+      } else if (!free.empty()) {
+        const int p =
+            free[zr.UniformInt(0, static_cast<int64_t>(free.size()) - 1)];
+        take(p, z);
+        is_seed[p] = true;
+        seeded[z] = true;
+        ++satisfied;
+      }
+    }
+    // Other zones: farthest-point seeds, in a random order.
+    std::vector<int> rest;
+    for (int z = 0; z < nz; ++z) {
+      if (!seeded[z]) rest.push_back(z);
+    }
+    zr.Shuffle(rest);
+    for (int z : rest) {
+      int far = -1;
+      double far_d = -1;
+      for (int p = 0; p < n; ++p) {
+        if (zone_of[p] >= 0) continue;
+        double d = 1e18;
+        for (int q = 0; q < n; ++q) {
+          if (zone_of[q] >= 0) d = std::min(d, (centre[p] - centre[q]).norm());
+        }
+        if (d > far_d + 1e-9) {
+          far_d = d;
+          far = p;
+        }
+      }
+      if (far < 0) break;
+      take(far, z);
+    }
+    // Growth: the least-filled zone (relative to its target) takes its next
+    // neighbour.
+    for (int assigned = static_cast<int>(std::count_if(
+             zone_of.begin(), zone_of.end(), [](int z) { return z >= 0; }));
+         assigned < n;
+         ++assigned) {
+      int pick = -1, pick_zone = -1;
+      double pick_ratio = 1e18;
+      for (int p = 0; p < n; ++p) {
+        if (zone_of[p] >= 0) continue;
+        for (int q : adjacent[p]) {
+          const int z = zone_of[q];
+          if (z < 0) continue;
+          const double ratio = fill[z] / std::max(target[shelf_zones[z]], 1e-9);
+          if (ratio < pick_ratio - 1e-12) {
+            pick_ratio = ratio;
+            pick = p;
+            pick_zone = z;
+          }
+        }
+      }
+      if (pick < 0) {  // an island of shelving: the least-filled zone takes it
+        for (int p = 0; p < n && pick < 0; ++p) {
+          if (zone_of[p] < 0) pick = p;
+        }
+        for (int z = 0; z < nz; ++z) {
+          const double ratio = fill[z] / std::max(target[shelf_zones[z]], 1e-9);
+          if (ratio < pick_ratio) {
+            pick_ratio = ratio;
+            pick_zone = z;
+          }
+        }
+      }
+      take(pick, pick_zone);
+    }
+    // Room is shelf length summed over levels; one facing of every SKU needs
+    // min_need of it, plus ~10% lost to bay and level ends.
+    double shortfall = 0, imbalance = 0;
+    for (int z = 0; z < nz; ++z) {
+      shortfall += std::max(0.0, 1.1 * min_need[shelf_zones[z]] - fill[z]);
+      imbalance += std::abs(fill[z] - target[shelf_zones[z]]);
+    }
+    const std::tuple<double, double> key{satisfied - shortfall / 5.0,
+                                         -imbalance};
+    if (attempt == 0 || key > best_key) {
+      best_key = key;
+      best = zone_of;
+      best_seed = is_seed;
+    }
+  }
+
+  // Rebalance: a zone still short of room takes boundary units from a
+  // neighbouring zone that can spare them (stays above its own need and
+  // connected, and does not lose a scenario seed).
+  std::vector<double> fill(nz, 0.0);
+  for (int p = 0; p < n; ++p) {
+    if (best[p] >= 0) fill[best[p]] += cap[p];
+  }
+  auto need = [&](int z) { return 1.1 * min_need[shelf_zones[z]]; };
+  auto connected_without = [&](int zone, int removed) {
+    std::vector<int> members;
+    for (int p = 0; p < n; ++p) {
+      if (best[p] == zone && p != removed) members.push_back(p);
+    }
+    if (members.empty()) return false;
+    std::vector<bool> seen(n, false);
+    std::vector<int> stack{members[0]};
+    seen[members[0]] = true;
+    size_t count = 1;
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      for (int q : adjacent[p]) {
+        if (!seen[q] && q != removed && best[q] == zone) {
+          seen[q] = true;
+          ++count;
+          stack.push_back(q);
+        }
+      }
+    }
+    return count == members.size();
+  };
+  for (int round = 0; round < 4 * n; ++round) {
+    int short_zone = -1;
+    double worst = 0;
+    for (int z = 0; z < nz; ++z) {
+      if (need(z) - fill[z] > worst) {
+        worst = need(z) - fill[z];
+        short_zone = z;
+      }
+    }
+    if (short_zone < 0) break;
+    int give = -1;
+    double give_spare = 0;
+    for (int p = 0; p < n; ++p) {
+      const int y = best[p];
+      if (y < 0 || y == short_zone || best_seed[p]) continue;
+      const bool borders =
+          std::any_of(adjacent[p].begin(), adjacent[p].end(), [&](int q) {
+            return best[q] == short_zone;
+          });
+      const double spare = fill[y] - cap[p] - need(y);
+      if (!borders || spare <= give_spare) continue;
+      if (!connected_without(y, p)) continue;
+      give = p;
+      give_spare = spare;
+    }
+    if (give < 0) break;  // nothing can be spared next to it
+    fill[best[give]] -= cap[give];
+    fill[short_zone] += cap[give];
+    best[give] = short_zone;
+  }
+  for (int p = 0; p < n; ++p)
+    units_[shelf[p]].zone = best[p] >= 0 ? shelf_zones[best[p]] : "";
   for (size_t i = 0; i < units_.size(); ++i) {
-    units_[i].zone = best_assignment[i];
     zone_units_[units_[i].zone].push_back(static_cast<int>(i));
     auto& face = scene_.fixtures[units_[i].fixture].faces[units_[i].face];
-    if (face.zone.empty())
+    if (face.zone.empty()) {
       face.zone = units_[i].zone;
-    else if (face.zone.find(units_[i].zone) == std::string::npos)
+    } else if (face.zone.find(units_[i].zone) == std::string::npos) {
       face.zone += "," + units_[i].zone;
+    }
   }
 }
 
@@ -459,12 +683,8 @@ void Generator::Stock() {
   }
   for (auto& [zone, skus] : by_zone) {
     std::vector<int> units = zone_units_[zone];
-    if (units.empty()) {
-      // No fixture for this zone (e.g. a warehouse without coolers): shelve it
-      // in the zone with the most room per SKU is overkill; the shelf zones
-      // absorb it.
-      continue;
-    }
+    if (units.empty())
+      continue;  // no shelf holds this zone: its SKUs are out of stock
     std::sort(units.begin(), units.end(), [&](int a, int b) {
       return units_[a].order < units_[b].order;
     });
@@ -483,17 +703,57 @@ void Generator::Stock() {
                                                          b->size,
                                                          b->id);
                      });
-    const Fixture& f0 = scene_.fixtures[units_[units[0]].fixture];
-    const int levels = static_cast<int>(f0.shelf_heights_m.size());
-    double cap = 0, need = 0;
+    double cap = 0;
     for (int u : units) {
       cap += (units_[u].to_m - units_[u].from_m) *
              static_cast<double>(
                  scene_.fixtures[units_[u].fixture].shelf_heights_m.size());
     }
-    for (const auto* s : skus) need += s->width_m * s->facings;
-    const double scale = need > 0 ? 0.97 * cap / need : 1.0;
-    (void)levels;
+    // Facings scaled so the zone's shelves come out ~93% full (the rest is lost
+    // at bay and level ends): the scale is found by bisection because every SKU
+    // keeps at least one facing, and rounding carries over so totals hold.
+    auto facings_for = [&](double scale) {
+      std::vector<int> f(skus.size());
+      double carry = 0;
+      for (size_t i = 0; i < skus.size(); ++i) {
+        const double want = skus[i]->facings * scale + carry;
+        f[i] = std::max(1, static_cast<int>(std::lround(want)));
+        carry = want - f[i];
+      }
+      return f;
+    };
+    auto width_of = [&](const std::vector<int>& f) {
+      double w = 0;
+      for (size_t i = 0; i < skus.size(); ++i) w += f[i] * skus[i]->width_m;
+      return w;
+    };
+    // Too many SKUs for one facing each: the least popular unpinned ones are
+    // out of stock, never a scenario or probe target.
+    double one_each = 0;
+    for (const auto* k : skus) one_each += k->width_m;
+    if (one_each > 0.93 * cap) {
+      std::vector<const scenes::Sku*> by_popularity = skus;
+      std::stable_sort(by_popularity.begin(),
+                       by_popularity.end(),
+                       [](const scenes::Sku* a, const scenes::Sku* b) {
+                         return a->facings < b->facings;
+                       });
+      std::set<const scenes::Sku*> dropped;
+      for (const auto* k : by_popularity) {
+        if (one_each <= 0.93 * cap) break;
+        if (pinned_names_.contains(k->name)) continue;
+        dropped.insert(k);
+        one_each -= k->width_m;
+      }
+      std::erase_if(skus,
+                    [&](const scenes::Sku* k) { return dropped.contains(k); });
+    }
+    double lo = 0, hi = 20;
+    for (int it = 0; it < 40; ++it) {
+      const double mid = (lo + hi) / 2;
+      (width_of(facings_for(mid)) > 0.93 * cap ? hi : lo) = mid;
+    }
+    const std::vector<int> facings_of = facings_for(lo);
 
     size_t next = 0;
     for (int u : units) {
@@ -510,8 +770,7 @@ void Generator::Stock() {
           double x = b0;
           while (next < skus.size()) {
             const scenes::Sku& sku = *skus[next];
-            int facings =
-                std::max(1, static_cast<int>(std::lround(sku.facings * scale)));
+            int facings = facings_of[next];
             const int fit =
                 static_cast<int>(std::floor((b1 - x + 1e-9) / sku.width_m));
             if (fit < 1) break;
@@ -538,47 +797,65 @@ void Generator::Stock() {
   }
 }
 
-// Puts `sku_id` on (unit, level) at `offset`, replacing the run there (or
-// adding one on an empty stretch). Returns the placement index.
-int Generator::ReplaceAt(int unit,
-                         double offset,
-                         int level,
-                         const std::string& sku_id) {
+// Puts `sku_id` on (unit, level) at `offset`: it takes over the run there (or
+// the nearest run of that shelf), and any run it would now overlap is taken
+// off the shelf (out of stock), so runs never overlap.
+void Generator::ReplaceAt(int unit,
+                          double offset,
+                          int level,
+                          const std::string& sku_id) {
   const Unit& u = units_[unit];
   const Fixture& f = scene_.fixtures[u.fixture];
   const auto& face = f.faces[u.face];
   const scenes::Sku* sku = out_.catalogue.Find(sku_id);
   level = std::clamp(level, 0, static_cast<int>(f.shelf_heights_m.size()) - 1);
+  auto is_pinned = [&](const scenes::Placement& p) {
+    const scenes::Sku* k = out_.catalogue.Find(p.sku_id);
+    return k != nullptr && pinned_names_.contains(k->name);
+  };
+  auto same_shelf = [&](const scenes::Placement& p) {
+    return p.fixture_id == f.id && p.face == u.face && p.level == level;
+  };
+  int best = -1;
+  double best_gap = 1e18;
   for (size_t i = 0; i < scene_.placements.size(); ++i) {
-    auto& p = scene_.placements[i];
-    if (p.fixture_id != f.id || p.face != u.face || p.level != level) continue;
-    if (offset < p.offset_m || offset >= p.offset_m + p.width_m) continue;
-    const int facings = std::max(
-        1, static_cast<int>(std::floor(p.width_m / sku->width_m + 1e-9)));
-    p.sku_id = sku_id;
-    p.facings = facings;
-    p.width_m = std::min(p.width_m, facings * sku->width_m);
-    const Vector2d c = FacePoint(face, p.offset_m + p.width_m / 2);
-    p.position_m =
-        Vector3d(c.x(), c.y(), f.shelf_heights_m[level] + sku->height_m / 2);
-    p.zone = sku->zone;
-    return static_cast<int>(i);
+    const auto& p = scene_.placements[i];
+    if (!same_shelf(p) || is_pinned(p)) continue;
+    const double gap =
+        std::max({0.0, p.offset_m - offset, offset - (p.offset_m + p.width_m)});
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = static_cast<int>(i);
+    }
   }
   scenes::Placement p;
+  if (best >= 0 && best_gap < 0.6) {
+    p = scene_.placements[best];
+  } else {
+    p.fixture_id = f.id;
+    p.face = u.face;
+    p.level = level;
+    p.width_m = sku->width_m;
+    p.offset_m = std::clamp(offset - p.width_m / 2,
+                            u.from_m,
+                            std::max(u.from_m, u.to_m - p.width_m));
+  }
   p.sku_id = sku_id;
-  p.fixture_id = f.id;
-  p.face = u.face;
-  p.level = level;
-  p.facings = 1;
-  p.width_m = sku->width_m;
-  p.offset_m = std::clamp(
-      offset - p.width_m / 2, u.from_m, std::max(u.from_m, u.to_m - p.width_m));
+  p.facings = std::max(
+      1, static_cast<int>(std::floor(p.width_m / sku->width_m + 1e-9)));
+  p.width_m = p.facings * sku->width_m;
+  const double face_len = (face.b - face.a).norm();
+  p.offset_m = std::clamp(p.offset_m, 0.0, std::max(0.0, face_len - p.width_m));
   const Vector2d c = FacePoint(face, p.offset_m + p.width_m / 2);
   p.position_m =
       Vector3d(c.x(), c.y(), f.shelf_heights_m[level] + sku->height_m / 2);
   p.zone = sku->zone;
+  const double lo = p.offset_m, hi = p.offset_m + p.width_m;
+  std::erase_if(scene_.placements, [&](const scenes::Placement& q) {
+    return same_shelf(q) && !is_pinned(q) && q.offset_m < hi - 1e-9 &&
+           q.offset_m + q.width_m > lo + 1e-9;
+  });
   scene_.placements.push_back(p);
-  return static_cast<int>(scene_.placements.size()) - 1;
 }
 
 void Generator::PlaceScenarios() {
@@ -597,7 +874,7 @@ void Generator::PlaceScenarios() {
     std::tuple<int, double, int> best_key{2, 1e18, 0};
     auto free_slot = [&](const Slot& slot) {
       return std::none_of(used.begin(), used.end(), [&](const auto& u) {
-        return u.first == slot.unit && std::abs(u.second - slot.offset_m) < 0.6;
+        return u.first == slot.unit && std::abs(u.second - slot.offset_m) < 0.4;
       });
     };
     const std::vector<int>* pool = &candidates_[s];
@@ -650,6 +927,7 @@ void Generator::PlaceScenarios() {
 // Probe targets; the isolated ones (the paper's Ragi and Gud) go on the bottom
 // shelf of a unit far from any unit of their own zone.
 void Generator::PlaceProbes() {
+  std::set<int> used_units;  // isolated probes go to different shelves
   for (const auto& probe : scenario_set_.probes) {
     const scenes::Sku* sku = by_name_.at(probe.product.name);
     scenes::Probe out{
@@ -663,7 +941,8 @@ void Generator::PlaceProbes() {
       int best = -1;
       double best_d = -1;
       for (size_t u = 0; u < units_.size(); ++u) {
-        if (units_[u].kind != UnitKind::kShelf || units_[u].zone == sku->zone)
+        if (units_[u].kind != UnitKind::kShelf || units_[u].zone == sku->zone ||
+            used_units.contains(static_cast<int>(u)))
           continue;
         double d = 1e18;
         for (int o : zone_units_[sku->zone])
@@ -679,6 +958,7 @@ void Generator::PlaceProbes() {
         }
       }
       if (best >= 0) {
+        used_units.insert(best);
         ReplaceAt(best,
                   (units_[best].from_m + units_[best].to_m) / 2,
                   probe.bottom_shelf ? 0 : 2,

@@ -351,8 +351,8 @@ Result<FloorPlan> BuildFloorPlan(const StoreSpec& spec, Rng& rng) {
             "produce table " + std::to_string(t + 1),
             {x, table_y0},
             {x + 1.3, front},
-            0.85,
-            {0.8},
+            0.9,
+            {0.45, 0.65, 0.85},  // a three-tier sloped display
             kMaxY);
       x += 1.3 + 0.25;
       if (x + 0.8 > W - ws - 0.3) break;
@@ -361,7 +361,7 @@ Result<FloorPlan> BuildFloorPlan(const StoreSpec& spec, Rng& rng) {
             {x, table_y0},
             {x + 0.8, front},
             0.75,
-            {0.7},
+            {0.35, 0.7},
             kMaxY);
       x += 0.8 + 0.25;
     }
@@ -441,10 +441,7 @@ scenes::AisleGraph BuildAisleGraph(const std::vector<Corridor>& corridors,
     auto [it, inserted] =
         id_of.emplace(key(p), static_cast<int>(graph.nodes.size()));
     if (inserted) {
-      graph.nodes.push_back(
-          {it->second,
-           Vector2d(key(p).first / 1000.0, key(p).second / 1000.0),
-           ""});
+      graph.nodes.push_back({it->second, p, ""});  // the first exact point
     }
     return it->second;
   };

@@ -76,8 +76,11 @@ TEST(GenerateStore, RealisticAislesAndShelfLevels) {
   const auto& s = Paper();
   int gondolas = 0;
   for (const auto& f : s.scene.fixtures) {
-    if (f.type != scenes::FixtureType::kGondola || f.faces.size() != 2)
+    // Full-height aisle gondolas (the low impulse shelves by the door have 4).
+    if (f.type != scenes::FixtureType::kGondola || f.faces.size() != 2 ||
+        f.height_m < 1.5) {
       continue;
+    }
     ++gondolas;
     ASSERT_EQ(f.shelf_heights_m.size(), 5u);
     EXPECT_NEAR(f.shelf_heights_m.front(), 0.1, 1e-9);
@@ -163,7 +166,13 @@ TEST(GenerateStore, IsolatedProbesSitOnTheBottomShelfAwayFromTheirZone) {
     EXPECT_EQ(where->level, 0) << probe.target;
     double nearest = 1e9;
     for (const auto& p : s.scene.placements) {
-      if (p.zone == where->zone && p.sku_id != probe.sku_id) {
+      const bool other_isolated =
+          std::any_of(s.scene.probes.begin(),
+                      s.scene.probes.end(),
+                      [&](const scenes::Probe& o) {
+                        return o.isolated && o.sku_id == p.sku_id;
+                      });
+      if (p.zone == where->zone && !other_isolated) {
         nearest = std::min(nearest,
                            (p.position_m - where->position_m).head<2>().norm());
       }
@@ -190,7 +199,9 @@ TEST(GenerateStore, GroundTruthRastersAgreeWithFixtures) {
       const bool has_zone = s.zone_raster.at<uint8_t>(row, col) != 0;
       free += is_free;
       zoned += is_free && has_zone;
-      if (!is_free) EXPECT_FALSE(has_zone);
+      if (!is_free) {
+        EXPECT_FALSE(has_zone);
+      }
     }
   }
   EXPECT_GT(free, 0);
@@ -218,7 +229,9 @@ TEST(GenerateStore, AisleGraphIsConnectedAndStartsAtTheEntrance) {
   }
   int entrance = -1;
   for (const auto& n : g.nodes) {
-    if (n.kind == "entrance") entrance = n.id;
+    if (n.kind == "entrance") {
+      entrance = n.id;
+    }
   }
   ASSERT_GE(entrance, 0);
   std::vector<bool> seen(g.nodes.size(), false);

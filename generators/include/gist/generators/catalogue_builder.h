@@ -10,10 +10,9 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "gist/common/status.h"
 #include "gist/scenes/catalogue.h"
@@ -21,27 +20,33 @@
 namespace gist::generators {
 
 struct CatalogueOptions {
-  // Catalogue source: the name of an embedded file (scenes/data/catalogue/<source>.json)
-  // or a path to a JSON file of the same schema.
+  // Catalogue source: the name of an embedded file
+  // (scenes/data/catalogue/<source>.json) or a path to a JSON file of the same
+  // schema.
   std::string source = "grocery";
 
   // Distinct SKUs to generate (pinned products included). Range [50, 100000].
   int sku_count = 3200;
 
-  // Facings per SKU follow a Zipf law over a random popularity rank r:
-  // facings = max(1, round(max_facings / r^facings_zipf_s)). Range (0, 4].
+  // Facings per SKU follow a Zipf law over a random popularity rank r of N:
+  // facings = clamp(round(0.5 · (r/N)^-facings_zipf_s), 1, max_facings). With
+  // the defaults, ~63% of SKUs have one facing and ~10% the maximum. Range (0,
+  // 4].
   double facings_zipf_s = 1.1;
 
   // Facings of the most popular SKU. Range [1, 20].
   int max_facings = 6;
 
-  // InvalidArgument naming the field, e.g. "catalogue.sku_count = 3: must be in [50, 100000]".
+  // InvalidArgument naming the field, e.g. "catalogue.sku_count = 3: must be in
+  // [50, 100000]".
   Status Validate() const;
 };
 
 nlohmann::json ToJson(const CatalogueOptions& o);
-// Strict: unknown keys and out-of-range values are errors naming "<path>.<key>".
-Result<CatalogueOptions> CatalogueOptionsFromJson(const nlohmann::json& j, const std::string& path);
+// Strict: unknown keys and out-of-range values are errors naming
+// "<path>.<key>".
+Result<CatalogueOptions> CatalogueOptionsFromJson(const nlohmann::json& j,
+                                                  const std::string& path);
 
 // A product that must exist with this exact name (scenario and probe targets).
 struct PinnedProduct {
@@ -56,8 +61,9 @@ struct PinnedProduct {
 // Fails (naming the file and the entry) when the source is malformed, a pinned
 // product names an unknown category, or the source cannot yield sku_count
 // distinct SKUs.
-Result<scenes::Catalogue> BuildCatalogue(const CatalogueOptions& options,
-                                         const std::vector<PinnedProduct>& pinned,
-                                         uint64_t seed);
+Result<scenes::Catalogue> BuildCatalogue(
+    const CatalogueOptions& options,
+    const std::vector<PinnedProduct>& pinned,
+    uint64_t seed);
 
 }  // namespace gist::generators

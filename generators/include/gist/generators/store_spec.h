@@ -77,7 +77,7 @@ struct StoreSpec {
     // Length of upright coolers (dairy) along the back wall and of freezers
     // along the side wall opposite the entrance. Range [0, 200].
     double cooler_length_m = 6.0;
-    double freezer_length_m = 5.0;
+    double freezer_length_m = 7.0;
     double depth_m = 0.8;
   } cold;
 
