@@ -156,25 +156,6 @@ cv::Mat DrawStoreFigure(const scenes::Scene& scene,
               1,
               cv::LINE_AA);
 
-  // Scale bar (5 m, or 20 m for large stores).
-  const double bar_m = W > 60 ? 20 : 5;
-  const int map_right = margin + static_cast<int>(W * ppm);
-  const cv::Point s0(map_right - static_cast<int>(bar_m * ppm) - 40, h - 15);
-  const cv::Point s1(map_right - 40, h - 15);
-  cv::line(img, s0, s1, cv::Scalar(0, 0, 0), 3);
-  cv::line(
-      img, s0 + cv::Point(0, -6), s0 + cv::Point(0, 6), cv::Scalar(0, 0, 0), 2);
-  cv::line(
-      img, s1 + cv::Point(0, -6), s1 + cv::Point(0, 6), cv::Scalar(0, 0, 0), 2);
-  cv::putText(img,
-              std::to_string(static_cast<int>(bar_m)) + " m",
-              s1 + cv::Point(8, 5),
-              font,
-              0.5,
-              cv::Scalar(0, 0, 0),
-              1,
-              cv::LINE_AA);
-
   // Title.
   char title[200];
   std::snprintf(
@@ -266,6 +247,29 @@ cv::Mat DrawStoreFigure(const scenes::Scene& scene,
                   FixtureColor(scenes::FixtureType::kCooler),
                   cv::FILLED);
   });
+  // Scale bar: the longest of 1, 2, 5, 10, 20, 50 m that fits the panel.
+  y += 10;
+  double bar_m = 1;
+  for (double m : {2.0, 5.0, 10.0, 20.0, 50.0}) {
+    if (m * ppm <= legend_w - 70) bar_m = m;
+  }
+  // In the legend panel, below the symbols, so it never covers the store.
+  const cv::Point s0(x, y + 15);
+  const cv::Point s1(x + static_cast<int>(bar_m * ppm), y + 15);
+  cv::line(img, s0, s1, cv::Scalar(0, 0, 0), 3);
+  cv::line(
+      img, s0 + cv::Point(0, -6), s0 + cv::Point(0, 6), cv::Scalar(0, 0, 0), 2);
+  cv::line(
+      img, s1 + cv::Point(0, -6), s1 + cv::Point(0, 6), cv::Scalar(0, 0, 0), 2);
+  cv::putText(img,
+              std::to_string(static_cast<int>(bar_m)) + " m",
+              s1 + cv::Point(8, 5),
+              font,
+              0.5,
+              cv::Scalar(0, 0, 0),
+              1,
+              cv::LINE_AA);
+
   return img;
 }
 
