@@ -1,4 +1,5 @@
-# Google Benchmark binaries, one per module folder.
-add_executable(generators_benchmark generators/store_generator_benchmark.cc)
-target_link_libraries(generators_benchmark PRIVATE gist_generators benchmark::benchmark)
+# Google Benchmark binaries, one per module folder (all *_benchmark.cc in it).
+file(GLOB GIST_GENERATOR_BENCHMARKS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/generators/*_benchmark.cc)
+add_executable(generators_benchmark ${GIST_GENERATOR_BENCHMARKS})
+target_link_libraries(generators_benchmark PRIVATE gist_generators benchmark::benchmark_main)
 gist_target_options(generators_benchmark)

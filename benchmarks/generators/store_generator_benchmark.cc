@@ -37,4 +37,3 @@ BENCHMARK_CAPTURE(BM_GenerateStore, Preset / warehouse, "warehouse")
 }  // namespace
 }  // namespace gist::generators
 
-BENCHMARK_MAIN();
