@@ -1,5 +1,5 @@
 # The `gist` command: subcommands, shared CLI plumbing, (later) bench, sweeps, server.
-add_library(gist_harness STATIC src/cli_context.cc src/generate_command.cc)
+add_library(gist_harness STATIC src/cli_context.cc src/generate_command.cc src/render_command.cc)
 target_include_directories(gist_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(gist_harness PUBLIC gist_core gist_generators CLI11::CLI11)

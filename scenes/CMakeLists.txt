@@ -1,7 +1,8 @@
 # The scene contract (C++ types for scene.json, the catalogue and ground truth)
 # and the world's data (presets, catalogue sources, scenarios), embedded.
 include(GistEmbed)
-file(GLOB_RECURSE GIST_SCENE_DATA CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*.json)
+file(GLOB_RECURSE GIST_SCENE_DATA CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*.json
+     ${CMAKE_CURRENT_SOURCE_DIR}/data/*.obj)
 list(SORT GIST_SCENE_DATA)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${GIST_SCENE_DATA})
 gist_embed_files(${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cc gist::scenes

@@ -36,4 +36,3 @@ BENCHMARK_CAPTURE(BM_GenerateStore, Preset / warehouse, "warehouse")
 
 }  // namespace
 }  // namespace gist::generators
-

@@ -10,5 +10,6 @@ namespace gist::harness {
 // Each adds its subcommand to `app`; the callback stores its exit code in
 // *exit_code.
 void AddGenerateCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddRenderCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 
 }  // namespace gist::harness

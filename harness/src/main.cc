@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", ctx.verbose, "Print the time each stage took");
   int exit_code = 0;
   gist::harness::AddGenerateCommand(app, ctx, &exit_code);
+  gist::harness::AddRenderCommand(app, ctx, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -8,3 +8,6 @@ add_test(NAME core_builds_alone
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/core_builds_alone_test.sh
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/core_alone)
 set_tests_properties(core_builds_alone PROPERTIES LABELS integration TIMEOUT 600)
+
+add_test(NAME cli.render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_cli_test.sh $<TARGET_FILE:gist>)
+set_tests_properties(cli.render PROPERTIES LABELS integration TIMEOUT 600)

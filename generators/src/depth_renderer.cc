@@ -1,0 +1,441 @@
+// DepthRenderer over Embree 3, and LidarOptions.
+//
+// Rays: one per pixel centre (u + 0.5, v + 0.5), traced in packets of 16
+// along a row: on paper-grocery, 2.9 ms of CPU per 256×192 frame against 3.5 ms
+// for rtcIntersect8 and 8.9 ms for rtcIntersect1 (AVX-512 host; Embree splits
+// 16-wide packets into native ones elsewhere). "Range" below is the Euclidean
+// distance along the ray, which the LiDAR model uses for the range limit, noise
+// and confidence; images store the z-depth (range · dir_camera.z).
+//
+// Determinism: every random draw of pixel i comes from Rng(noise_seed).Fork(i)
+// in a fixed order (grazing dropout, edge dropout, noise), and the edge test of
+// a strip traces one extra row above and below, so any row split (threads,
+// RenderRows strips) gives the same image.
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "gist/common/json_reader.h"
+#include "gist/common/random.h"
+#include "gist/generators/renderer.h"
+
+namespace gist::generators {
+namespace {
+
+// All returns are gone at this incidence angle (renderer.h).
+constexpr double kGrazingEndDeg = 88.0;
+constexpr int kPacket = 16;
+
+std::string Num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+Status CheckRange(const char* field, double value, double lo, double hi) {
+  if (!(value >= lo && value <= hi)) {
+    return InvalidArgument(std::string("LidarOptions::") + field + " = " +
+                           Num(value) + ": must be in [" + Num(lo) + ", " +
+                           Num(hi) + "]");
+  }
+  return Ok();
+}
+
+template <typename Visitor>
+void VisitLidarFields(LidarOptions& o, Visitor visit) {
+  visit("max_range_m", o.max_range_m);
+  visit("noise_base_m", o.noise_base_m);
+  visit("noise_per_m", o.noise_per_m);
+  visit("grazing_start_deg", o.grazing_start_deg);
+  visit("edge_jump_m", o.edge_jump_m);
+  visit("edge_dropout", o.edge_dropout);
+  visit("medium_range_m", o.medium_range_m);
+  visit("low_range_m", o.low_range_m);
+}
+
+// Collects the first error Embree reports on a device.
+struct EmbreeErrors {
+  std::mutex mutex;
+  std::string first;
+  static void Callback(void* user, RTCError code, const char* message) {
+    auto* self = static_cast<EmbreeErrors*>(user);
+    std::lock_guard lock(self->mutex);
+    if (self->first.empty()) {
+      self->first = "Embree error " + std::to_string(static_cast<int>(code)) +
+                    ": " + (message ? message : "");
+    }
+  }
+};
+
+// Per-pixel results of tracing, for rows of a strip.
+struct Trace {
+  std::vector<float> z;      // z-depth, 0 = miss
+  std::vector<float> range;  // distance along the ray, +inf = miss
+  std::vector<float> cos_incidence;
+};
+
+class EmbreeDepthRenderer final : public DepthRenderer {
+ public:
+  explicit EmbreeDepthRenderer(const LidarOptions& options)
+      : options_(options) {}
+  ~EmbreeDepthRenderer() override {
+    if (scene_) rtcReleaseScene(scene_);
+    if (device_) rtcReleaseDevice(device_);
+  }
+
+  Status Build(const SceneMesh& mesh) {
+    const size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
+    for (size_t i = 0; i < nt; ++i) {
+      const Eigen::Vector3i& t = mesh.triangles[i];
+      if (t.minCoeff() < 0 || static_cast<size_t>(t.maxCoeff()) >= nv) {
+        return InvalidArgument("DepthRenderer: triangle " + std::to_string(i) +
+                               " indexes a vertex outside [0, " +
+                               std::to_string(nv) + ")");
+      }
+    }
+    device_ = rtcNewDevice(nullptr);
+    if (!device_) {
+      return FailedPrecondition(
+          "DepthRenderer: rtcNewDevice failed (Embree error " +
+          std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
+    }
+    rtcSetDeviceErrorFunction(device_, &EmbreeErrors::Callback, &errors_);
+    // Padded copies: Embree reads the last element with a 16-byte load.
+    vertices_.assign(3 * nv + 4, 0.0f);
+    for (size_t i = 0; i < nv; ++i) {
+      for (int k = 0; k < 3; ++k) vertices_[3 * i + k] = mesh.vertices[i][k];
+    }
+    indices_.assign(3 * nt + 4, 0u);
+    for (size_t i = 0; i < nt; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        indices_[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+      }
+    }
+    scene_ = rtcNewScene(device_);
+    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+    if (nt > 0) {
+      RTCGeometry geometry =
+          rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+      rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_HIGH);
+      rtcSetSharedGeometryBuffer(geometry,
+                                 RTC_BUFFER_TYPE_VERTEX,
+                                 0,
+                                 RTC_FORMAT_FLOAT3,
+                                 vertices_.data(),
+                                 0,
+                                 3 * sizeof(float),
+                                 nv);
+      rtcSetSharedGeometryBuffer(geometry,
+                                 RTC_BUFFER_TYPE_INDEX,
+                                 0,
+                                 RTC_FORMAT_UINT3,
+                                 indices_.data(),
+                                 0,
+                                 3 * sizeof(unsigned),
+                                 nt);
+      rtcCommitGeometry(geometry);
+      rtcAttachGeometry(scene_, geometry);
+      rtcReleaseGeometry(geometry);
+    }
+    rtcCommitScene(scene_);
+    if (rtcGetDeviceError(device_) != RTC_ERROR_NONE ||
+        !errors_.first.empty()) {
+      return FailedPrecondition("DepthRenderer: building the BVH failed: " +
+                                errors_.first);
+    }
+    return Ok();
+  }
+
+  void Render(const Eigen::Isometry3d& world_T_camera,
+              const capture::Intrinsics& K,
+              uint64_t noise_seed,
+              cv::Mat* depth_mm,
+              cv::Mat* confidence) const override {
+    if (!Prepare(K, depth_mm, confidence)) return;
+    const int split = K.height / 2;
+    if (split == 0) {
+      RenderRows(
+          world_T_camera, K, noise_seed, 0, K.height, depth_mm, confidence);
+      return;
+    }
+    // Two row strips; the outputs are preallocated so both write in place.
+    std::thread lower([&] {
+      RenderRows(
+          world_T_camera, K, noise_seed, split, K.height, depth_mm, confidence);
+    });
+    RenderRows(world_T_camera, K, noise_seed, 0, split, depth_mm, confidence);
+    lower.join();
+  }
+
+  void RenderRaw(const Eigen::Isometry3d& world_T_camera,
+                 const capture::Intrinsics& K,
+                 cv::Mat* depth_m) const override {
+    if (!ValidIntrinsics(K)) {
+      *depth_m = cv::Mat();
+      return;
+    }
+    depth_m->create(K.height, K.width, CV_32FC1);
+    TraceRows(world_T_camera,
+              K,
+              0,
+              K.height,
+              depth_m->ptr<float>(),
+              nullptr,
+              nullptr);
+  }
+
+  void RenderRows(const Eigen::Isometry3d& world_T_camera,
+                  const capture::Intrinsics& K,
+                  uint64_t noise_seed,
+                  int row_begin,
+                  int row_end,
+                  cv::Mat* depth_mm,
+                  cv::Mat* confidence) const override {
+    if (!Prepare(K, depth_mm, confidence)) return;
+    const int W = K.width, H = K.height;
+    row_begin = std::clamp(row_begin, 0, H);
+    row_end = std::clamp(row_end, row_begin, H);
+    if (row_begin == row_end) return;
+    // Trace one extra row each side for the 3×3 edge test.
+    const int t0 = std::max(0, row_begin - 1), t1 = std::min(H, row_end + 1);
+    const size_t n = static_cast<size_t>(t1 - t0) * W;
+    Trace tr;
+    tr.z.resize(n);
+    tr.range.resize(n);
+    tr.cos_incidence.resize(n);
+    TraceRows(world_T_camera,
+              K,
+              t0,
+              t1,
+              tr.z.data(),
+              tr.range.data(),
+              tr.cos_incidence.data());
+
+    const LidarOptions& o = options_;
+    const double graze0 = o.grazing_start_deg;
+    const double cos_graze0 = std::cos(graze0 * M_PI / 180);
+    const double graze_span = kGrazingEndDeg - graze0;
+    const Rng base(noise_seed);
+    for (int v = row_begin; v < row_end; ++v) {
+      uint16_t* out_d = depth_mm->ptr<uint16_t>(v);
+      uint8_t* out_c = confidence->ptr<uint8_t>(v);
+      for (int u = 0; u < W; ++u) {
+        const size_t i = static_cast<size_t>(v - t0) * W + u;
+        out_d[u] = 0;
+        out_c[u] = 0;
+        const float z = tr.z[i];
+        const double range = tr.range[i];
+        if (z <= 0 || !(range <= o.max_range_m)) continue;
+        // Depth edge: the 3×3 true depths span more than edge_jump_m (a miss
+        // counts as an edge).
+        float lo = z, hi = z;
+        bool edge = false;
+        for (int dv = -1; dv <= 1 && !edge; ++dv) {
+          const int vv = v + dv;
+          if (vv < t0 || vv >= t1) continue;
+          for (int du = -1; du <= 1; ++du) {
+            const int uu = u + du;
+            if (uu < 0 || uu >= W) continue;
+            const float zn = tr.z[static_cast<size_t>(vv - t0) * W + uu];
+            if (zn <= 0) {
+              edge = true;
+              break;
+            }
+            lo = std::min(lo, zn);
+            hi = std::max(hi, zn);
+          }
+        }
+        edge = edge || hi - lo > o.edge_jump_m;
+
+        Rng rng = base.Fork(static_cast<uint64_t>(v) * W + u);
+        const double u_graze = rng.Uniform();
+        const double u_edge = rng.Uniform();
+        const double cos_inc = tr.cos_incidence[i];
+        const bool grazing = cos_inc < cos_graze0;
+        if (grazing) {
+          const double theta_deg =
+              std::acos(std::clamp(cos_inc, 0.0, 1.0)) * 180 / M_PI;
+          const double p =
+              graze_span > 0 ? (theta_deg - graze0) / graze_span : 1.0;
+          if (u_graze < std::clamp(p, 0.0, 1.0)) continue;
+        }
+        if (edge && u_edge < o.edge_dropout) continue;
+        // Drawn last, and only for kept returns (Box–Muller is the costly
+        // part of the model).
+        const double sd = o.noise_base_m + o.noise_per_m * range;
+        const double noisy_range = range + sd * rng.Normal();
+        const double mm = std::round(1000.0 * z * (noisy_range / range));
+        if (mm < 1) continue;
+        out_d[u] = static_cast<uint16_t>(std::min(mm, 65535.0));
+        if (edge) {
+          out_c[u] = 0;
+        } else if (range < o.medium_range_m && !grazing) {
+          out_c[u] = 2;
+        } else if (range < o.low_range_m) {
+          out_c[u] = 1;
+        }
+      }
+    }
+  }
+
+ private:
+  static bool ValidIntrinsics(const capture::Intrinsics& K) {
+    return K.width > 0 && K.height > 0 && K.fx > 0 && K.fy > 0 &&
+           std::isfinite(K.cx) && std::isfinite(K.cy);
+  }
+
+  // Sizes the outputs (zeroing them when newly allocated); false, with empty
+  // outputs, for unusable intrinsics.
+  static bool Prepare(const capture::Intrinsics& K,
+                      cv::Mat* depth_mm,
+                      cv::Mat* confidence) {
+    if (!ValidIntrinsics(K)) {
+      *depth_mm = cv::Mat();
+      *confidence = cv::Mat();
+      return false;
+    }
+    if (depth_mm->rows != K.height || depth_mm->cols != K.width ||
+        depth_mm->type() != CV_16UC1) {
+      *depth_mm = cv::Mat::zeros(K.height, K.width, CV_16UC1);
+    }
+    if (confidence->rows != K.height || confidence->cols != K.width ||
+        confidence->type() != CV_8UC1) {
+      *confidence = cv::Mat::zeros(K.height, K.width, CV_8UC1);
+    }
+    return true;
+  }
+
+  // Traces rows [r0, r1) into row-major buffers of (r1 − r0) × width; `range`
+  // and `cos_incidence` may be null.
+  void TraceRows(const Eigen::Isometry3d& world_T_camera,
+                 const capture::Intrinsics& K,
+                 int r0,
+                 int r1,
+                 float* z,
+                 float* range,
+                 float* cos_incidence) const {
+    const Eigen::Matrix3f R = world_T_camera.rotation().cast<float>();
+    const Eigen::Vector3f origin = world_T_camera.translation().cast<float>();
+    const int W = K.width;
+    const float inf = std::numeric_limits<float>::infinity();
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    alignas(64) RTCRayHit16 packet;
+    alignas(64) int valid[kPacket];
+    float dir_cz[kPacket];
+    for (int v = r0; v < r1; ++v) {
+      const float yc = static_cast<float>((v + 0.5 - K.cy) / K.fy);
+      for (int u0 = 0; u0 < W; u0 += kPacket) {
+        for (int k = 0; k < kPacket; ++k) {
+          const int u = u0 + k;
+          valid[k] = u < W ? -1 : 0;
+          const float xc = static_cast<float>((u + 0.5 - K.cx) / K.fx);
+          const float inv = 1.0f / std::sqrt(xc * xc + yc * yc + 1.0f);
+          const Eigen::Vector3f d = R * (Eigen::Vector3f(xc, yc, 1.0f) * inv);
+          dir_cz[k] = inv;
+          packet.ray.org_x[k] = origin.x();
+          packet.ray.org_y[k] = origin.y();
+          packet.ray.org_z[k] = origin.z();
+          packet.ray.dir_x[k] = d.x();
+          packet.ray.dir_y[k] = d.y();
+          packet.ray.dir_z[k] = d.z();
+          packet.ray.tnear[k] = 0.0f;
+          packet.ray.tfar[k] = inf;
+          packet.ray.time[k] = 0.0f;
+          packet.ray.mask[k] = 0xFFFFFFFFu;
+          packet.ray.id[k] = static_cast<unsigned>(k);
+          packet.ray.flags[k] = 0;
+          packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+          packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect16(valid, scene_, &context, &packet);
+        for (int k = 0; k < kPacket && u0 + k < W; ++k) {
+          const size_t i = static_cast<size_t>(v - r0) * W + u0 + k;
+          const bool hit = packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+          const float t = packet.ray.tfar[k];
+          z[i] = hit ? t * dir_cz[k] : 0.0f;
+          if (range) range[i] = hit ? t : inf;
+          if (cos_incidence) {
+            float c = 0.0f;
+            if (hit) {
+              const Eigen::Vector3f ng(
+                  packet.hit.Ng_x[k], packet.hit.Ng_y[k], packet.hit.Ng_z[k]);
+              const Eigen::Vector3f d(packet.ray.dir_x[k],
+                                      packet.ray.dir_y[k],
+                                      packet.ray.dir_z[k]);
+              const float nn = ng.norm();
+              c = nn > 0 ? std::abs(ng.dot(d)) / nn : 0.0f;
+            }
+            cos_incidence[i] = c;
+          }
+        }
+      }
+    }
+  }
+
+  LidarOptions options_;
+  EmbreeErrors errors_;
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+  std::vector<float> vertices_;
+  std::vector<unsigned> indices_;
+};
+
+}  // namespace
+
+Status LidarOptions::Validate() const {
+  GIST_RETURN_IF_ERROR(CheckRange("max_range_m", max_range_m, 1e-3, 20));
+  GIST_RETURN_IF_ERROR(CheckRange("noise_base_m", noise_base_m, 0, 1));
+  GIST_RETURN_IF_ERROR(CheckRange("noise_per_m", noise_per_m, 0, 1));
+  GIST_RETURN_IF_ERROR(CheckRange(
+      "grazing_start_deg", grazing_start_deg, 0, kGrazingEndDeg - 1e-6));
+  GIST_RETURN_IF_ERROR(CheckRange("edge_jump_m", edge_jump_m, 1e-3, 100));
+  GIST_RETURN_IF_ERROR(CheckRange("edge_dropout", edge_dropout, 0, 1));
+  GIST_RETURN_IF_ERROR(
+      CheckRange("medium_range_m", medium_range_m, 0, max_range_m));
+  GIST_RETURN_IF_ERROR(
+      CheckRange("low_range_m", low_range_m, medium_range_m, max_range_m));
+  return Ok();
+}
+
+nlohmann::json ToJson(const LidarOptions& o) {
+  nlohmann::json j = nlohmann::json::object();
+  LidarOptions copy = o;
+  VisitLidarFields(copy, [&](const char* key, double& v) { j[key] = v; });
+  return j;
+}
+
+Result<LidarOptions> LidarOptionsFromJson(const nlohmann::json& j,
+                                          const std::string& path) {
+  if (!j.is_object()) {
+    return InvalidArgument((path.empty() ? std::string("LidarOptions") : path) +
+                           ": must be an object");
+  }
+  LidarOptions o;
+  JsonReader r(j, path);
+  VisitLidarFields(o, [&](const char* key, double& v) { r.Optional(key, v); });
+  GIST_RETURN_IF_ERROR(r.Finish());
+  if (auto s = o.Validate(); !s) {
+    return std::unexpected(path.empty() ? s.error()
+                                        : s.error().WithContext(path));
+  }
+  return o;
+}
+
+Result<std::unique_ptr<DepthRenderer>> DepthRenderer::Create(
+    const SceneMesh& mesh, const LidarOptions& options) {
+  GIST_RETURN_IF_ERROR(options.Validate());
+  auto renderer = std::make_unique<EmbreeDepthRenderer>(options);
+  GIST_RETURN_IF_ERROR(renderer->Build(mesh));
+  return std::unique_ptr<DepthRenderer>(std::move(renderer));
+}
+
+}  // namespace gist::generators
