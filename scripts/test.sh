@@ -23,7 +23,8 @@ cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGIST_WERRO
   -DGIST_SANITIZE=address,undefined -DGIST_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build build/asan -j "$jobs"
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest -j "$jobs" -L unit --output-on-failure --timeout 900)
+  LSAN_OPTIONS=suppressions=$root/tests/lsan.supp \
+  ctest -j "$jobs" -L unit -E 'FramesPerSecond' --output-on-failure --timeout 900)
 
 echo "== formatting"
 bash "$root/scripts/format.sh" --check

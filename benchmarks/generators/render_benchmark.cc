@@ -1,13 +1,19 @@
-// Depth rendering throughput on paper-grocery (seed 1) at 256×192:
-//   BM_EmbreeRawRays  plain primary rays, one thread (the reference)
-//   BM_DepthFrame     the full LiDAR model, rows split over 2 threads
+// Rendering throughput on paper-grocery (seed 1), cameras walking the entrance
+// aisle (poses cycled), 1.35 m high, with `gist render`'s intrinsics:
+//   BM_EmbreeRawRays    plain Embree primary rays at 256×192 (the reference)
+//   BM_DepthRows        depth + confidence with the LiDAR model, one frame per
+//   call BM_DepthFrame       the same, rows split over 2 threads inside one
+//   call BM_ColorFrame       RGB 960×720 (motion blur) + instance ids, OSMesa
+//   BM_WholeFrame       depth + RGB + ids: what one `gist render` worker does
 //   BM_BuildSceneMesh, BM_BuildBvh  one-off set-up costs
-// Cameras walk the entrance aisle (poses cycled), 1.35 m high.
+// ->Threads(2) runs two workers at once, as `gist render` does on 2 cores;
+// items_per_second is then frames/s over both.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <vector>
 
+#include "gist/generators/capture_renderer.h"
 #include "gist/generators/renderer.h"
 #include "gist/generators/scene_mesh.h"
 #include "gist/generators/store_generator.h"
@@ -28,7 +34,9 @@ const GeneratedStore& Paper() {
 
 const SceneMesh& PaperMesh() {
   static const SceneMesh mesh = [] {
-    auto m = BuildSceneMesh(Paper().scene, Paper().catalogue, AssetLibrary());
+    auto assets = AssetLibrary::LoadEmbedded();
+    GIST_CHECK(assets.has_value(), "assets");
+    auto m = BuildSceneMesh(Paper().scene, Paper().catalogue, *assets);
     GIST_CHECK(m.has_value(), m.has_value() ? "" : m.error().message);
     return *std::move(m);
   }();
@@ -45,13 +53,8 @@ const DepthRenderer& PaperRenderer() {
 }
 
 capture::Intrinsics DepthK() {
-  capture::Intrinsics K;
-  K.width = capture::kDepthWidth;
-  K.height = capture::kDepthHeight;
-  K.fx = K.fy = 190.0;
-  K.cx = 128.0;
-  K.cy = 96.0;
-  return K;
+  return RgbIntrinsics(RenderOptions{})
+      .Scaled(capture::kDepthWidth, capture::kDepthHeight);
 }
 
 // Along the entrance aisle every 0.5 m, looking ahead and ±40° to the sides.
@@ -89,7 +92,11 @@ void BM_EmbreeRawRays(benchmark::State& state) {
       static_cast<double>(state.iterations()) * K.width * K.height,
       benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_EmbreeRawRays)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_EmbreeRawRays)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Threads(1)
+    ->Threads(2);
 
 void BM_DepthFrame(benchmark::State& state) {
   const DepthRenderer& r = PaperRenderer();
@@ -108,6 +115,81 @@ void BM_DepthFrame(benchmark::State& state) {
       benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_DepthFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_DepthRows(benchmark::State& state) {
+  const DepthRenderer& r = PaperRenderer();
+  const auto poses = AislePoses();
+  const capture::Intrinsics K = DepthK();
+  cv::Mat depth_mm, confidence;
+  uint64_t frame = 0;
+  for (auto _ : state) {
+    r.RenderRows(poses[frame % poses.size()],
+                 K,
+                 frame,
+                 0,
+                 K.height,
+                 &depth_mm,
+                 &confidence);
+    ++frame;
+    benchmark::DoNotOptimize(depth_mm.data);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+BENCHMARK(BM_DepthRows)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Threads(1)
+    ->Threads(2);
+
+// Each benchmark thread owns its OSMesa context, as each render worker does.
+std::unique_ptr<ColorRenderer> MakeColor() {
+  auto c = ColorRenderer::Create(
+      PaperMesh(), RgbIntrinsics(RenderOptions{}), ColorOptions());
+  GIST_CHECK(c.has_value(), c.has_value() ? "" : c.error().message);
+  return *std::move(c);
+}
+
+void BM_ColorFrame(benchmark::State& state) {
+  PaperMesh();  // built once, outside the timing, by whichever thread is first
+  auto color = MakeColor();
+  const auto poses = AislePoses();
+  cv::Mat rgb, ids;
+  size_t i = 0;
+  for (auto _ : state) {
+    const auto& pose = poses[i % poses.size()];
+    const auto& prev = poses[(i + poses.size() - 1) % poses.size()];
+    GIST_CHECK(color->Render(prev, pose, &rgb, &ids).has_value(), "render");
+    ++i;
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+BENCHMARK(BM_ColorFrame)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Threads(1)
+    ->Threads(2);
+
+void BM_WholeFrame(benchmark::State& state) {
+  const DepthRenderer& r = PaperRenderer();
+  auto color = MakeColor();
+  const auto poses = AislePoses();
+  const capture::Intrinsics K = DepthK();
+  cv::Mat rgb, ids, depth_mm, confidence;
+  size_t i = 0;
+  for (auto _ : state) {
+    const auto& pose = poses[i % poses.size()];
+    const auto& prev = poses[(i + poses.size() - 1) % poses.size()];
+    r.RenderRows(pose, K, i, 0, K.height, &depth_mm, &confidence);
+    GIST_CHECK(color->Render(prev, pose, &rgb, &ids).has_value(), "render");
+    ++i;
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+BENCHMARK(BM_WholeFrame)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Threads(1)
+    ->Threads(2);
 
 void BM_BuildSceneMesh(benchmark::State& state) {
   const GeneratedStore& store = Paper();

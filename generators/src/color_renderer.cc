@@ -1,14 +1,41 @@
 // ColorRenderer: OSMesa (llvmpipe) rasterisation of a SceneMesh.
 //
-// GL path: GLSL 1.20 shaders over VBOs uploaded once at Create.
-//  * Colour pass: an indexed vertex buffer (position, normal, uv) with the
-//    triangles sorted by material (untextured first, with a shader that skips
-//    the texture fetch), one glDrawElements per material; per-vertex
-//    Lambert lighting from a fixed overhead key light and a fill light, times
-//    material colour times texture.
-//  * Id pass: a de-indexed copy (3 vertices per triangle) whose vertex colour
-//    is the triangle's instance id as 24-bit RGB, drawn unlit, untextured,
-//    without blending or dithering, so every covered pixel decodes exactly.
+// Everything the GL needs is built once at Create, so a frame is ONE pass of
+// a handful of draw calls whatever the number of materials and textures:
+//  * Geometry: an indexed vertex buffer (position, uv, shade, id) with one
+//    vertex per (mesh vertex, material, instance). The lighting is static in
+//    the world (Lambert from a fixed overhead key light and a fill light, plus
+//    ambient), so each vertex's shade = material colour × light is baked on
+//    the CPU (float) and interpolated.
+//  * Draws: all untextured triangles in ONE draw (a shader without texture
+//    fetch: floor, walls, fixtures, most of the screen), then one draw per
+//    texture atlas. The label textures are shelf-packed into a few 2048×2048
+//    RGB atlases (672 tiles of 64×96 each); a textured vertex's uv is
+//    remapped into its tile with a half-texel inset (uv 0 / 1 land on the
+//    centres of the tile's edge texels), which with GL_LINEAR and no mipmaps
+//    reproduces clamp-to-edge and never samples a neighbouring tile.
+//  * Ids: the same pass writes, through a second colour attachment of an FBO
+//    (colour RGBA8, ids RGBA8, depth 24), the instance id as 24-bit RGB,
+//    unlit, without blending or dithering, so every covered pixel decodes
+//    exactly and ids always agree with the colour's visibility.
+//  * Motion blur (image space, not N re-renders): the sharp colour and the
+//    depth buffer (converted to metric z with the projection's near/far) are
+//    read back. Each pixel is unprojected with K and z, carried by
+//    previous_T_current into the previous camera and projected with K: that
+//    is where its point was at the start of the exposure; motion = current −
+//    previous position. Background pixels (nothing drawn) take the motion of
+//    the nearest drawn pixel in their row (left on ties; zero if the row is
+//    empty), points behind the previous camera get zero. A gather has to tap
+//    along +motion: at exposure time s (0 = now, 1 = start) pixel x shows
+//    what the sharp image now has at x + s·motion (for locally uniform
+//    motion). Tapping towards the previous position instead would mirror the
+//    streaks. The output averages blur_samples nearest taps (rounded,
+//    clamped to the image) at the midpoints of equal slices of the exposure,
+//    s = (i + 0.5) / blur_samples, summed in integers and rounded: it is
+//    deterministic, and a pixel moving less than half a pixel is reproduced
+//    exactly. blur_samples = 1 or identical poses return the sharp image
+//    itself. Plain single-threaded loops: the caller runs one renderer per
+//    thread.
 //
 // The projection reproduces the pinhole K exactly: a camera point (x, y, z)
 // (OpenCV axes) lands on the centre of pixel (fx·x/z + cx, fy·y/z + cy) of the
@@ -23,12 +50,15 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
-#include <numeric>
+#include <cstring>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "gist/common/json_reader.h"
@@ -53,79 +83,137 @@ const Eigen::Vector3f kKeyToLight(0.0f, 1.0f, 0.0f);
 const Eigen::Vector3f kFillToLight =
     Eigen::Vector3f(0.35f, 0.45f, 0.82f).normalized();
 
-const char* const kColorVertexShader = R"(#version 120
+constexpr int kAtlasSide = 2048;
+
+// One pass writes both images (two colour attachments of an FBO): the shaded
+// colour to gl_FragData[0] and the instance id as 24-bit RGB to
+// gl_FragData[1].
+const char* const kVertexShader = R"(#version 120
 uniform mat4 u_mvp;
-uniform float u_ambient;
-uniform vec3 u_key_dir;
-uniform vec3 u_fill_dir;
-uniform vec2 u_weights;
 attribute vec3 a_position;
-attribute vec3 a_normal;
 attribute vec2 a_uv;
+attribute vec3 a_shade;
+attribute vec4 a_id;
 varying vec2 v_uv;
-varying float v_light;
+varying vec3 v_shade;
+varying vec4 v_id;
 void main() {
-  vec3 n = normalize(a_normal);
-  float diffuse = u_weights.x * max(dot(n, u_key_dir), 0.0) +
-                  u_weights.y * max(dot(n, u_fill_dir), 0.0);
-  v_light = clamp(u_ambient + (1.0 - u_ambient) * diffuse, 0.0, 1.0);
   v_uv = a_uv;
+  v_shade = a_shade;
+  v_id = a_id;
   gl_Position = u_mvp * vec4(a_position, 1.0);
 }
 )";
 
 const char* const kTexturedFragmentShader = R"(#version 120
 uniform sampler2D u_texture;
-uniform vec3 u_color;
 varying vec2 v_uv;
-varying float v_light;
+varying vec3 v_shade;
+varying vec4 v_id;
 void main() {
-  gl_FragColor = vec4(u_color * texture2D(u_texture, v_uv).rgb * v_light, 1.0);
+  gl_FragData[0] = vec4(v_shade * texture2D(u_texture, v_uv).rgb, 1.0);
+  gl_FragData[1] = v_id;
 }
 )";
 
 // Untextured materials skip the texture fetch (most of the screen: floor,
 // walls, fixtures), which llvmpipe pays for per fragment.
 const char* const kPlainFragmentShader = R"(#version 120
-uniform vec3 u_color;
 varying vec2 v_uv;
-varying float v_light;
-void main() { gl_FragColor = vec4(u_color * v_light, 1.0); }
-)";
-
-const char* const kIdVertexShader = R"(#version 120
-uniform mat4 u_mvp;
-attribute vec3 a_position;
-attribute vec4 a_id;
+varying vec3 v_shade;
 varying vec4 v_id;
 void main() {
-  v_id = a_id;
-  gl_Position = u_mvp * vec4(a_position, 1.0);
+  gl_FragData[0] = vec4(v_shade, 1.0);
+  gl_FragData[1] = v_id;
 }
-)";
-
-const char* const kIdFragmentShader = R"(#version 120
-varying vec4 v_id;
-void main() { gl_FragColor = v_id; }
 )";
 
 // Attribute locations (bound before linking).
 constexpr GLuint kPositionAttrib = 0;
-constexpr GLuint kNormalAttrib = 1;
-constexpr GLuint kUvAttrib = 2;
-constexpr GLuint kIdAttrib = 1;
+constexpr GLuint kUvAttrib = 1;
+constexpr GLuint kShadeAttrib = 2;
+constexpr GLuint kIdAttrib = 3;
 
-struct ColorVertex {
+struct Vertex {
   float position[3];
-  float normal[3];
-  float uv[2];
+  float uv[2];     // atlas coordinates (0 when untextured)
+  float shade[3];  // material colour × light, RGB in [0, 1]
+  uint8_t id[4];  // instance id: R = bits 16–23, G = 8–15, B = 0–7; A = 255
 };
-struct IdVertex {
-  float position[3];
-  uint8_t rgba[4];
+static_assert(sizeof(Vertex) == 36);
+// The blur reads RGBA pixels as little-endian 32-bit words (R in bits 0–7).
+static_assert(std::endian::native == std::endian::little);
+
+// A vertex of the buffer: a mesh vertex as used by one material and instance.
+struct VertexKey {
+  uint32_t vertex;
+  uint32_t instance;
+  uint16_t material;
+  bool operator==(const VertexKey&) const = default;
 };
-static_assert(sizeof(ColorVertex) == 32);
-static_assert(sizeof(IdVertex) == 16);
+struct VertexKeyHash {
+  size_t operator()(const VertexKey& k) const {
+    uint64_t h =
+        (uint64_t{k.vertex} << 32) ^ (uint64_t{k.instance} << 8) ^ k.material;
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdULL;
+    h ^= h >> 33;
+    return static_cast<size_t>(h);
+  }
+};
+
+// Where a texture lives in the atlases.
+struct AtlasTile {
+  int atlas = 0;
+  int x = 0;  // top-left texel
+  int y = 0;
+  int width = 0;
+  int height = 0;
+};
+
+// Shelf packing in texture order (deterministic): tiles left to right on a
+// shelf as tall as its tallest tile, shelves top to bottom, a new atlas when
+// one is full. A texture larger than `side` gets an atlas of its own.
+// Returns the tiles and each atlas's used size.
+void PackAtlases(const std::vector<cv::Mat>& textures,
+                 int side,
+                 std::vector<AtlasTile>* tiles,
+                 std::vector<cv::Size>* atlas_sizes) {
+  tiles->assign(textures.size(), AtlasTile{});
+  atlas_sizes->clear();
+  int shelf_x = 0, shelf_y = 0, shelf_h = 0;
+  int current = -1;  // atlas being filled
+  for (size_t i = 0; i < textures.size(); ++i) {
+    const int w = textures[i].cols;
+    const int h = textures[i].rows;
+    AtlasTile& tile = (*tiles)[i];
+    tile.width = w;
+    tile.height = h;
+    if (w > side || h > side) {
+      tile.atlas = static_cast<int>(atlas_sizes->size());
+      atlas_sizes->emplace_back(w, h);
+      continue;  // `current` keeps filling
+    }
+    if (current >= 0 && shelf_x + w > side) {  // next shelf
+      shelf_y += shelf_h;
+      shelf_x = 0;
+      shelf_h = 0;
+    }
+    if (current < 0 || shelf_y + h > side) {  // next atlas
+      current = static_cast<int>(atlas_sizes->size());
+      atlas_sizes->emplace_back(0, 0);
+      shelf_x = shelf_y = shelf_h = 0;
+    }
+    tile.atlas = current;
+    tile.x = shelf_x;
+    tile.y = shelf_y;
+    shelf_x += w;
+    shelf_h = std::max(shelf_h, h);
+    cv::Size& used = (*atlas_sizes)[static_cast<size_t>(current)];
+    used.width = std::max(used.width, shelf_x);
+    used.height = std::max(used.height, shelf_y + h);
+  }
+}
 
 std::string Hex(unsigned value) {
   char buffer[16];
@@ -338,47 +426,34 @@ class OsMesaColorRenderer final : public ColorRenderer {
     GIST_RETURN_IF_ERROR(MakeCurrent());
     const char* version =
         reinterpret_cast<const char*>(glGetString(GL_VERSION));
-    if (version == nullptr || std::atoi(version) < 2) {
+    if (version == nullptr || std::atoi(version) < 3) {
       return FailedPrecondition(
-          std::string("ColorRenderer: OpenGL >= 2.0 needed, got ") +
+          std::string("ColorRenderer: OpenGL >= 3.0 needed, got ") +
           (version != nullptr ? version : "none"));
     }
     for (int textured = 0; textured < 2; ++textured) {
       GIST_ASSIGN_OR_RETURN(
-          color_programs_[textured].program,
-          LinkProgram(kColorVertexShader,
+          programs_[textured].program,
+          LinkProgram(kVertexShader,
                       textured ? kTexturedFragmentShader : kPlainFragmentShader,
                       {{kPositionAttrib, "a_position"},
-                       {kNormalAttrib, "a_normal"},
-                       {kUvAttrib, "a_uv"}}));
-      ColorProgram& p = color_programs_[textured];
+                       {kUvAttrib, "a_uv"},
+                       {kShadeAttrib, "a_shade"},
+                       {kIdAttrib, "a_id"}}));
+      Program& p = programs_[textured];
       p.mvp = glGetUniformLocation(p.program, "u_mvp");
-      p.color = glGetUniformLocation(p.program, "u_color");
-      glUseProgram(p.program);
-      if (textured)
+      if (textured) {
+        glUseProgram(p.program);
         glUniform1i(glGetUniformLocation(p.program, "u_texture"), 0);
-      glUniform1f(glGetUniformLocation(p.program, "u_ambient"),
-                  static_cast<float>(options_.ambient));
-      glUniform3fv(
-          glGetUniformLocation(p.program, "u_key_dir"), 1, kKeyToLight.data());
-      glUniform3fv(glGetUniformLocation(p.program, "u_fill_dir"),
-                   1,
-                   kFillToLight.data());
-      glUniform2f(glGetUniformLocation(p.program, "u_weights"),
-                  kKeyWeight,
-                  kFillWeight);
+      }
     }
-    GIST_ASSIGN_OR_RETURN(
-        id_program_,
-        LinkProgram(kIdVertexShader,
-                    kIdFragmentShader,
-                    {{kPositionAttrib, "a_position"}, {kIdAttrib, "a_id"}}));
-    id_mvp_ = glGetUniformLocation(id_program_, "u_mvp");
     glUseProgram(0);
     GIST_RETURN_IF_ERROR(CheckGl("creating shaders"));
 
-    GIST_RETURN_IF_ERROR(UploadTextures(mesh));
-    GIST_RETURN_IF_ERROR(UploadGeometry(mesh));
+    GIST_RETURN_IF_ERROR(CreateFramebuffer());
+    std::vector<AtlasTile> tiles;
+    GIST_RETURN_IF_ERROR(UploadAtlases(mesh, &tiles));
+    GIST_RETURN_IF_ERROR(UploadGeometry(mesh, tiles));
 
     glDisable(GL_DITHER);
     glDisable(GL_BLEND);
@@ -397,25 +472,42 @@ class OsMesaColorRenderer final : public ColorRenderer {
     if (!IsFinite(previous_world_T_camera) || !IsFinite(world_T_camera)) {
       return InvalidArgument("ColorRenderer::Render: pose is not finite");
     }
+    if (rgb == nullptr && instance_ids == nullptr) return Ok();
     GIST_RETURN_IF_ERROR(MakeCurrent());
+    const bool same_pose =
+        (previous_world_T_camera.matrix() - world_T_camera.matrix())
+            .cwiseAbs()
+            .maxCoeff() <= 1e-12;
+    const int samples = same_pose ? 1 : options_.blur_samples;
+    // One pass at the current pose gives the sharp colour, the ids and the
+    // depth the blur needs.
+    Draw(world_T_camera);
     if (rgb != nullptr) {
-      GIST_RETURN_IF_ERROR(
-          RenderColor(previous_world_T_camera, world_T_camera, rgb));
+      ReadBack(GL_COLOR_ATTACHMENT0, &color_readback_);
+      if (samples > 1) ReadDepth();
     }
     if (instance_ids != nullptr) {
-      GIST_RETURN_IF_ERROR(RenderIds(world_T_camera, instance_ids));
+      ReadBack(GL_COLOR_ATTACHMENT1, &id_readback_);
     }
+    GIST_RETURN_IF_ERROR(CheckGl("rendering"));
+    if (rgb != nullptr) {
+      if (samples == 1) {
+        cv::cvtColor(color_readback_, converted_, cv::COLOR_RGBA2BGR);
+        cv::flip(converted_, *rgb, 0);
+      } else {
+        Blur(previous_world_T_camera, world_T_camera, samples, rgb);
+      }
+    }
+    if (instance_ids != nullptr) DecodeIds(instance_ids);
     return Ok();
   }
 
  private:
-  struct ColorProgram {
+  struct Program {
     GLuint program = 0;
     GLint mvp = -1;
-    GLint color = -1;
   };
-  struct Draw {
-    float color[3];
+  struct DrawCall {
     GLuint texture;  // 0: untextured
     GLsizei first;   // index offset
     GLsizei count;
@@ -432,14 +524,44 @@ class OsMesaColorRenderer final : public ColorRenderer {
     return Ok();
   }
 
-  Status UploadTextures(const SceneMesh& mesh) {
+  // The render target: colour (RGBA8), ids (RGBA8) and depth (24 bit)
+  // renderbuffers of K's size, bound for the context's lifetime.
+  Status CreateFramebuffer() {
+    GLint max_size = 0;
+    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
+    if (K_.width > max_size || K_.height > max_size) {
+      return InvalidArgument(
+          "ColorRenderer: image " + std::to_string(K_.width) + "×" +
+          std::to_string(K_.height) + " exceeds GL_MAX_RENDERBUFFER_SIZE " +
+          std::to_string(max_size));
+    }
+    glGenFramebuffers(1, &fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+    glGenRenderbuffers(3, renderbuffers_);
+    const GLenum formats[3] = {GL_RGBA8, GL_RGBA8, GL_DEPTH_COMPONENT24};
+    const GLenum attachments[3] = {
+        GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_DEPTH_ATTACHMENT};
+    for (int i = 0; i < 3; ++i) {
+      glBindRenderbuffer(GL_RENDERBUFFER, renderbuffers_[i]);
+      glRenderbufferStorage(GL_RENDERBUFFER, formats[i], K_.width, K_.height);
+      glFramebufferRenderbuffer(
+          GL_FRAMEBUFFER, attachments[i], GL_RENDERBUFFER, renderbuffers_[i]);
+    }
+    glBindRenderbuffer(GL_RENDERBUFFER, 0);
+    glDrawBuffers(2, attachments);
+    const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE) {
+      return FailedPrecondition("ColorRenderer: framebuffer incomplete: " +
+                                Hex(status));
+    }
+    return CheckGl("creating the framebuffer");
+  }
+
+  // Packs the label textures into atlases (see the file comment) and uploads
+  // them; `tiles` says where each texture went.
+  Status UploadAtlases(const SceneMesh& mesh, std::vector<AtlasTile>* tiles) {
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    textures_.assign(mesh.textures.size(), 0);
-    if (!textures_.empty()) {
-      glGenTextures(static_cast<GLsizei>(textures_.size()), textures_.data());
-    }
     for (size_t i = 0; i < mesh.textures.size(); ++i) {
       const cv::Mat& source = mesh.textures[i];
       if (source.cols > max_size || source.rows > max_size) {
@@ -448,10 +570,25 @@ class OsMesaColorRenderer final : public ColorRenderer {
             std::to_string(source.cols) + "×" + std::to_string(source.rows) +
             " exceeds GL_MAX_TEXTURE_SIZE " + std::to_string(max_size));
       }
-      const cv::Mat tex = source.isContinuous() ? source : source.clone();
-      glBindTexture(GL_TEXTURE_2D, textures_[i]);
-      glTexParameteri(
-          GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    }
+    PackAtlases(
+        mesh.textures, std::min(kAtlasSide, max_size), tiles, &atlas_sizes_);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    atlases_.assign(atlas_sizes_.size(), 0);
+    if (!atlases_.empty()) {
+      glGenTextures(static_cast<GLsizei>(atlases_.size()), atlases_.data());
+    }
+    for (size_t a = 0; a < atlas_sizes_.size(); ++a) {
+      cv::Mat atlas(atlas_sizes_[a], CV_8UC3, cv::Scalar::all(0));
+      for (size_t i = 0; i < mesh.textures.size(); ++i) {
+        const AtlasTile& t = (*tiles)[i];
+        if (static_cast<size_t>(t.atlas) != a) continue;
+        mesh.textures[i].copyTo(atlas(cv::Rect(t.x, t.y, t.width, t.height)));
+      }
+      glBindTexture(GL_TEXTURE_2D, atlases_[a]);
+      // No mipmaps: their box filter would mix neighbouring tiles beyond the
+      // half-texel inset.
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
       glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
@@ -460,99 +597,112 @@ class OsMesaColorRenderer final : public ColorRenderer {
       glTexImage2D(GL_TEXTURE_2D,
                    0,
                    GL_RGB8,
-                   tex.cols,
-                   tex.rows,
+                   atlas.cols,
+                   atlas.rows,
                    0,
                    GL_BGR,
                    GL_UNSIGNED_BYTE,
-                   tex.data);
-      glGenerateMipmap(GL_TEXTURE_2D);
+                   atlas.data);
     }
     glBindTexture(GL_TEXTURE_2D, 0);
-    return CheckGl("uploading textures");
+    return CheckGl("uploading texture atlases");
   }
 
-  Status UploadGeometry(const SceneMesh& mesh) {
+  Status UploadGeometry(const SceneMesh& mesh,
+                        const std::vector<AtlasTile>& tiles) {
     const size_t nv = mesh.vertices.size();
     const size_t nt = mesh.triangles.size();
-    std::vector<ColorVertex> vertices(nv);
+    const float ambient = static_cast<float>(options_.ambient);
+    std::vector<float> light(nv);
     for (size_t v = 0; v < nv; ++v) {
-      const Eigen::Vector3f& p = mesh.vertices[v];
-      const Eigen::Vector3f& n = mesh.normals[v];
-      const Eigen::Vector2f uv =
-          mesh.uvs.empty() ? Eigen::Vector2f::Zero() : mesh.uvs[v];
-      vertices[v] = {
-          {p.x(), p.y(), p.z()}, {n.x(), n.y(), n.z()}, {uv.x(), uv.y()}};
+      const Eigen::Vector3f& raw = mesh.normals[v];
+      const float norm = raw.norm();
+      const Eigen::Vector3f n =
+          norm > 0.0f ? Eigen::Vector3f(raw / norm) : Eigen::Vector3f::Zero();
+      const float diffuse = kKeyWeight * std::max(n.dot(kKeyToLight), 0.0f) +
+                            kFillWeight * std::max(n.dot(kFillToLight), 0.0f);
+      light[v] = std::clamp(ambient + (1.0f - ambient) * diffuse, 0.0f, 1.0f);
     }
 
-    // Triangles sorted by (textured, material): one program switch per
-    // frame, one draw per material (stable: deterministic draw order).
-    const auto key = [&](uint32_t t) {
+    // Groups: 0 = untextured, 1 + a = atlas a. Within a group triangles keep
+    // the mesh order (deterministic).
+    const size_t groups = 1 + atlases_.size();
+    std::vector<std::vector<uint32_t>> group_indices(groups);
+    std::vector<Vertex> vertices;
+    vertices.reserve(nv);
+    std::unordered_map<VertexKey, uint32_t, VertexKeyHash> index_of;
+    index_of.reserve(nv * 2);
+    for (size_t t = 0; t < nt; ++t) {
       const uint16_t m = mesh.triangle_material[t];
-      return std::pair(mesh.materials[m].texture >= 0, m);
-    };
-    std::vector<uint32_t> order(nt);
-    std::iota(order.begin(), order.end(), 0u);
-    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-      return key(a) < key(b);
-    });
+      const uint32_t id = mesh.triangle_instance[t];
+      const SceneMesh::Material& material = mesh.materials[m];
+      const AtlasTile* tile =
+          material.texture >= 0 ? &tiles[static_cast<size_t>(material.texture)]
+                                : nullptr;
+      std::vector<uint32_t>& out =
+          group_indices[tile != nullptr ? 1 + static_cast<size_t>(tile->atlas)
+                                        : 0];
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t v = static_cast<uint32_t>(mesh.triangles[t][c]);
+        const auto [it, inserted] = index_of.try_emplace(
+            VertexKey{v, id, m}, static_cast<uint32_t>(vertices.size()));
+        if (inserted) {
+          const Eigen::Vector3f& p = mesh.vertices[v];
+          Vertex vertex{{p.x(), p.y(), p.z()},
+                        {0.0f, 0.0f},
+                        {},
+                        {static_cast<uint8_t>((id >> 16) & 0xff),
+                         static_cast<uint8_t>((id >> 8) & 0xff),
+                         static_cast<uint8_t>(id & 0xff),
+                         255}};
+          for (int k = 0; k < 3; ++k) {
+            vertex.shade[k] =
+                static_cast<float>(material.color[k]) / 255.0f * light[v];
+          }
+          if (tile != nullptr) {
+            // Half-texel inset: uv 0 → centre of the tile's first texel, uv 1
+            // → centre of its last (clamp-to-edge within the tile).
+            const cv::Size size =
+                atlas_sizes_[static_cast<size_t>(tile->atlas)];
+            const Eigen::Vector2f uv =
+                mesh.uvs[v].cwiseMax(0.0f).cwiseMin(1.0f);
+            vertex.uv[0] = (static_cast<float>(tile->x) + 0.5f +
+                            uv.x() * static_cast<float>(tile->width - 1)) /
+                           static_cast<float>(size.width);
+            vertex.uv[1] = (static_cast<float>(tile->y) + 0.5f +
+                            uv.y() * static_cast<float>(tile->height - 1)) /
+                           static_cast<float>(size.height);
+          }
+          vertices.push_back(vertex);
+        }
+        out.push_back(it->second);
+      }
+    }
     std::vector<uint32_t> indices;
     indices.reserve(nt * 3);
     draws_.clear();
-    for (size_t k = 0; k < nt; ++k) {
-      const uint32_t t = order[k];
-      const uint16_t m = mesh.triangle_material[t];
-      if (draws_.empty() || k == 0 ||
-          mesh.triangle_material[order[k - 1]] != m) {
-        const SceneMesh::Material& material = mesh.materials[m];
-        Draw draw{};
-        for (int c = 0; c < 3; ++c) {
-          draw.color[c] = static_cast<float>(material.color[c]) / 255.0f;
-        }
-        draw.texture = material.texture >= 0
-                           ? textures_[static_cast<size_t>(material.texture)]
-                           : 0;
-        draw.first = static_cast<GLsizei>(indices.size());
-        draws_.push_back(draw);
-      }
-      for (int c = 0; c < 3; ++c) {
-        indices.push_back(static_cast<uint32_t>(mesh.triangles[t][c]));
-      }
-      draws_.back().count += 3;
+    for (size_t g = 0; g < groups; ++g) {
+      if (group_indices[g].empty()) continue;
+      draws_.push_back({g == 0 ? 0 : atlases_[g - 1],
+                        static_cast<GLsizei>(indices.size()),
+                        static_cast<GLsizei>(group_indices[g].size())});
+      indices.insert(
+          indices.end(), group_indices[g].begin(), group_indices[g].end());
     }
 
-    std::vector<IdVertex> id_vertices(nt * 3);
-    for (size_t t = 0; t < nt; ++t) {
-      const uint32_t id = mesh.triangle_instance[t];
-      const uint8_t r = static_cast<uint8_t>((id >> 16) & 0xff);
-      const uint8_t g = static_cast<uint8_t>((id >> 8) & 0xff);
-      const uint8_t b = static_cast<uint8_t>(id & 0xff);
-      for (int c = 0; c < 3; ++c) {
-        const Eigen::Vector3f& p = mesh.vertices[mesh.triangles[t][c]];
-        id_vertices[t * 3 + c] = {{p.x(), p.y(), p.z()}, {r, g, b, 255}};
-      }
-    }
-    id_vertex_count_ = static_cast<GLsizei>(id_vertices.size());
-
-    GLuint buffers[3] = {};
-    glGenBuffers(3, buffers);
-    color_vbo_ = buffers[0];
-    color_ibo_ = buffers[1];
-    id_vbo_ = buffers[2];
-    glBindBuffer(GL_ARRAY_BUFFER, color_vbo_);
+    GLuint buffers[2] = {};
+    glGenBuffers(2, buffers);
+    vbo_ = buffers[0];
+    ibo_ = buffers[1];
+    glBindBuffer(GL_ARRAY_BUFFER, vbo_);
     glBufferData(GL_ARRAY_BUFFER,
-                 static_cast<GLsizeiptr>(vertices.size() * sizeof(ColorVertex)),
+                 static_cast<GLsizeiptr>(vertices.size() * sizeof(Vertex)),
                  vertices.data(),
                  GL_STATIC_DRAW);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, color_ibo_);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER,
                  static_cast<GLsizeiptr>(indices.size() * sizeof(uint32_t)),
                  indices.data(),
-                 GL_STATIC_DRAW);
-    glBindBuffer(GL_ARRAY_BUFFER, id_vbo_);
-    glBufferData(GL_ARRAY_BUFFER,
-                 static_cast<GLsizeiptr>(id_vertices.size() * sizeof(IdVertex)),
-                 id_vertices.data(),
                  GL_STATIC_DRAW);
     glBindBuffer(GL_ARRAY_BUFFER, 0);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
@@ -567,177 +717,249 @@ class OsMesaColorRenderer final : public ColorRenderer {
     return (projection_ * cv_to_gl * camera_T_world).cast<float>();
   }
 
-  void DrawColor(const Eigen::Isometry3d& world_T_camera) {
-    glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+  static const void* Offset(size_t bytes) {
+    return reinterpret_cast<const void*>(bytes);
+  }
+
+  // Colour and ids in one pass: the untextured draw, then one per atlas.
+  void Draw(const Eigen::Isometry3d& world_T_camera) {
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);  // black, id 0
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     if (draws_.empty()) return;
     const Eigen::Matrix4f mvp = Mvp(world_T_camera);
-    for (const ColorProgram& p : color_programs_) {
-      glUseProgram(p.program);
-      glUniformMatrix4fv(p.mvp, 1, GL_FALSE, mvp.data());
-    }
-    glBindBuffer(GL_ARRAY_BUFFER, color_vbo_);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, color_ibo_);
-    const auto offset = [](size_t bytes) {
-      return reinterpret_cast<const void*>(bytes);
-    };
-    glEnableVertexAttribArray(kPositionAttrib);
-    glEnableVertexAttribArray(kNormalAttrib);
-    glEnableVertexAttribArray(kUvAttrib);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo_);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
+    const GLuint attribs[4] = {
+        kPositionAttrib, kUvAttrib, kShadeAttrib, kIdAttrib};
+    for (GLuint a : attribs) glEnableVertexAttribArray(a);
     glVertexAttribPointer(kPositionAttrib,
                           3,
                           GL_FLOAT,
                           GL_FALSE,
-                          sizeof(ColorVertex),
-                          offset(offsetof(ColorVertex, position)));
-    glVertexAttribPointer(kNormalAttrib,
-                          3,
-                          GL_FLOAT,
-                          GL_FALSE,
-                          sizeof(ColorVertex),
-                          offset(offsetof(ColorVertex, normal)));
+                          sizeof(Vertex),
+                          Offset(offsetof(Vertex, position)));
     glVertexAttribPointer(kUvAttrib,
                           2,
                           GL_FLOAT,
                           GL_FALSE,
-                          sizeof(ColorVertex),
-                          offset(offsetof(ColorVertex, uv)));
+                          sizeof(Vertex),
+                          Offset(offsetof(Vertex, uv)));
+    glVertexAttribPointer(kShadeAttrib,
+                          3,
+                          GL_FLOAT,
+                          GL_FALSE,
+                          sizeof(Vertex),
+                          Offset(offsetof(Vertex, shade)));
+    glVertexAttribPointer(kIdAttrib,
+                          4,
+                          GL_UNSIGNED_BYTE,
+                          GL_TRUE,
+                          sizeof(Vertex),
+                          Offset(offsetof(Vertex, id)));
     glActiveTexture(GL_TEXTURE0);
     int current = -1;
-    for (const Draw& draw : draws_) {
+    for (const DrawCall& draw : draws_) {
       const int textured = draw.texture != 0 ? 1 : 0;
       if (textured != current) {
         current = textured;
-        glUseProgram(color_programs_[textured].program);
+        glUseProgram(programs_[textured].program);
+        glUniformMatrix4fv(programs_[textured].mvp, 1, GL_FALSE, mvp.data());
       }
-      glUniform3fv(color_programs_[textured].color, 1, draw.color);
       if (textured) glBindTexture(GL_TEXTURE_2D, draw.texture);
       glDrawElements(
           GL_TRIANGLES,
           draw.count,
           GL_UNSIGNED_INT,
-          offset(static_cast<size_t>(draw.first) * sizeof(uint32_t)));
+          Offset(static_cast<size_t>(draw.first) * sizeof(uint32_t)));
     }
-    glDisableVertexAttribArray(kUvAttrib);
-    glDisableVertexAttribArray(kNormalAttrib);
-    glDisableVertexAttribArray(kPositionAttrib);
+    glBindTexture(GL_TEXTURE_2D, 0);
+    for (GLuint a : attribs) glDisableVertexAttribArray(a);
     glBindBuffer(GL_ARRAY_BUFFER, 0);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
     glUseProgram(0);
   }
 
-  void DrawIds(const Eigen::Isometry3d& world_T_camera) {
-    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    if (id_vertex_count_ == 0) return;
-    glUseProgram(id_program_);
-    const Eigen::Matrix4f mvp = Mvp(world_T_camera);
-    glUniformMatrix4fv(id_mvp_, 1, GL_FALSE, mvp.data());
-    glBindBuffer(GL_ARRAY_BUFFER, id_vbo_);
-    glEnableVertexAttribArray(kPositionAttrib);
-    glEnableVertexAttribArray(kIdAttrib);
-    glVertexAttribPointer(
-        kPositionAttrib,
-        3,
-        GL_FLOAT,
-        GL_FALSE,
-        sizeof(IdVertex),
-        reinterpret_cast<const void*>(offsetof(IdVertex, position)));
-    glVertexAttribPointer(
-        kIdAttrib,
-        4,
-        GL_UNSIGNED_BYTE,
-        GL_TRUE,
-        sizeof(IdVertex),
-        reinterpret_cast<const void*>(offsetof(IdVertex, rgba)));
-    glDrawArrays(GL_TRIANGLES, 0, id_vertex_count_);
-    glDisableVertexAttribArray(kIdAttrib);
-    glDisableVertexAttribArray(kPositionAttrib);
-    glBindBuffer(GL_ARRAY_BUFFER, 0);
-    glUseProgram(0);
-  }
-
-  // Reads the framebuffer (bottom row first) into readback_ (RGBA).
-  void ReadBack() {
-    readback_.create(K_.height, K_.width, CV_8UC4);
+  // Reads a colour attachment (bottom row first) as RGBA.
+  void ReadBack(GLenum attachment, cv::Mat* out) {
+    out->create(K_.height, K_.width, CV_8UC4);
+    glReadBuffer(attachment);
     glReadPixels(
-        0, 0, K_.width, K_.height, GL_RGBA, GL_UNSIGNED_BYTE, readback_.data);
+        0, 0, K_.width, K_.height, GL_RGBA, GL_UNSIGNED_BYTE, out->data);
   }
 
-  Status RenderColor(const Eigen::Isometry3d& previous_world_T_camera,
-                     const Eigen::Isometry3d& world_T_camera,
-                     cv::Mat* rgb) {
-    const bool same_pose =
-        (previous_world_T_camera.matrix() - world_T_camera.matrix())
-            .cwiseAbs()
-            .maxCoeff() <= 1e-12;
-    const int samples = same_pose ? 1 : options_.blur_samples;
-    if (samples == 1) {
-      DrawColor(world_T_camera);
-      ReadBack();
-    } else {
-      // Sub-frames at the midpoints of `samples` equal slices of the exposure
-      // (previous → current), summed exactly in 16 bits, averaged with
-      // rounding.
-      const Eigen::Quaterniond q0(previous_world_T_camera.rotation());
-      const Eigen::Quaterniond q1(world_T_camera.rotation());
-      const Eigen::Vector3d t0 = previous_world_T_camera.translation();
-      const Eigen::Vector3d t1 = world_T_camera.translation();
-      accumulator_.create(K_.height, K_.width, CV_16UC4);
-      accumulator_.setTo(cv::Scalar::all(0));
-      for (int i = 0; i < samples; ++i) {
-        const double s = (i + 0.5) / samples;
-        Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-        pose.linear() = q0.slerp(s, q1).toRotationMatrix();
-        pose.translation() = (1.0 - s) * t0 + s * t1;
-        DrawColor(pose);
-        ReadBack();
-        cv::add(accumulator_, readback_, accumulator_, cv::noArray(), CV_16U);
-      }
-      accumulator_.convertTo(readback_, CV_8U, 1.0 / samples);
+  // Reads the depth buffer (bottom row first) into depth_ as metric z along
+  // the optical axis; pixels where nothing was drawn (window depth 1) get 0.
+  void ReadDepth() {
+    depth_.create(K_.height, K_.width, CV_32FC1);
+    glReadPixels(
+        0, 0, K_.width, K_.height, GL_DEPTH_COMPONENT, GL_FLOAT, depth_.data);
+    // Window depth d → NDC z_n = 2d − 1 → eye z = 2fn / (f + n − z_n (f − n))
+    // (the inverse of ProjectionFromIntrinsics).
+    const float n = static_cast<float>(kNearM);
+    const float f = static_cast<float>(kFarM);
+    float* z = depth_.ptr<float>(0);
+    const size_t count = depth_.total();
+    for (size_t i = 0; i < count; ++i) {
+      const float d = z[i];
+      z[i] = d >= 1.0f ? 0.0f
+                       : 2.0f * f * n / (f + n - (2.0f * d - 1.0f) * (f - n));
     }
-    GIST_RETURN_IF_ERROR(CheckGl("rendering colour"));
-    cv::cvtColor(readback_, converted_, cv::COLOR_RGBA2BGR);
-    cv::flip(converted_, *rgb, 0);
-    return Ok();
   }
 
-  Status RenderIds(const Eigen::Isometry3d& world_T_camera,
-                   cv::Mat* instance_ids) {
-    DrawIds(world_T_camera);
-    ReadBack();
-    GIST_RETURN_IF_ERROR(CheckGl("rendering instance ids"));
+  // Image-space motion blur of color_readback_ (sharp RGBA, GL rows) into
+  // `rgb` (BGR, image rows) using depth_; see the file comment.
+  void Blur(const Eigen::Isometry3d& previous_world_T_camera,
+            const Eigen::Isometry3d& world_T_camera,
+            int samples,
+            cv::Mat* rgb) {
+    const int w = K_.width;
+    const int h = K_.height;
+    const Eigen::Isometry3d previous_T_current =
+        previous_world_T_camera.inverse() * world_T_camera;
+    const Eigen::Matrix3f R = previous_T_current.linear().cast<float>();
+    const Eigen::Vector3f t = previous_T_current.translation().cast<float>();
+    const float fx = static_cast<float>(K_.fx);
+    const float fy = static_cast<float>(K_.fy);
+    const float cx = static_cast<float>(K_.cx);
+    const float cy = static_cast<float>(K_.cy);
+    const float min_z = static_cast<float>(kNearM);
+
+    // 1. Motion per pixel: current position − position at the exposure start
+    // (the direction the content moves); background and points behind the
+    // previous camera get none here.
+    motion_.resize(static_cast<size_t>(w) * h);
+    drawn_.resize(static_cast<size_t>(w));
+    for (int v = 0; v < h; ++v) {
+      const float* z_row = depth_.ptr<float>(h - 1 - v);
+      Eigen::Vector2f* m = &motion_[static_cast<size_t>(v) * w];
+      const float yn = (static_cast<float>(v) - cy) / fy;
+      int drawn_count = 0;
+      for (int u = 0; u < w; ++u) {
+        const float z = z_row[u];
+        m[u].setZero();
+        if (!(z > 0.0f)) continue;
+        drawn_[static_cast<size_t>(drawn_count++)] = u;
+        const Eigen::Vector3f p(
+            (static_cast<float>(u) - cx) / fx * z, yn * z, z);
+        const Eigen::Vector3f q = R * p + t;
+        if (!(q.z() > min_z)) continue;
+        m[u] =
+            Eigen::Vector2f(static_cast<float>(u) - (fx * q.x() / q.z() + cx),
+                            static_cast<float>(v) - (fy * q.y() / q.z() + cy));
+      }
+      // Background pixels take the motion of the nearest drawn pixel in their
+      // row (the left one on ties), so foreground edges smear over them.
+      if (drawn_count == 0 || drawn_count == w) continue;
+      int k = 0;  // drawn_[k] is the first drawn pixel at or right of u
+      for (int u = 0; u < w; ++u) {
+        while (k < drawn_count && drawn_[static_cast<size_t>(k)] < u) ++k;
+        if (k < drawn_count && drawn_[static_cast<size_t>(k)] == u) continue;
+        int nearest;
+        if (k == 0) {
+          nearest = drawn_[0];
+        } else if (k == drawn_count) {
+          nearest = drawn_[static_cast<size_t>(k - 1)];
+        } else {
+          const int left = drawn_[static_cast<size_t>(k - 1)];
+          const int right = drawn_[static_cast<size_t>(k)];
+          nearest = (u - left <= right - u) ? left : right;
+        }
+        m[u] = m[nearest];
+      }
+    }
+
+    // 2. Taps of the sharp image at the midpoints of `samples` equal slices of
+    // the exposure: at time s (0 = now, 1 = exposure start) pixel x shows what
+    // is now at x + s·motion (for locally uniform motion).
+    rows_.resize(static_cast<size_t>(h));
+    for (int v = 0; v < h; ++v) {
+      rows_[static_cast<size_t>(v)] = color_readback_.ptr<uint8_t>(h - 1 - v);
+    }
+    const auto load = [&](int u, int v) {
+      uint32_t word;
+      std::memcpy(&word, rows_[static_cast<size_t>(v)] + 4 * u, 4);
+      return word;
+    };
+    const float max_u = static_cast<float>(w - 1);
+    const float max_v = static_cast<float>(h - 1);
+    const uint32_t n = static_cast<uint32_t>(samples);
+    fractions_.resize(static_cast<size_t>(samples));
+    for (int i = 0; i < samples; ++i) {
+      fractions_[static_cast<size_t>(i)] =
+          (static_cast<float>(i) + 0.5f) / static_cast<float>(samples);
+    }
+    rgb->create(h, w, CV_8UC3);
+    for (int v = 0; v < h; ++v) {
+      const Eigen::Vector2f* m = &motion_[static_cast<size_t>(v) * w];
+      uint8_t* out = rgb->ptr<uint8_t>(v);
+      const float fv = static_cast<float>(v);
+      for (int u = 0; u < w; ++u, out += 3) {
+        uint32_t pixel;
+        if (m[u].x() == 0.0f && m[u].y() == 0.0f) {  // static: sharp pixel
+          pixel = load(u, v);
+        } else {
+          // Nearest taps (rounded, clamped to the image); RGBA sums in 16-bit
+          // lanes, ≤ 64 · 255.
+          const float fu = static_cast<float>(u);
+          uint32_t sum_rb = 0, sum_ga = 0;
+          for (const float s : fractions_) {
+            const int tu = static_cast<int>(
+                std::clamp(fu + s * m[u].x(), 0.0f, max_u) + 0.5f);
+            const int tv = static_cast<int>(
+                std::clamp(fv + s * m[u].y(), 0.0f, max_v) + 0.5f);
+            const uint32_t tap = load(tu, tv);
+            sum_rb += tap & 0x00ff00ffu;
+            sum_ga += (tap >> 8) & 0x00ff00ffu;
+          }
+          const uint32_t r = ((sum_rb & 0xffffu) + n / 2) / n;
+          const uint32_t b = ((sum_rb >> 16) + n / 2) / n;
+          const uint32_t g = ((sum_ga & 0xffffu) + n / 2) / n;
+          pixel = r | (g << 8) | (b << 16);
+        }
+        out[0] = static_cast<uint8_t>(pixel >> 16);  // B
+        out[1] = static_cast<uint8_t>(pixel >> 8);   // G
+        out[2] = static_cast<uint8_t>(pixel);        // R
+      }
+    }
+  }
+
+  void DecodeIds(cv::Mat* instance_ids) {
     instance_ids->create(K_.height, K_.width, CV_32SC1);
     for (int row = 0; row < K_.height; ++row) {
-      const uint8_t* in = readback_.ptr<uint8_t>(K_.height - 1 - row);
+      const uint8_t* in = id_readback_.ptr<uint8_t>(K_.height - 1 - row);
       int32_t* out = instance_ids->ptr<int32_t>(row);
       for (int col = 0; col < K_.width; ++col, in += 4) {
         out[col] = static_cast<int32_t>((uint32_t{in[0]} << 16) |
                                         (uint32_t{in[1]} << 8) | in[2]);
       }
     }
-    return Ok();
   }
 
   capture::Intrinsics K_;
   ColorOptions options_;
-  std::vector<uint8_t> framebuffer_;  // OSMesa's colour buffer, RGBA
+  std::vector<uint8_t> framebuffer_;  // OSMesa's default buffer (unused)
   Eigen::Matrix4d projection_;
   OSMesaContext context_ = nullptr;
 
-  ColorProgram color_programs_[2];  // [0] untextured, [1] textured
-  GLuint id_program_ = 0;
-  GLint id_mvp_ = -1;
-  std::vector<GLuint> textures_;
-  GLuint color_vbo_ = 0;
-  GLuint color_ibo_ = 0;
-  GLuint id_vbo_ = 0;
-  GLsizei id_vertex_count_ = 0;
-  std::vector<Draw> draws_;
+  Program programs_[2];  // [0] untextured, [1] textured
+  GLuint fbo_ = 0;
+  GLuint renderbuffers_[3] = {};  // colour, ids, depth
+  std::vector<GLuint> atlases_;
+  std::vector<cv::Size> atlas_sizes_;
+  GLuint vbo_ = 0;
+  GLuint ibo_ = 0;
+  std::vector<DrawCall> draws_;  // untextured first, then one per atlas
 
-  cv::Mat readback_;     // CV_8UC4, GL row order
-  cv::Mat accumulator_;  // CV_16UC4 motion-blur sum
-  cv::Mat converted_;    // CV_8UC3
+  // Per-frame scratch, kept to avoid reallocations.
+  cv::Mat color_readback_;  // CV_8UC4 RGBA, GL row order
+  cv::Mat id_readback_;     // CV_8UC4 RGBA, GL row order
+  cv::Mat depth_;      // CV_32FC1 metric z (0 = nothing drawn), GL row order
+  cv::Mat converted_;  // CV_8UC3
+  std::vector<Eigen::Vector2f> motion_;  // per pixel, image rows
+  std::vector<int> drawn_;               // drawn columns of one row
+  std::vector<const uint8_t*> rows_;     // sharp image rows, image order
+  std::vector<float> fractions_;         // tap positions along the motion
 };
 
 Status ValidateColorFields(const std::string& prefix,

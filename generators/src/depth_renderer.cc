@@ -8,7 +8,8 @@
 // and confidence; images store the z-depth (range · dir_camera.z).
 //
 // Determinism: every random draw of pixel i comes from Rng(noise_seed).Fork(i)
-// in a fixed order (grazing dropout, edge dropout, noise), and the edge test of
+// in a fixed order (grazing dropout if grazing, edge dropout if on an edge,
+// noise if kept), and the edge test of
 // a strip traces one extra row above and below, so any row split (threads,
 // RenderRows strips) gives the same image.
 #include <embree3/rtcore.h>
@@ -28,6 +29,62 @@
 
 namespace gist::generators {
 namespace {
+
+// A standard normal draw by inverting the CDF through a 4,096-entry quantile
+// table with linear interpolation: one 64-bit draw and no transcendental
+// call per pixel (Box–Muller's log/sqrt/cos were most of the LiDAR model's
+// cost). Table error is below 1e-3 sd in the body; the tails are cut at
+// ±4.9 sd, irrelevant for a range noise of millimetres.
+double NormalQuantile(double p) {
+  // Acklam's rational approximation (relative error < 1.2e-9).
+  static constexpr double a[] = {-3.969683028665376e+01,
+                                 2.209460984245205e+02,
+                                 -2.759285104469687e+02,
+                                 1.383577518672690e+02,
+                                 -3.066479806614716e+01,
+                                 2.506628277459239e+00};
+  static constexpr double b[] = {-5.447609879822406e+01,
+                                 1.615858368580409e+02,
+                                 -1.556989798598866e+02,
+                                 6.680131188771972e+01,
+                                 -1.328068155288572e+01};
+  static constexpr double c[] = {-7.784894002430293e-03,
+                                 -3.223964580411365e-01,
+                                 -2.400758277161838e+00,
+                                 -2.549732539343734e+00,
+                                 4.374664141464968e+00,
+                                 2.938163982698783e+00};
+  static constexpr double d[] = {7.784695709041462e-03,
+                                 3.224671290700398e-01,
+                                 2.445134137142996e+00,
+                                 3.754408661907416e+00};
+  if (p < 0.02425) {
+    const double q = std::sqrt(-2 * std::log(p));
+    return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q +
+            c[5]) /
+           ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  }
+  if (p > 1 - 0.02425) return -NormalQuantile(1 - p);
+  const double q = p - 0.5, r = q * q;
+  return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) *
+         q / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+}
+
+double FastNormal(Rng& rng) {
+  constexpr int kEntries = 4096;
+  static const std::vector<double> table = [] {
+    std::vector<double> t(kEntries + 1);
+    for (int k = 0; k <= kEntries; ++k) {
+      t[k] = NormalQuantile(
+          std::clamp(static_cast<double>(k) / kEntries, 1e-6, 1 - 1e-6));
+    }
+    return t;
+  }();
+  const double x = rng.Uniform() * kEntries;
+  const int k = std::min(kEntries - 1, static_cast<int>(x));
+  const double f = x - k;
+  return table[k] + f * (table[k + 1] - table[k]);
+}
 
 // All returns are gone at this incidence angle (renderer.h).
 constexpr double kGrazingEndDeg = 88.0;
@@ -79,6 +136,8 @@ struct Trace {
   std::vector<float> z;      // z-depth, 0 = miss
   std::vector<float> range;  // distance along the ray, +inf = miss
   std::vector<float> cos_incidence;
+  std::vector<float> row_lo,
+      row_hi;  // min/max of z over each pixel's row neighbours
 };
 
 class EmbreeDepthRenderer final : public DepthRenderer {
@@ -206,7 +265,8 @@ class EmbreeDepthRenderer final : public DepthRenderer {
     // Trace one extra row each side for the 3×3 edge test.
     const int t0 = std::max(0, row_begin - 1), t1 = std::min(H, row_end + 1);
     const size_t n = static_cast<size_t>(t1 - t0) * W;
-    Trace tr;
+    // Per-thread scratch, reused across frames (no allocation per frame).
+    thread_local Trace tr;
     tr.z.resize(n);
     tr.range.resize(n);
     tr.cos_incidence.resize(n);
@@ -223,6 +283,28 @@ class EmbreeDepthRenderer final : public DepthRenderer {
     const double cos_graze0 = std::cos(graze0 * M_PI / 180);
     const double graze_span = kGrazingEndDeg - graze0;
     const Rng base(noise_seed);
+    // Depth edges, separably: the min/max of each pixel's row neighbours (a
+    // miss poisons the span), then of three such rows.
+    const float kMissSpan = std::numeric_limits<float>::infinity();
+    tr.row_lo.resize(n);
+    tr.row_hi.resize(n);
+    std::vector<float>& row_lo = tr.row_lo;
+    std::vector<float>& row_hi = tr.row_hi;
+    for (int v = t0; v < t1; ++v) {
+      const float* z = &tr.z[static_cast<size_t>(v - t0) * W];
+      float* lo = &row_lo[static_cast<size_t>(v - t0) * W];
+      float* hi = &row_hi[static_cast<size_t>(v - t0) * W];
+      for (int u = 0; u < W; ++u) {
+        float a = kMissSpan, b = -kMissSpan;
+        for (int uu = std::max(0, u - 1); uu <= std::min(W - 1, u + 1); ++uu) {
+          const bool miss = z[uu] <= 0;  // a miss makes hi - lo infinite
+          a = std::min(a, miss ? -kMissSpan : z[uu]);
+          b = std::max(b, miss ? kMissSpan : z[uu]);
+        }
+        lo[u] = a;
+        hi[u] = b;
+      }
+    }
     for (int v = row_begin; v < row_end; ++v) {
       uint16_t* out_d = depth_mm->ptr<uint16_t>(v);
       uint8_t* out_c = confidence->ptr<uint8_t>(v);
@@ -235,28 +317,17 @@ class EmbreeDepthRenderer final : public DepthRenderer {
         if (z <= 0 || !(range <= o.max_range_m)) continue;
         // Depth edge: the 3×3 true depths span more than edge_jump_m (a miss
         // counts as an edge).
-        float lo = z, hi = z;
-        bool edge = false;
-        for (int dv = -1; dv <= 1 && !edge; ++dv) {
-          const int vv = v + dv;
-          if (vv < t0 || vv >= t1) continue;
-          for (int du = -1; du <= 1; ++du) {
-            const int uu = u + du;
-            if (uu < 0 || uu >= W) continue;
-            const float zn = tr.z[static_cast<size_t>(vv - t0) * W + uu];
-            if (zn <= 0) {
-              edge = true;
-              break;
-            }
-            lo = std::min(lo, zn);
-            hi = std::max(hi, zn);
-          }
+        float lo = kMissSpan, hi = -kMissSpan;
+        for (int vv = std::max(t0, v - 1); vv <= std::min(t1 - 1, v + 1);
+             ++vv) {
+          const size_t j = static_cast<size_t>(vv - t0) * W + u;
+          lo = std::min(lo, row_lo[j]);
+          hi = std::max(hi, row_hi[j]);
         }
-        edge = edge || hi - lo > o.edge_jump_m;
+        const bool edge = !(hi - lo <= o.edge_jump_m);
 
         Rng rng = base.Fork(static_cast<uint64_t>(v) * W + u);
-        const double u_graze = rng.Uniform();
-        const double u_edge = rng.Uniform();
+
         const double cos_inc = tr.cos_incidence[i];
         const bool grazing = cos_inc < cos_graze0;
         if (grazing) {
@@ -264,14 +335,14 @@ class EmbreeDepthRenderer final : public DepthRenderer {
               std::acos(std::clamp(cos_inc, 0.0, 1.0)) * 180 / M_PI;
           const double p =
               graze_span > 0 ? (theta_deg - graze0) / graze_span : 1.0;
-          if (u_graze < std::clamp(p, 0.0, 1.0)) continue;
+          if (rng.Uniform() < std::clamp(p, 0.0, 1.0)) continue;
         }
-        if (edge && u_edge < o.edge_dropout) continue;
-        // Drawn last, and only for kept returns (Box–Muller is the costly
-        // part of the model).
+        if (edge && rng.Uniform() < o.edge_dropout) continue;
+        // Drawn last, and only for kept returns.
         const double sd = o.noise_base_m + o.noise_per_m * range;
-        const double noisy_range = range + sd * rng.Normal();
-        const double mm = std::round(1000.0 * z * (noisy_range / range));
+        const double noisy_range = range + sd * FastNormal(rng);
+        // Round half up; mm >= 0.5 here whenever the return is kept.
+        const double mm = 1000.0 * z * (noisy_range / range) + 0.5;
         if (mm < 1) continue;
         out_d[u] = static_cast<uint16_t>(std::min(mm, 65535.0));
         if (edge) {

@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "gist/generators/renderer.h"
+#include "gist/generators/scene_mesh.h"
+#include "gist/generators/store_generator.h"
 
 namespace gist::generators {
 namespace {
@@ -531,12 +533,17 @@ int IntermediatePixels(const cv::Mat& rgb) {
   return n;
 }
 
+// The blur is image-space: each pixel averages blur_samples taps along its
+// motion, at the midpoints of equal slices of the exposure, so the blurred
+// band spans (1 − 1/blur_samples) of the sweep. The sweep is 20 px (not 10)
+// so that the band's growth from 4 to 8 taps (15 → 17.5 px) exceeds a whole
+// column; over 10 px (7.5 → 8.75 px) both round to the same 8 columns.
 TEST(ColorRenderer, MovingCameraBlursEdgesMoreWithMoreSamples) {
   SceneMesh mesh;
   const uint16_t white = AddMaterial(mesh, {255, 255, 255});
   AddQuad(mesh, {0, -2, 3}, {-3, -2, 3}, {-3, 2, 3}, {0, 2, 3}, white, 1);
-  const Eigen::Isometry3d previous = Pose({-0.1, 0, 0}, 0, 0);
-  const Eigen::Isometry3d current = Pose({0.1, 0, 0}, 0, 0);  // 10 px shift
+  const Eigen::Isometry3d previous = Pose({-0.2, 0, 0}, 0, 0);
+  const Eigen::Isometry3d current = Pose({0.2, 0, 0}, 0, 0);  // 20 px shift
   std::vector<int> counts;
   for (int samples : {1, 2, 4, 8}) {
     ColorOptions o;
@@ -550,10 +557,11 @@ TEST(ColorRenderer, MovingCameraBlursEdgesMoreWithMoreSamples) {
   }
   EXPECT_EQ(counts[0], 0);  // one sharp sub-frame: only black and white
   for (size_t i = 1; i < counts.size(); ++i) {
-    EXPECT_GT(counts[i], counts[i - 1]) << "samples index " << i;
+    EXPECT_GT(counts[i], counts[i - 1])
+        << "samples index " << i << ": " << counts[i];
   }
-  // 8 sub-frames over a 10 px sweep: the edge spreads over ≥ 6 columns.
-  EXPECT_GE(counts.back(), 6 * 120);
+  // 8 taps over a 20 px sweep: the edge spreads over ≥ 12 columns.
+  EXPECT_GE(counts.back(), 12 * 120);
 }
 
 TEST(ColorRenderer, SamePosesGiveTheUnblurredImage) {
@@ -712,6 +720,87 @@ TEST(ColorRenderer, ReportsFramesPerSecondAt960x720) {
                 samples,
                 kFrames / s);
   }
+}
+
+// The real store mesh (~110k triangles, thousands of materials and label
+// textures) walked along the entrance aisle at the phone resolution with the
+// default options (motion blur + id pass). Asserts correctness only; prints
+// the throughput.
+TEST(ColorRenderer, ReportsFramesPerSecondOnPaperGrocery) {
+  auto spec = LoadStoreSpec("paper-grocery");
+  ASSERT_TRUE(spec.has_value()) << spec.error().message;
+  auto store = GenerateStore(*spec, 1);
+  ASSERT_TRUE(store.has_value()) << store.error().message;
+  auto assets = AssetLibrary::LoadEmbedded();
+  ASSERT_TRUE(assets.has_value()) << assets.error().message;
+  auto mesh = BuildSceneMesh(store->scene, store->catalogue, *assets);
+  ASSERT_TRUE(mesh.has_value()) << mesh.error().message;
+
+  capture::Intrinsics K;
+  K.width = 960;
+  K.height = 720;
+  K.fx = K.fy = 700;
+  K.cx = 479.5;
+  K.cy = 359.5;
+  const auto create_start = std::chrono::steady_clock::now();
+  auto renderer = MakeRenderer(*mesh, K, ColorOptions{});
+  ASSERT_NE(renderer, nullptr);
+  const double create_s = std::chrono::duration<double>(
+                              std::chrono::steady_clock::now() - create_start)
+                              .count();
+
+  // Walking in from the entrance along its heading at chest height, 4 cm per
+  // frame (1.2 m/s at 30 Hz), looking slightly down, with a little yaw sway.
+  const scenes::Pose2 entrance = store->scene.entrance;
+  const auto pose_at = [&](int i) {
+    const double yaw = entrance.yaw_rad + 0.03 * std::sin(0.4 * i);
+    const Eigen::Vector2d p =
+        entrance.p_m +
+        (0.5 + 0.04 * i) * Eigen::Vector2d(std::cos(entrance.yaw_rad),
+                                           std::sin(entrance.yaw_rad));
+    const Eigen::Vector3d forward(std::cos(yaw), 0.0, -std::sin(yaw));
+    const Eigen::Vector3d down(0.0, -1.0, 0.0);
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear().col(0) = down.cross(forward);
+    pose.linear().col(1) = down;
+    pose.linear().col(2) = forward;
+    pose.linear() =
+        pose.linear() *
+        Eigen::AngleAxisd(-0.15, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    pose.translation() = WorldFromPlan(p.x(), p.y(), 1.4);
+    return pose;
+  };
+
+  const int32_t max_id = static_cast<int32_t>(kCeilingId);
+  constexpr int kFrames = 20;
+  cv::Mat rgb, ids;
+  // One warm-up frame (first-use costs inside the GL driver).
+  ASSERT_TRUE(renderer->Render(pose_at(0), pose_at(1), &rgb, &ids));
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 1; i <= kFrames; ++i) {
+    const Status s = renderer->Render(pose_at(i), pose_at(i + 1), &rgb, &ids);
+    ASSERT_TRUE(s.has_value()) << s.error().message;
+    ASSERT_EQ(rgb.size(), cv::Size(K.width, K.height));
+    ASSERT_EQ(ids.size(), cv::Size(K.width, K.height));
+    EXPECT_GT(cv::countNonZero(rgb.reshape(1)), K.width * K.height) << i;
+    EXPECT_GT(cv::countNonZero(ids), K.width * K.height / 2) << i;
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(ids, &lo, &hi);
+    EXPECT_GE(lo, 0) << i;
+    EXPECT_LE(hi, max_id) << i;
+  }
+  const double s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::printf(
+      "paper-grocery: %zu triangles, %zu materials, %zu textures; Create "
+      "%.2f s; 960x720, blur_samples=%d + id pass: %.1f fps\n",
+      mesh->triangle_count(),
+      mesh->materials.size(),
+      mesh->textures.size(),
+      create_s,
+      ColorOptions{}.blur_samples,
+      kFrames / s);
 }
 
 }  // namespace
