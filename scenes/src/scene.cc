@@ -76,11 +76,45 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Scene,
                                    probes,
                                    catalogue_file)
 
+// Literals, so the views never dangle (the JSON names above are the same).
 std::string_view FixtureTypeName(FixtureType t) {
-  return nlohmann::json(t).get_ref<const std::string&>();
+  switch (t) {
+    case FixtureType::kWallShelf:
+      return "wall_shelf";
+    case FixtureType::kGondola:
+      return "gondola";
+    case FixtureType::kEndCap:
+      return "end_cap";
+    case FixtureType::kProduceTable:
+      return "produce_table";
+    case FixtureType::kProduceBin:
+      return "produce_bin";
+    case FixtureType::kCooler:
+      return "cooler";
+    case FixtureType::kFreezer:
+      return "freezer";
+    case FixtureType::kCheckout:
+      return "checkout";
+    case FixtureType::kRack:
+      return "rack";
+    case FixtureType::kRail:
+      return "rail";
+  }
+  return "gondola";
 }
+
 std::string_view ClutterTypeName(ClutterType t) {
-  return nlohmann::json(t).get_ref<const std::string&>();
+  switch (t) {
+    case ClutterType::kCart:
+      return "cart";
+    case ClutterType::kCrateStack:
+      return "crate_stack";
+    case ClutterType::kPromoDisplay:
+      return "promo_display";
+    case ClutterType::kWallSection:
+      return "wall_section";
+  }
+  return "cart";
 }
 
 Eigen::Vector2d Scene::min_m() const {

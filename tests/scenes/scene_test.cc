@@ -113,3 +113,24 @@ TEST(EmbeddedData, HoldsPresetsZonesAndScenarios) {
 
 }  // namespace
 }  // namespace gist::scenes
+
+namespace gist::scenes {
+namespace {
+
+TEST(Scene, TypeNamesMatchTheirJsonSpelling) {
+  for (auto t :
+       {FixtureType::kWallShelf, FixtureType::kEndCap, FixtureType::kRail}) {
+    EXPECT_EQ(nlohmann::json(FixtureTypeName(t)), SceneToJson([&] {
+                Scene s;
+                Fixture f;
+                f.type = t;
+                s.fixtures = {f};
+                return s;
+              }())["fixtures"][0]["type"]);
+  }
+  EXPECT_EQ(ClutterTypeName(ClutterType::kCrateStack), "crate_stack");
+  EXPECT_EQ(ClutterTypeName(ClutterType::kPromoDisplay), "promo_display");
+}
+
+}  // namespace
+}  // namespace gist::scenes

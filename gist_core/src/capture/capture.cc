@@ -627,7 +627,9 @@ Result<cv::Mat> DecodeVideoFrame(const fs::path& path, int i, int frames) {
       d->video.release();
       d->cache.clear();
       d->next = 0;
-      if (!d->video.open(path.string())) {
+      // FFmpeg directly: probing every backend (camera SDKs, GStreamer) is slow
+      // and leaks in some of them.
+      if (!d->video.open(path.string(), cv::CAP_FFMPEG)) {
         return IoError(name + kVideoNotDecodable);
       }
     }
@@ -656,7 +658,7 @@ Result<cv::Mat> DecodeVideoFrame(const fs::path& path, int i, int frames) {
 
 std::optional<ImageHeader> VideoSize(const fs::path& path) {
   try {
-    cv::VideoCapture video(path.string());
+    cv::VideoCapture video(path.string(), cv::CAP_FFMPEG);
     if (!video.isOpened()) return std::nullopt;
     const int w = static_cast<int>(video.get(cv::CAP_PROP_FRAME_WIDTH));
     const int h = static_cast<int>(video.get(cv::CAP_PROP_FRAME_HEIGHT));
