@@ -889,6 +889,7 @@ class OsMesaColorRenderer final : public ColorRenderer {
       fractions_[static_cast<size_t>(i)] =
           (static_cast<float>(i) + 0.5f) / static_cast<float>(samples);
     }
+    const float s_max = fractions_.back();
     rgb->create(h, w, CV_8UC3);
     for (int v = 0; v < h; ++v) {
       const Eigen::Vector2f* m = &motion_[static_cast<size_t>(v) * w];
@@ -896,7 +897,10 @@ class OsMesaColorRenderer final : public ColorRenderer {
       const float fv = static_cast<float>(v);
       for (int u = 0; u < w; ++u, out += 3) {
         uint32_t pixel;
-        if (m[u].x() == 0.0f && m[u].y() == 0.0f) {  // static: sharp pixel
+        // Every tap rounds back to (u, v) when the motion over the exposure
+        // is under half a pixel: the average is the sharp pixel, exactly.
+        if (std::abs(m[u].x()) * s_max < 0.5f &&
+            std::abs(m[u].y()) * s_max < 0.5f) {
           pixel = load(u, v);
         } else {
           // Nearest taps (rounded, clamped to the image); RGBA sums in 16-bit
