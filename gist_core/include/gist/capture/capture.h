@@ -14,8 +14,8 @@
 //
 // Poses are camera-to-world: world +y up (gravity along −y), camera axes as
 // OpenCV (+x right, +y down, +z forward). Depth intrinsics are K scaled to the
-// depth resolution. Synthetic captures add ground_truth/, which this reader
-// never opens.
+// depth resolution. Synthetic captures add a ground-truth sidecar folder,
+// which this reader never opens.
 //
 //   GIST_ASSIGN_OR_RETURN(auto capture, Capture::Open("scan/"));
 //   for (int i = 0; i < capture.size(); ++i) {
@@ -115,7 +115,8 @@ class CaptureWriter {
   CaptureWriter(CaptureWriter&&) noexcept;
   ~CaptureWriter();
 
-  // The folder being written (for sidecars such as ground_truth/).
+  // The folder being written (for sidecars such as the simulator's ground-truth
+  // folder).
   const std::filesystem::path& staging_dir() const;
 
   // Thread-safe for distinct i. `rgb` may be empty (no RGB), `confidence` too.
