@@ -13,6 +13,7 @@
 #include <cmath>
 #include <vector>
 
+#include "common/cached_store.h"
 #include "gist/generators/capture_renderer.h"
 #include "gist/generators/renderer.h"
 #include "gist/generators/scene_mesh.h"
@@ -22,14 +23,7 @@ namespace gist::generators {
 namespace {
 
 const GeneratedStore& Paper() {
-  static const GeneratedStore store = [] {
-    auto spec = LoadStoreSpec("paper-grocery");
-    GIST_CHECK(spec.has_value(), "preset");
-    auto s = GenerateStore(*spec, 1);
-    GIST_CHECK(s.has_value(), s.has_value() ? "" : s.error().message);
-    return *std::move(s);
-  }();
-  return store;
+  return test_support::CachedStore("paper-grocery", 1);
 }
 
 const SceneMesh& PaperMesh() {

@@ -5,20 +5,14 @@
 #include <Eigen/Geometry>
 #include <set>
 
+#include "common/cached_store.h"
 #include "gist/generators/store_generator.h"
 
 namespace gist::generators {
 namespace {
 
 const GeneratedStore& Small() {
-  static const GeneratedStore store = [] {
-    auto spec = LoadStoreSpec("ci-small");
-    GIST_CHECK(spec.has_value(), "preset");
-    auto s = GenerateStore(*spec, 1);
-    GIST_CHECK(s.has_value(), s.has_value() ? "" : s.error().message);
-    return *std::move(s);
-  }();
-  return store;
+  return test_support::CachedStore("ci-small", 1);
 }
 
 const SceneMesh& SmallMesh() {

@@ -6,20 +6,15 @@
 #include <map>
 #include <set>
 
+#include "common/cached_store.h"
+
 namespace gist::generators {
 namespace {
 
 using Eigen::Vector2d;
 
 const GeneratedStore& Paper() {
-  static const GeneratedStore store = [] {
-    auto spec = LoadStoreSpec("paper-grocery");
-    GIST_CHECK(spec.has_value(), "preset");
-    auto s = GenerateStore(*spec, 1);
-    GIST_CHECK(s.has_value(), s.has_value() ? "" : s.error().message);
-    return *std::move(s);
-  }();
-  return store;
+  return test_support::CachedStore("paper-grocery", 1);
 }
 
 GeneratedStore Small(uint64_t seed) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "common/cached_store.h"
 #include "gist/generators/scene_mesh.h"
 #include "gist/generators/store_generator.h"
 
@@ -19,25 +20,11 @@ using Eigen::Vector3d;
 constexpr double kPi = std::numbers::pi;
 
 const GeneratedStore& Small() {
-  static const GeneratedStore store = [] {
-    auto spec = LoadStoreSpec("ci-small");
-    GIST_CHECK(spec.has_value(), "preset");
-    auto s = GenerateStore(*spec, 1);
-    GIST_CHECK(s.has_value(), s.has_value() ? "" : s.error().message);
-    return *std::move(s);
-  }();
-  return store;
+  return test_support::CachedStore("ci-small", 1);
 }
 
 const GeneratedStore& Paper() {
-  static const GeneratedStore store = [] {
-    auto spec = LoadStoreSpec("paper-grocery");
-    GIST_CHECK(spec.has_value(), "preset");
-    auto s = GenerateStore(*spec, 1);
-    GIST_CHECK(s.has_value(), s.has_value() ? "" : s.error().message);
-    return *std::move(s);
-  }();
-  return store;
+  return test_support::CachedStore("paper-grocery", 1);
 }
 
 // A shorter walk keeps the ci-small tests quick; pauses still fill it.
