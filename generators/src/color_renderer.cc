@@ -55,6 +55,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -66,6 +67,15 @@
 
 namespace gist::generators {
 namespace {
+
+// Mesa's global state (dispatch tables, the llvmpipe screen) is touched when a
+// context is created, first made current and destroyed: those steps run one
+// thread at a time, as `gist render` starts and ends a renderer per worker at
+// once.
+std::mutex& MesaGlobalMutex() {
+  static std::mutex mu;
+  return mu;
+}
 
 constexpr double kNearM = 0.05;
 constexpr double kFarM = 50.0;
@@ -410,6 +420,7 @@ class OsMesaColorRenderer final : public ColorRenderer {
 
   ~OsMesaColorRenderer() override {
     if (context_ == nullptr) return;
+    std::lock_guard lock(MesaGlobalMutex());
     // Objects die with the (unshared) context; unbind first if it is current
     // on this thread so no dangling current context remains.
     if (OSMesaGetCurrentContext() == context_) {
@@ -1022,7 +1033,13 @@ Result<std::unique_ptr<ColorRenderer>> ColorRenderer::Create(
   GIST_RETURN_IF_ERROR(ValidateIntrinsics(K));
   GIST_RETURN_IF_ERROR(ValidateMesh(mesh));
   auto renderer = std::make_unique<OsMesaColorRenderer>(K, options);
-  GIST_RETURN_IF_ERROR(renderer->Init(mesh));
+  Status init;
+  {
+    // Released before `renderer` can be destroyed (its destructor locks too).
+    std::lock_guard lock(MesaGlobalMutex());
+    init = renderer->Init(mesh);
+  }
+  GIST_RETURN_IF_ERROR(init);
   return std::unique_ptr<ColorRenderer>(std::move(renderer));
 }
 
