@@ -17,6 +17,11 @@ endif()
 if(GIST_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()
+# OpenCV's contrib thinning is the reference our own Zhang–Suen is checked and
+# timed against; only tests and benchmarks link it, never gist_core.
+if(GIST_BUILD_TESTS OR GIST_BUILD_BENCHMARKS)
+  find_package(OpenCV 4 REQUIRED COMPONENTS ximgproc)
+endif()
 if(GIST_BUILD_BENCHMARKS AND NOT GIST_CORE_ONLY)
   find_package(benchmark REQUIRED)
 endif()

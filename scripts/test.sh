@@ -19,7 +19,10 @@ echo "== tests"
 (cd build/ci && ctest -j "$jobs" --output-on-failure --timeout 900)
 
 echo "== unit tests under ASan + UBSan"
-cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGIST_WERROR=ON \
+# -O1 with line tables only: all the sanitizers need for their reports, and a
+# faster build than -O2 with full debug info.
+cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
+  -DGIST_WERROR=ON \
   -DGIST_SANITIZE=address,undefined -DGIST_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build build/asan -j "$jobs"
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \

@@ -13,7 +13,7 @@ function(gist_test_binary name folder)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
-gist_test_binary(gist_core_tests gist_core gist_core)
+gist_test_binary(gist_core_tests gist_core gist_core opencv_ximgproc)
 if(NOT GIST_CORE_ONLY)
   gist_test_binary(scenes_tests scenes gist_scenes)
   gist_test_binary(generators_tests generators gist_generators)
