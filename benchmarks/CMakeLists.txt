@@ -10,5 +10,7 @@ function(gist_benchmark_binary name folder)
   gist_target_options(${name})
 endfunction()
 
-gist_benchmark_binary(gist_core_benchmark gist_core gist_core opencv_ximgproc)
+# Core benchmarks may generate their inputs (a store's map, a rendered
+# capture) with the simulator; the code they time is gist_core's alone.
+gist_benchmark_binary(gist_core_benchmark gist_core gist_core gist_generators opencv_ximgproc)
 gist_benchmark_binary(generators_benchmark generators gist_generators)

@@ -1,2 +1,9 @@
-# metrics/: scoring of gist_core outputs against ground truth. Its first
-# measures arrive with the capture and mapping work; nothing is built here yet.
+# metrics/: scoring of gist_core outputs against ground truth (the only code
+# besides the simulated sensors that reads it).
+file(GLOB_RECURSE GIST_METRICS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+if(GIST_METRICS_SOURCES)
+  add_library(gist_metrics STATIC ${GIST_METRICS_SOURCES})
+  target_include_directories(gist_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(gist_metrics PUBLIC gist_core gist_scenes)
+  gist_target_options(gist_metrics)
+endif()
