@@ -1,8 +1,9 @@
 # The `gist` command: subcommands, shared CLI plumbing, (later) bench, sweeps, server.
-add_library(gist_harness STATIC src/cli_context.cc src/generate_command.cc src/render_command.cc)
+add_library(gist_harness STATIC src/cli_context.cc src/generate_command.cc src/render_command.cc
+                                src/map_command.cc src/map_scoring.cc src/route_command.cc)
 target_include_directories(gist_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(gist_harness PUBLIC gist_core gist_generators CLI11::CLI11)
+target_link_libraries(gist_harness PUBLIC gist_core gist_generators gist_metrics gist_reports CLI11::CLI11)
 gist_target_options(gist_harness)
 
 add_executable(gist src/main.cc)

@@ -1,2 +1,7 @@
-# reports/: tables, plots and HTML from metrics' results. Its first tables
-# arrive with `gist bench`; nothing is built here yet.
+# reports/: figures and tables a person reads (map figures now; the bench
+# report later). Draws gist_core types; never reads ground truth itself.
+file(GLOB_RECURSE GIST_REPORTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+add_library(gist_reports STATIC ${GIST_REPORTS_SOURCES})
+target_include_directories(gist_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(gist_reports PUBLIC gist_core opencv_imgproc)
+gist_target_options(gist_reports)

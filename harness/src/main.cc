@@ -1,6 +1,7 @@
 // gist: the one command of the GIST harness. `gist --help` lists subcommands.
 // Exit codes: 0 success, 1 failure (one line on stderr says why), 2 usage
-// error.
+// error, 3 a named negative answer (gist route: no route; the outcome is
+// printed).
 #include <cstdio>
 
 #include "commands.h"
@@ -22,6 +23,8 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   gist::harness::AddGenerateCommand(app, ctx, &exit_code);
   gist::harness::AddRenderCommand(app, ctx, &exit_code);
+  gist::harness::AddMapCommand(app, ctx, &exit_code);
+  gist::harness::AddRouteCommand(app, ctx, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

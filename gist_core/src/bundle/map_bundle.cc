@@ -1,0 +1,103 @@
+#include "gist/bundle/map_bundle.h"
+
+#include "gist/common/json_reader.h"
+#include "gist/io/atomic_file.h"
+#include "gist/topology/graph_io.h"
+
+namespace gist::bundle {
+namespace fs = std::filesystem;
+
+nlohmann::json DefaultMapConfig() { return ToJson(MapParameters{}); }
+
+nlohmann::json ToJson(const MapParameters& p) {
+  return {{"occupancy", map::ToJson(p.occupancy)},
+          {"topology", topology::ToJson(p.topology)},
+          {"route", routing::ToJson(p.route)}};
+}
+
+Result<MapParameters> MapParametersFromJson(const nlohmann::json& j,
+                                            const std::string& source) {
+  MapParameters p;
+  JsonReader r(j, source);
+  const nlohmann::json& occupancy = r.Object("occupancy");
+  const nlohmann::json& topology = r.Object("topology");
+  const nlohmann::json& route = r.Object("route");
+  GIST_RETURN_IF_ERROR(r.Finish());
+  GIST_ASSIGN_OR_RETURN(p.occupancy,
+                        map::OccupancyOptionsFromJson(occupancy, "occupancy"));
+  GIST_ASSIGN_OR_RETURN(
+      p.topology, topology::TopologyOptionsFromJson(topology, "topology"));
+  GIST_ASSIGN_OR_RETURN(p.route, routing::RouteOptionsFromJson(route, "route"));
+  return p;
+}
+
+Status WriteMapBundle(const fs::path& dir,
+                      const std::string& capture_dir,
+                      const capture::Capture& capture,
+                      const MapParameters& params,
+                      const map::OccupancyBuild& occupancy,
+                      const topology::Topology& topology) {
+  GIST_RETURN_IF_ERROR(map::WriteRosMap(occupancy.grid, dir, "occupancy"));
+  nlohmann::json build = map::ToJson(occupancy);
+  build.erase("seconds");  // map.json is byte-identical for equal inputs
+  build.erase("options");  // under "parameters"
+  nlohmann::json doc = {
+      {"format_version", kMapFormatVersion},
+      {"capture",
+       {{"path", capture_dir},
+        {"frames", capture.size()},
+        {"has_rgb", capture.has_rgb()},
+        {"has_confidence", capture.has_confidence()}}},
+      {"parameters", ToJson(params)},
+      {"occupancy",
+       {{"map", "occupancy.yaml"},
+        {"resolution_m", occupancy.grid.resolution_m()},
+        {"origin_m",
+         {occupancy.grid.origin_m().x(), occupancy.grid.origin_m().y()}},
+        {"width", occupancy.grid.width()},
+        {"height", occupancy.grid.height()},
+        {"build", std::move(build)}}},
+      {"topology", {{"stats", topology::ToJson(topology.stats)}}},
+      {"graph", topology::GraphToJson(topology.graph)},
+  };
+  GIST_RETURN_IF_ERROR(
+      io::WriteFileAtomic(dir / "map.json", doc.dump(1) + "\n"));
+  GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
+      dir / "graph.geojson",
+      topology::GraphToGeoJson(topology.graph, "map").dump(1) + "\n"));
+  GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
+      dir / "graph.graphml", topology::GraphToGraphMl(topology.graph)));
+  return Ok();
+}
+
+Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
+  const fs::path path = dir / "map.json";
+  if (!fs::exists(path)) {
+    return NotFound(path.string() +
+                    ": no such file (is this a folder written by gist map?)");
+  }
+  GIST_ASSIGN_OR_RETURN(nlohmann::json doc, ReadJsonFile(path.string()));
+  const std::string source = path.string();
+  if (!doc.is_object() || !doc.contains("format_version") ||
+      !doc["format_version"].is_number_integer()) {
+    return ParseError(source + ": format_version missing");
+  }
+  if (doc["format_version"].get<int>() != kMapFormatVersion) {
+    return ParseError(source + ": format_version " +
+                      doc["format_version"].dump() + " is not supported (" +
+                      std::to_string(kMapFormatVersion) + ")");
+  }
+  LoadedMap out;
+  if (!doc.contains("parameters") || !doc.contains("graph")) {
+    return ParseError(source + ": needs \"parameters\" and \"graph\"");
+  }
+  GIST_ASSIGN_OR_RETURN(
+      out.params,
+      MapParametersFromJson(doc["parameters"], source + ": parameters"));
+  GIST_ASSIGN_OR_RETURN(
+      out.graph, topology::GraphFromJson(doc["graph"], source + ": graph"));
+  GIST_ASSIGN_OR_RETURN(out.grid, map::ReadRosMap(dir / "occupancy.yaml"));
+  return out;
+}
+
+}  // namespace gist::bundle
