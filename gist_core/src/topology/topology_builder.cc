@@ -37,6 +37,8 @@ Status CheckOptions(const TopologyOptions& o, const std::string& prefix) {
     return fail("turn_window_m", o.turn_window_m, "> 0");
   if (!(o.merge_radius_m >= 0) || !std::isfinite(o.merge_radius_m))
     return fail("merge_radius_m", o.merge_radius_m, ">= 0");
+  if (!(o.max_chord_deviation_m > 0) || !std::isfinite(o.max_chord_deviation_m))
+    return fail("max_chord_deviation_m", o.max_chord_deviation_m, "> 0");
   if (!(o.min_spur_length_m >= 0) || !std::isfinite(o.min_spur_length_m))
     return fail("min_spur_length_m", o.min_spur_length_m, ">= 0");
   if (!(o.min_component_length_m >= 0) ||
@@ -532,6 +534,7 @@ Eigen::Vector2i Cell(const Eigen::Vector2d& p) {
 // Step 7: straight edges with line of sight, splitting chains that need it.
 void EnforceLineOfSight(WorkGraph& g,
                         const cv::Mat& traversable,
+                        double max_deviation_px,
                         TopologyStats& stats) {
   std::vector<int> work;
   for (size_t e = 0; e < g.edges.size(); ++e) {
@@ -565,26 +568,30 @@ void EnforceLineOfSight(WorkGraph& g,
     if (!g.edges[e].alive || g.edges[e].a == g.edges[e].b) continue;
     const Eigen::Vector2d pa = g.nodes[g.edges[e].a].p;
     const Eigen::Vector2d pb = g.nodes[g.edges[e].b].p;
-    if (LineOfSight(traversable, Cell(pa), Cell(pb))) continue;
-    const auto pixels = g.edges[e].pixels;
-    g.RemoveEdge(e);
-    if (pixels.size() < 3) {
-      ++stats.removed_edges;
-      continue;
-    }
-    // Split at the pixel farthest from the chord (Douglas–Peucker).
+    // The chain pixel farthest from the chord (Douglas–Peucker).
+    const auto& chain = g.edges[e].pixels;
     const Eigen::Vector2d d = pb - pa;
     const double len = d.norm();
-    size_t far = 1;
+    size_t far = 0;
     double far_dist = -1.0;
-    for (size_t k = 1; k + 1 < pixels.size(); ++k) {
-      const Eigen::Vector2d v = ToVec(pixels[k]) - pa;
+    for (size_t k = 1; k + 1 < chain.size(); ++k) {
+      const Eigen::Vector2d v = ToVec(chain[k]) - pa;
       const double dist =
           len > 0 ? std::abs(d.x() * v.y() - d.y() * v.x()) / len : v.norm();
       if (dist > far_dist) {
         far_dist = dist;
         far = k;
       }
+    }
+    if (far_dist <= max_deviation_px &&
+        LineOfSight(traversable, Cell(pa), Cell(pb))) {
+      continue;
+    }
+    const auto pixels = chain;
+    g.RemoveEdge(e);
+    if (far == 0) {
+      ++stats.removed_edges;
+      continue;
     }
     const int a = g.edges[e].a, b = g.edges[e].b;
     const int m = g.AddNode(ToVec(pixels[far]), false);
@@ -611,6 +618,7 @@ nlohmann::json ToJson(const TopologyOptions& o) {
       {"turn_threshold_deg", o.turn_threshold_deg},
       {"turn_window_m", o.turn_window_m},
       {"merge_radius_m", o.merge_radius_m},
+      {"max_chord_deviation_m", o.max_chord_deviation_m},
       {"min_spur_length_m", o.min_spur_length_m},
       {"min_component_length_m", o.min_component_length_m},
   };
@@ -625,6 +633,7 @@ Result<TopologyOptions> TopologyOptionsFromJson(const nlohmann::json& j,
   r.Optional("turn_threshold_deg", o.turn_threshold_deg);
   r.Optional("turn_window_m", o.turn_window_m);
   r.Optional("merge_radius_m", o.merge_radius_m);
+  r.Optional("max_chord_deviation_m", o.max_chord_deviation_m);
   r.Optional("min_spur_length_m", o.min_spur_length_m);
   r.Optional("min_component_length_m", o.min_component_length_m);
   GIST_RETURN_IF_ERROR(r.Finish());
@@ -699,7 +708,8 @@ Result<Topology> BuildTopology(const map::OccupancyGrid& grid,
       std::max(2, static_cast<int>(std::lround(options.turn_window_m / res)));
   DissolveStraightNodes(g, window_px, options.turn_threshold_deg, out.stats);
   DropSmallComponents(g, options.min_component_length_m / res, out.stats);
-  EnforceLineOfSight(g, out.traversable, out.stats);
+  EnforceLineOfSight(
+      g, out.traversable, options.max_chord_deviation_m / res, out.stats);
 
   // Parallel straight edges (two chains around nothing) collapse to one.
   std::vector<std::pair<int, int>> seen;

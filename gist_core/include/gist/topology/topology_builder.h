@@ -18,7 +18,8 @@
 // 6. Dead-end spurs shorter than `min_spur_length_m` are pruned; a node left
 //    with two straight-on chains is dissolved.
 // 7. Edges are straight lines between nodes. Each is checked for line of
-//    sight on the full-resolution traversable grid (Bresenham); an edge that
+//    sight on the full-resolution traversable grid (Bresenham) and against
+//    its chain (no pixel farther than `max_chord_deviation_m`); an edge that
 //    fails is split at the chain pixel farthest from the chord (a new turn
 //    node) until its pieces pass, and removed if it cannot pass.
 //
@@ -65,6 +66,13 @@ struct TopologyOptions {
   // Metres, >= 0. Paper: "a small threshold radius"; 0.6 m joins the
   // junction clusters Zhang–Suen leaves at aisle crossings (aisles ~1.2–2 m).
   double merge_radius_m = 0.6;
+
+  // An edge stands for its skeleton chain only if no chain pixel is farther
+  // than this from the straight edge; otherwise the chain is split at its
+  // farthest pixel (Douglas–Peucker), so a U around a gondola end stays a U
+  // even where its chord happens to be walkable. Metres, > 0; about the
+  // coverage tolerance the metrics use.
+  double max_chord_deviation_m = 0.3;
 
   // Dead-end chains shorter than this are pruned (the skeleton's whiskers
   // into corners). Metres, >= 0. Real dead ends (an aisle ending at a wall)
