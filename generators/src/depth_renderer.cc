@@ -7,6 +7,12 @@
 // distance along the ray, which the LiDAR model uses for the range limit, noise
 // and confidence; images store the z-depth (range · dir_camera.z).
 //
+// A strip is one pass: rows are traced into a ring of three and each row goes
+// through the LiDAR model as soon as the row below it is traced, so the
+// working set stays in L1 and the BVH keeps the rest of the cache. Ray
+// directions come from a per-column table; a packet's constant fields are
+// written once per strip.
+//
 // Determinism: every random draw of pixel i comes from Rng(noise_seed).Fork(i)
 // in a fixed order (grazing dropout if grazing, edge dropout if on an edge,
 // noise if kept), and the edge test of
@@ -131,13 +137,18 @@ struct EmbreeErrors {
   }
 };
 
-// Per-pixel results of tracing, for rows of a strip.
-struct Trace {
-  std::vector<float> z;      // z-depth, 0 = miss
-  std::vector<float> range;  // distance along the ray, +inf = miss
-  std::vector<float> cos_incidence;
-  std::vector<float> row_lo,
-      row_hi;  // min/max of z over each pixel's row neighbours
+// One traced row of a strip (the LiDAR model keeps three in a ring).
+struct TracedRow {
+  std::vector<float> z;              // z-depth, 0 = miss
+  std::vector<float> range;          // distance along the ray, +inf = miss
+  std::vector<float> cos_incidence;  // |cos| of the incidence angle, 0 = miss
+  std::vector<float> lo, hi;  // min/max of z over each pixel's row neighbours
+};
+
+// Per-thread scratch, reused across frames (no allocation per frame).
+struct StripScratch {
+  std::vector<float> x_camera;  // per column, padded to whole packets
+  TracedRow rows[3];            // row v lives in rows[v % 3]
 };
 
 class EmbreeDepthRenderer final : public DepthRenderer {
@@ -241,15 +252,18 @@ class EmbreeDepthRenderer final : public DepthRenderer {
       return;
     }
     depth_m->create(K.height, K.width, CV_32FC1);
-    TraceRows(world_T_camera,
-              K,
-              0,
-              K.height,
-              depth_m->ptr<float>(),
-              nullptr,
-              nullptr);
+    thread_local StripScratch scratch;
+    RowTracer tracer(scene_, world_T_camera, K, &scratch.x_camera);
+    for (int v = 0; v < K.height; ++v) {
+      tracer.Trace(v, depth_m->ptr<float>(v), nullptr, nullptr);
+    }
   }
 
+  // One pass over the strip: each row is traced (with one extra row above
+  // and below the strip for the 3×3 edge test) into a ring of three rows, and
+  // row v − 1 goes through the LiDAR model as soon as row v is traced, so the
+  // working set stays a few rows in L1 and the BVH keeps the rest of the
+  // cache.
   void RenderRows(const Eigen::Isometry3d& world_T_camera,
                   const capture::Intrinsics& K,
                   uint64_t noise_seed,
@@ -262,79 +276,209 @@ class EmbreeDepthRenderer final : public DepthRenderer {
     row_begin = std::clamp(row_begin, 0, H);
     row_end = std::clamp(row_end, row_begin, H);
     if (row_begin == row_end) return;
-    // Trace one extra row each side for the 3×3 edge test.
     const int t0 = std::max(0, row_begin - 1), t1 = std::min(H, row_end + 1);
-    const size_t n = static_cast<size_t>(t1 - t0) * W;
-    // Per-thread scratch, reused across frames (no allocation per frame).
-    thread_local Trace tr;
-    tr.z.resize(n);
-    tr.range.resize(n);
-    tr.cos_incidence.resize(n);
-    TraceRows(world_T_camera,
-              K,
-              t0,
-              t1,
-              tr.z.data(),
-              tr.range.data(),
-              tr.cos_incidence.data());
-
-    const LidarOptions& o = options_;
-    const double graze0 = o.grazing_start_deg;
-    const double cos_graze0 = std::cos(graze0 * M_PI / 180);
-    const double graze_span = kGrazingEndDeg - graze0;
-    const Rng base(noise_seed);
-    // Depth edges, separably: the min/max of each pixel's row neighbours (a
-    // miss poisons the span), then of three such rows.
-    const float kMissSpan = std::numeric_limits<float>::infinity();
-    tr.row_lo.resize(n);
-    tr.row_hi.resize(n);
-    std::vector<float>& row_lo = tr.row_lo;
-    std::vector<float>& row_hi = tr.row_hi;
+    thread_local StripScratch scratch;
+    for (TracedRow& row : scratch.rows) {
+      row.z.resize(static_cast<size_t>(W));
+      row.range.resize(static_cast<size_t>(W));
+      row.cos_incidence.resize(static_cast<size_t>(W));
+      row.lo.resize(static_cast<size_t>(W));
+      row.hi.resize(static_cast<size_t>(W));
+    }
+    RowTracer tracer(scene_, world_T_camera, K, &scratch.x_camera);
+    const LidarModel model(options_, noise_seed, W, t0, t1);
     for (int v = t0; v < t1; ++v) {
-      const float* z = &tr.z[static_cast<size_t>(v - t0) * W];
-      float* lo = &row_lo[static_cast<size_t>(v - t0) * W];
-      float* hi = &row_hi[static_cast<size_t>(v - t0) * W];
-      for (int u = 0; u < W; ++u) {
-        float a = kMissSpan, b = -kMissSpan;
-        for (int uu = std::max(0, u - 1); uu <= std::min(W - 1, u + 1); ++uu) {
-          const bool miss = z[uu] <= 0;  // a miss makes hi - lo infinite
-          a = std::min(a, miss ? -kMissSpan : z[uu]);
-          b = std::max(b, miss ? kMissSpan : z[uu]);
-        }
-        lo[u] = a;
-        hi[u] = b;
+      TracedRow& row = scratch.rows[v % 3];
+      tracer.Trace(v, row.z.data(), row.range.data(), row.cos_incidence.data());
+      RowSpan(W, row.z.data(), row.lo.data(), row.hi.data());
+      if (v - 1 >= row_begin) {
+        model.Apply(v - 1, scratch.rows, depth_mm, confidence);
       }
     }
-    for (int v = row_begin; v < row_end; ++v) {
+    // The image's last row has no row below to wait for.
+    if (t1 == row_end) {
+      model.Apply(row_end - 1, scratch.rows, depth_mm, confidence);
+    }
+  }
+
+ private:
+  // Traces whole rows in packets of 16 from one pose: ray directions from a
+  // per-column table, the packet's constant fields written once.
+  class RowTracer {
+   public:
+    RowTracer(RTCScene scene,
+              const Eigen::Isometry3d& world_T_camera,
+              const capture::Intrinsics& K,
+              std::vector<float>* x_camera)
+        : scene_(scene),
+          R_(world_T_camera.rotation().cast<float>()),
+          K_(K),
+          x_camera_(*x_camera) {
+      const int W = K.width;
+      const int padded = (W + kPacket - 1) / kPacket * kPacket;
+      x_camera_.resize(static_cast<size_t>(padded));
+      for (int u = 0; u < padded; ++u) {
+        // Lanes past the image repeat the last column (never traced).
+        const int c = std::min(u, W - 1);
+        x_camera_[static_cast<size_t>(u)] =
+            static_cast<float>((c + 0.5 - K.cx) / K.fx);
+      }
+      rtcInitIntersectContext(&context_);
+      context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      const Eigen::Vector3f origin = world_T_camera.translation().cast<float>();
+      for (int k = 0; k < kPacket; ++k) {
+        packet_.ray.org_x[k] = origin.x();
+        packet_.ray.org_y[k] = origin.y();
+        packet_.ray.org_z[k] = origin.z();
+        packet_.ray.tnear[k] = 0.0f;
+        packet_.ray.time[k] = 0.0f;
+        packet_.ray.mask[k] = 0xFFFFFFFFu;
+        packet_.ray.id[k] = static_cast<unsigned>(k);
+        packet_.ray.flags[k] = 0;
+      }
+    }
+
+    // Row v into z[0, width), and range and cos_incidence unless null.
+    void Trace(int v, float* z, float* range, float* cos_incidence) {
+      const int W = K_.width;
+      const float inf = std::numeric_limits<float>::infinity();
+      const float yc = static_cast<float>((v + 0.5 - K_.cy) / K_.fy);
+      for (int u0 = 0; u0 < W; u0 += kPacket) {
+        const float* xc = &x_camera_[static_cast<size_t>(u0)];
+        for (int k = 0; k < kPacket; ++k) {
+          valid_[k] = u0 + k < W ? -1 : 0;
+          const float inv = 1.0f / std::sqrt(xc[k] * xc[k] + yc * yc + 1.0f);
+          const Eigen::Vector3f d =
+              R_ * (Eigen::Vector3f(xc[k], yc, 1.0f) * inv);
+          dir_cz_[k] = inv;
+          packet_.ray.dir_x[k] = d.x();
+          packet_.ray.dir_y[k] = d.y();
+          packet_.ray.dir_z[k] = d.z();
+          packet_.ray.tfar[k] = inf;
+          packet_.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+          packet_.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect16(valid_, scene_, &context_, &packet_);
+        const int lanes = std::min(kPacket, W - u0);
+        for (int k = 0; k < lanes; ++k) {
+          const bool hit = packet_.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+          const float t = packet_.ray.tfar[k];
+          z[u0 + k] = hit ? t * dir_cz_[k] : 0.0f;
+          if (range) range[u0 + k] = hit ? t : inf;
+          if (cos_incidence) {
+            float c = 0.0f;
+            if (hit) {
+              const Eigen::Vector3f ng(packet_.hit.Ng_x[k],
+                                       packet_.hit.Ng_y[k],
+                                       packet_.hit.Ng_z[k]);
+              const Eigen::Vector3f d(packet_.ray.dir_x[k],
+                                      packet_.ray.dir_y[k],
+                                      packet_.ray.dir_z[k]);
+              const float nn = ng.norm();
+              c = nn > 0 ? std::abs(ng.dot(d)) / nn : 0.0f;
+            }
+            cos_incidence[u0 + k] = c;
+          }
+        }
+      }
+    }
+
+   private:
+    RTCScene scene_;
+    Eigen::Matrix3f R_;
+    const capture::Intrinsics& K_;
+    std::vector<float>& x_camera_;
+    RTCIntersectContext context_;
+    alignas(64) RTCRayHit16 packet_;
+    alignas(64) int valid_[kPacket];
+    float dir_cz_[kPacket];
+  };
+
+  // Min/max of z over each pixel's row neighbours; a miss poisons the span
+  // (lo = −inf, hi = +inf), so any 3×3 window containing one is an edge.
+  static void RowSpan(int W, const float* z, float* lo, float* hi) {
+    const float inf = std::numeric_limits<float>::infinity();
+    const auto low = [&](int u) { return z[u] <= 0 ? -inf : z[u]; };
+    const auto high = [&](int u) { return z[u] <= 0 ? inf : z[u]; };
+    if (W == 1) {
+      lo[0] = low(0);
+      hi[0] = high(0);
+      return;
+    }
+    float l0 = low(0), l1 = low(1), h0 = high(0), h1 = high(1);
+    lo[0] = std::min(l0, l1);
+    hi[0] = std::max(h0, h1);
+    for (int u = 1; u + 1 < W; ++u) {
+      const float l2 = low(u + 1), h2 = high(u + 1);
+      lo[u] = std::min(std::min(l0, l1), l2);
+      hi[u] = std::max(std::max(h0, h1), h2);
+      l0 = l1;
+      l1 = l2;
+      h0 = h1;
+      h1 = h2;
+    }
+    lo[W - 1] = std::min(l0, l1);
+    hi[W - 1] = std::max(h0, h1);
+  }
+
+  // The LiDAR model of one output row from the traced ring (see the file
+  // comment for the order of the random draws).
+  class LidarModel {
+   public:
+    LidarModel(
+        const LidarOptions& o, uint64_t noise_seed, int width, int t0, int t1)
+        : o_(o),
+          base_(noise_seed),
+          W_(width),
+          t0_(t0),
+          t1_(t1),
+          cos_graze0_(std::cos(o.grazing_start_deg * M_PI / 180)),
+          graze_span_(kGrazingEndDeg - o.grazing_start_deg) {}
+
+    void Apply(int v,
+               const TracedRow (&rows)[3],
+               cv::Mat* depth_mm,
+               cv::Mat* confidence) const {
+      const LidarOptions& o = o_;
+      const int W = W_;
+      const TracedRow& row = rows[v % 3];
+      const float* z_row = row.z.data();
+      const float* range_row = row.range.data();
+      const float* cos_row = row.cos_incidence.data();
+      // The 3×3 span from the rows' spans (rows outside the trace skipped).
+      const int above = std::max(t0_, v - 1), below = std::min(t1_ - 1, v + 1);
+      const float* lo_a = rows[above % 3].lo.data();
+      const float* hi_a = rows[above % 3].hi.data();
+      const float* lo_c = row.lo.data();
+      const float* hi_c = row.hi.data();
+      const float* lo_b = rows[below % 3].lo.data();
+      const float* hi_b = rows[below % 3].hi.data();
+      const float edge_jump = static_cast<float>(o.edge_jump_m);
       uint16_t* out_d = depth_mm->ptr<uint16_t>(v);
       uint8_t* out_c = confidence->ptr<uint8_t>(v);
+      const uint64_t first_pixel = static_cast<uint64_t>(v) * W;
       for (int u = 0; u < W; ++u) {
-        const size_t i = static_cast<size_t>(v - t0) * W + u;
         out_d[u] = 0;
         out_c[u] = 0;
-        const float z = tr.z[i];
-        const double range = tr.range[i];
+        const float z = z_row[u];
+        const double range = range_row[u];
         if (z <= 0 || !(range <= o.max_range_m)) continue;
         // Depth edge: the 3×3 true depths span more than edge_jump_m (a miss
         // counts as an edge).
-        float lo = kMissSpan, hi = -kMissSpan;
-        for (int vv = std::max(t0, v - 1); vv <= std::min(t1 - 1, v + 1);
-             ++vv) {
-          const size_t j = static_cast<size_t>(vv - t0) * W + u;
-          lo = std::min(lo, row_lo[j]);
-          hi = std::max(hi, row_hi[j]);
-        }
-        const bool edge = !(hi - lo <= o.edge_jump_m);
+        const float lo = std::min(std::min(lo_a[u], lo_c[u]), lo_b[u]);
+        const float hi = std::max(std::max(hi_a[u], hi_c[u]), hi_b[u]);
+        const bool edge = !(hi - lo <= edge_jump);
 
-        Rng rng = base.Fork(static_cast<uint64_t>(v) * W + u);
+        Rng rng = base_.Fork(first_pixel + static_cast<uint64_t>(u));
 
-        const double cos_inc = tr.cos_incidence[i];
-        const bool grazing = cos_inc < cos_graze0;
+        const double cos_inc = cos_row[u];
+        const bool grazing = cos_inc < cos_graze0_;
         if (grazing) {
           const double theta_deg =
               std::acos(std::clamp(cos_inc, 0.0, 1.0)) * 180 / M_PI;
-          const double p =
-              graze_span > 0 ? (theta_deg - graze0) / graze_span : 1.0;
+          const double p = graze_span_ > 0
+                               ? (theta_deg - o.grazing_start_deg) / graze_span_
+                               : 1.0;
           if (rng.Uniform() < std::clamp(p, 0.0, 1.0)) continue;
         }
         if (edge && rng.Uniform() < o.edge_dropout) continue;
@@ -354,9 +498,14 @@ class EmbreeDepthRenderer final : public DepthRenderer {
         }
       }
     }
-  }
 
- private:
+   private:
+    const LidarOptions& o_;
+    const Rng base_;
+    int W_, t0_, t1_;
+    double cos_graze0_, graze_span_;
+  };
+
   static bool ValidIntrinsics(const capture::Intrinsics& K) {
     return K.width > 0 && K.height > 0 && K.fx > 0 && K.fy > 0 &&
            std::isfinite(K.cx) && std::isfinite(K.cy);
@@ -381,75 +530,6 @@ class EmbreeDepthRenderer final : public DepthRenderer {
       *confidence = cv::Mat::zeros(K.height, K.width, CV_8UC1);
     }
     return true;
-  }
-
-  // Traces rows [r0, r1) into row-major buffers of (r1 − r0) × width; `range`
-  // and `cos_incidence` may be null.
-  void TraceRows(const Eigen::Isometry3d& world_T_camera,
-                 const capture::Intrinsics& K,
-                 int r0,
-                 int r1,
-                 float* z,
-                 float* range,
-                 float* cos_incidence) const {
-    const Eigen::Matrix3f R = world_T_camera.rotation().cast<float>();
-    const Eigen::Vector3f origin = world_T_camera.translation().cast<float>();
-    const int W = K.width;
-    const float inf = std::numeric_limits<float>::infinity();
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    alignas(64) RTCRayHit16 packet;
-    alignas(64) int valid[kPacket];
-    float dir_cz[kPacket];
-    for (int v = r0; v < r1; ++v) {
-      const float yc = static_cast<float>((v + 0.5 - K.cy) / K.fy);
-      for (int u0 = 0; u0 < W; u0 += kPacket) {
-        for (int k = 0; k < kPacket; ++k) {
-          const int u = u0 + k;
-          valid[k] = u < W ? -1 : 0;
-          const float xc = static_cast<float>((u + 0.5 - K.cx) / K.fx);
-          const float inv = 1.0f / std::sqrt(xc * xc + yc * yc + 1.0f);
-          const Eigen::Vector3f d = R * (Eigen::Vector3f(xc, yc, 1.0f) * inv);
-          dir_cz[k] = inv;
-          packet.ray.org_x[k] = origin.x();
-          packet.ray.org_y[k] = origin.y();
-          packet.ray.org_z[k] = origin.z();
-          packet.ray.dir_x[k] = d.x();
-          packet.ray.dir_y[k] = d.y();
-          packet.ray.dir_z[k] = d.z();
-          packet.ray.tnear[k] = 0.0f;
-          packet.ray.tfar[k] = inf;
-          packet.ray.time[k] = 0.0f;
-          packet.ray.mask[k] = 0xFFFFFFFFu;
-          packet.ray.id[k] = static_cast<unsigned>(k);
-          packet.ray.flags[k] = 0;
-          packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-          packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-        }
-        rtcIntersect16(valid, scene_, &context, &packet);
-        for (int k = 0; k < kPacket && u0 + k < W; ++k) {
-          const size_t i = static_cast<size_t>(v - r0) * W + u0 + k;
-          const bool hit = packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-          const float t = packet.ray.tfar[k];
-          z[i] = hit ? t * dir_cz[k] : 0.0f;
-          if (range) range[i] = hit ? t : inf;
-          if (cos_incidence) {
-            float c = 0.0f;
-            if (hit) {
-              const Eigen::Vector3f ng(
-                  packet.hit.Ng_x[k], packet.hit.Ng_y[k], packet.hit.Ng_z[k]);
-              const Eigen::Vector3f d(packet.ray.dir_x[k],
-                                      packet.ray.dir_y[k],
-                                      packet.ray.dir_z[k]);
-              const float nn = ng.norm();
-              c = nn > 0 ? std::abs(ng.dot(d)) / nn : 0.0f;
-            }
-            cos_incidence[i] = c;
-          }
-        }
-      }
-    }
   }
 
   LidarOptions options_;
