@@ -205,8 +205,13 @@ std::vector<ScenarioScore> ScoreScenarios(
             scene.FindFixture(placement->fixture_id);
         if (fixture != nullptr && placement->face >= 0 &&
             placement->face < static_cast<int>(fixture->faces.size())) {
-          const auto& last = route->segments.back();
-          const Eigen::Vector2d heading = last.end_m - last.start_m;
+          // The direction of the last leg walked: along the product's edge.
+          const auto& path = route->path_m;
+          Eigen::Vector2d heading = Eigen::Vector2d::Zero();
+          for (size_t k = path.size() - 1; k > 0 && heading.norm() < 1e-6;
+               --k) {
+            heading = path.back() - path[k - 1];
+          }
           row.truth_side =
               SideOf(heading, -fixture->faces[placement->face].normal);
         }
