@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -29,6 +30,8 @@ Status CheckOptions(const TopologyOptions& o, const std::string& prefix) {
   };
   if (!(o.max_hole_area_m2 >= 0) || !std::isfinite(o.max_hole_area_m2))
     return fail("max_hole_area_m2", o.max_hole_area_m2, ">= 0");
+  if (!(o.clearance_m >= 0) || !(o.clearance_m < 5))
+    return fail("clearance_m", o.clearance_m, "in [0, 5)");
   if (!(o.min_free_area_m2 >= 0) || !std::isfinite(o.min_free_area_m2))
     return fail("min_free_area_m2", o.min_free_area_m2, ">= 0");
   if (!(o.turn_threshold_deg > 0 && o.turn_threshold_deg < 180))
@@ -64,6 +67,11 @@ struct WorkEdge {
   double length_px = 0.0;
   bool alive = true;
 };
+
+Eigen::Vector2i Cell(const Eigen::Vector2d& p) {
+  return Eigen::Vector2i(static_cast<int>(std::lround(p.x())),
+                         static_cast<int>(std::lround(p.y())));
+}
 
 double ChainLength(const std::vector<cv::Point>& pixels) {
   double length = 0.0;
@@ -188,6 +196,23 @@ cv::Mat TraversableMask(const map::OccupancyGrid& grid,
           if (fill[lab[c]]) row[c] = 255;
         }
       }
+    }
+  }
+  // Keep clear of obstacles: a walker is not a point, and the ragged edge of
+  // a scanned map grows skeleton whiskers into every nook.
+  if (options.clearance_m > 0) {
+    const int r = static_cast<int>(
+        std::lround(options.clearance_m / grid.resolution_m()));
+    if (r > 0) {
+      const cv::Mat disk = cv::getStructuringElement(
+          cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
+      cv::erode(free,
+                free,
+                disk,
+                cv::Point(-1, -1),
+                1,
+                cv::BORDER_CONSTANT,
+                cv::Scalar(0));
     }
   }
   const int n = cv::connectedComponentsWithStats(
@@ -526,9 +551,30 @@ void DropSmallComponents(WorkGraph& g,
   }
 }
 
-Eigen::Vector2i Cell(const Eigen::Vector2d& p) {
-  return Eigen::Vector2i(static_cast<int>(std::lround(p.x())),
-                         static_cast<int>(std::lround(p.y())));
+// A merged node's position (a centroid) can fall off the traversable mask in
+// a narrow passage; it moves to the nearest skeleton pixel of its chains.
+void SnapNodesOntoMask(WorkGraph& g, const cv::Mat& traversable) {
+  for (size_t n = 0; n < g.nodes.size(); ++n) {
+    if (!g.nodes[n].alive) continue;
+    const Eigen::Vector2i c = Cell(g.nodes[n].p);
+    if (c.x() >= 0 && c.y() >= 0 && c.x() < traversable.cols &&
+        c.y() < traversable.rows && traversable.at<uint8_t>(c.y(), c.x())) {
+      continue;
+    }
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Vector2d best_p = g.nodes[n].p;
+    for (int e : g.EdgesAt(static_cast<int>(n))) {
+      const auto& px = g.edges[e].pixels;
+      for (const cv::Point& end : {px.front(), px.back()}) {
+        const double d = (ToVec(end) - g.nodes[n].p).norm();
+        if (d < best) {
+          best = d;
+          best_p = ToVec(end);
+        }
+      }
+    }
+    g.nodes[n].p = best_p;
+  }
 }
 
 // Step 7: straight edges with line of sight, splitting chains that need it.
@@ -589,11 +635,25 @@ void EnforceLineOfSight(WorkGraph& g,
     }
     const auto pixels = chain;
     g.RemoveEdge(e);
+    const int a = g.edges[e].a, b = g.edges[e].b;
     if (far == 0) {
-      ++stats.removed_edges;
+      // No interior pixel left. A merged node may sit away from the chain's
+      // end pixel: route through that pixel before giving up.
+      const cv::Point ends[2] = {pixels.front(), pixels.back()};
+      const bool off_a = Cell(pa) != Eigen::Vector2i(ends[0].x, ends[0].y);
+      const bool off_b = Cell(pb) != Eigen::Vector2i(ends[1].x, ends[1].y);
+      if (pixels.size() < 2 || (!off_a && !off_b)) {
+        ++stats.removed_edges;
+        continue;
+      }
+      const int m = g.AddNode(ToVec(off_a ? ends[0] : ends[1]), false);
+      work.push_back(
+          g.AddEdge(a, m, off_a ? std::vector<cv::Point>{ends[0]} : pixels));
+      work.push_back(
+          g.AddEdge(m, b, off_a ? pixels : std::vector<cv::Point>{ends[1]}));
+      ++stats.split_edges;
       continue;
     }
-    const int a = g.edges[e].a, b = g.edges[e].b;
     const int m = g.AddNode(ToVec(pixels[far]), false);
     work.push_back(g.AddEdge(
         a,
@@ -614,6 +674,7 @@ Status TopologyOptions::Validate() const {
 nlohmann::json ToJson(const TopologyOptions& o) {
   return nlohmann::json{
       {"max_hole_area_m2", o.max_hole_area_m2},
+      {"clearance_m", o.clearance_m},
       {"min_free_area_m2", o.min_free_area_m2},
       {"turn_threshold_deg", o.turn_threshold_deg},
       {"turn_window_m", o.turn_window_m},
@@ -629,6 +690,7 @@ Result<TopologyOptions> TopologyOptionsFromJson(const nlohmann::json& j,
   TopologyOptions o;
   JsonReader r(j, std::string(source));
   r.Optional("max_hole_area_m2", o.max_hole_area_m2);
+  r.Optional("clearance_m", o.clearance_m);
   r.Optional("min_free_area_m2", o.min_free_area_m2);
   r.Optional("turn_threshold_deg", o.turn_threshold_deg);
   r.Optional("turn_window_m", o.turn_window_m);
@@ -708,6 +770,7 @@ Result<Topology> BuildTopology(const map::OccupancyGrid& grid,
       std::max(2, static_cast<int>(std::lround(options.turn_window_m / res)));
   DissolveStraightNodes(g, window_px, options.turn_threshold_deg, out.stats);
   DropSmallComponents(g, options.min_component_length_m / res, out.stats);
+  SnapNodesOntoMask(g, out.traversable);
   EnforceLineOfSight(
       g, out.traversable, options.max_chord_deviation_m / res, out.stats);
 

@@ -2,8 +2,8 @@
 //
 // 1. Traversable space: the grid's free cells, with specks of non-free space
 //    smaller than `max_hole_area_m2` filled (depth noise would otherwise put a
-//    loop of skeleton around each) and free islands smaller than
-//    `min_free_area_m2` dropped.
+//    loop of skeleton around each), eroded by `clearance_m`, and free islands
+//    smaller than `min_free_area_m2` dropped.
 // 2. Zhang–Suen skeleton of it (topology::ThinZhangSuen, = OpenCV's).
 // 3. Pixel graph: skeleton pixels of degree >= 3 are junctions (adjacent ones
 //    form one junction), degree 1 are dead ends; the pixel chains between them
@@ -48,6 +48,12 @@ struct TopologyOptions {
   // A real obstacle this small (a 0.3 m post) is also filled, which only
   // matters to line of sight. m², >= 0; 0 fills nothing.
   double max_hole_area_m2 = 0.1;
+
+  // Free space closer than this to a non-free cell is not traversable (the
+  // free mask is eroded by a disk of this radius): a walker's half-width, so
+  // gaps narrower than twice it are closed and edges keep this distance from
+  // shelves. Metres, in [0, 5). 0.2 m keeps a 1.2 m aisle 0.8 m wide.
+  double clearance_m = 0.2;
 
   // Free components smaller than this are not part of the map: islands seen
   // through gaps in shelving, behind counters. m², >= 0.
