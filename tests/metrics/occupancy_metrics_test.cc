@@ -284,8 +284,8 @@ void Print(const char* what, const Built& b, const OccupancyScore& s) {
 // than the simulated drift (which smears the map: with the default drift the
 // same capture scores free IoU 0.71, occupied recall 0.57).
 //
-// Measured (this commit): free IoU 0.806 (P 0.894, R 0.891), occupied IoU
-// 0.566 (P 0.827, R 0.641), within a cell P 0.958 R 0.840, coverage 0.966.
+// Measured: free IoU 0.805 (P 0.893, R 0.891), occupied IoU 0.565 (P 0.827,
+// R 0.640), within a cell P 0.959 R 0.838, coverage 0.965.
 // Limits: free IoU and recall lose ~0.1 to the truth drawing fixtures solid
 // where the sparse frames see into shelves and carve free cells, strict
 // occupied precision loses ~0.15 to shelf faces on cell boundaries (their

@@ -650,8 +650,15 @@ Result<OccupancyBuild> BuildOccupancy(const capture::Capture& capture,
       const FloorModel floor,
       EstimateFloor(
           capture, used, camera_y, o, progress, &out.floor_frames_sampled));
-  out.floor_height_m = floor.global_y;
-  out.camera_height_m = Median(camera_y) - floor.global_y;
+  // Reported: the floor and the camera height above it at the median frame
+  // (with vertical drift the whole walk's histogram smears over its range).
+  std::vector<double> floor_at(used.size()), camera_h(used.size());
+  for (size_t k = 0; k < used.size(); ++k) {
+    floor_at[k] = floor.At(static_cast<int>(k));
+    camera_h[k] = camera_y[k] - floor_at[k];
+  }
+  out.floor_height_m = Median(floor_at);
+  out.camera_height_m = Median(camera_h);
   out.floor_segments = static_cast<int>(floor.floor_y.size());
   out.floor_min_m =
       *std::min_element(floor.floor_y.begin(), floor.floor_y.end());

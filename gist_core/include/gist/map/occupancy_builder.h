@@ -150,14 +150,16 @@ struct OccupancyBuild {
   OccupancyGrid grid;
   OccupancyOptions options;  // as used
 
-  double floor_height_m = 0;  // world y of the floor, whole walk
-  // Per-segment floor heights (see floor_segment_frames): how many, their
-  // range (floor_max_m − floor_min_m is the vertical drift followed).
+  // World y of the floor: the median over used frames of the floor each was
+  // classified against. Per-segment floor heights (see floor_segment_frames):
+  // how many, their range (floor_max_m − floor_min_m is the vertical drift
+  // followed).
+  double floor_height_m = 0;
   int floor_segments = 0;
   double floor_min_m = 0;
   double floor_max_m = 0;
-  // Median camera height above the floor over the used frames (a handheld
-  // walk: ~1.2–1.5 m).
+  // Median camera height above its frame's floor (a handheld walk: ~1.2–1.5
+  // m).
   double camera_height_m = 0;
 
   int frames_total = 0;  // in the capture
