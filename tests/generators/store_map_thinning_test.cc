@@ -1,10 +1,8 @@
 // topology::ThinZhangSuen against OpenCV's thinning on the free-space masks
 // of generated stores (the input it gets in the pipeline, paper §3.4).
-#include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <cstring>
 #include <opencv2/ximgproc.hpp>
 #include <string>
 #include <vector>
@@ -28,36 +26,8 @@ cv::Mat FreeSpaceMask(const map::OccupancyGrid& grid) {
   return mask;
 }
 
-using ThinningFunction = void (*)(cv::InputArray, cv::OutputArray, int);
-
-// cv::ximgproc::thinning, or null. generators_tests does not link
-// opencv_ximgproc (only gist_core_tests and gist_core_benchmark do, see
-// tests/CMakeLists.txt), so the library is opened by name; once the binary
-// links it, a direct call can replace this.
-ThinningFunction OpenCvThinning() {
-  static const ThinningFunction function = []() -> ThinningFunction {
-    void* library = dlopen("libopencv_ximgproc.so", RTLD_NOW | RTLD_LOCAL);
-    if (library == nullptr) {
-      library = dlopen("libopencv_ximgproc.so.406", RTLD_NOW | RTLD_LOCAL);
-    }
-    if (library == nullptr) return nullptr;
-    // The mangled name of cv::ximgproc::thinning(InputArray, OutputArray, int).
-    void* symbol = dlsym(
-        library,
-        "_ZN2cv8ximgproc8thinningERKNS_11_InputArrayERKNS_12_OutputArrayEi");
-    if (symbol == nullptr) return nullptr;
-    ThinningFunction result = nullptr;
-    std::memcpy(&result, &symbol, sizeof result);
-    return result;
-  }();
-  return function;
-}
-
 // Tolerance: none; every pixel must be equal.
 void ExpectSameAsOpenCvOnStore(const std::string& preset) {
-  const ThinningFunction opencv_thinning = OpenCvThinning();
-  ASSERT_NE(opencv_thinning, nullptr)
-      << "cannot load cv::ximgproc::thinning from libopencv_ximgproc.so";
   const map::OccupancyGrid& grid =
       test_support::CachedStore(preset, 1).occupancy;
   const cv::Mat mask = FreeSpaceMask(grid);
@@ -66,7 +36,7 @@ void ExpectSameAsOpenCvOnStore(const std::string& preset) {
   Result<cv::Mat> ours = ThinZhangSuen(mask);
   ASSERT_TRUE(ours.has_value()) << ours.error().message;
   cv::Mat reference;
-  opencv_thinning(mask, reference, cv::ximgproc::THINNING_ZHANGSUEN);
+  cv::ximgproc::thinning(mask, reference, cv::ximgproc::THINNING_ZHANGSUEN);
 
   ASSERT_EQ(ours->size(), reference.size());
   ASSERT_EQ(ours->type(), reference.type());

@@ -11,3 +11,6 @@ set_tests_properties(core_builds_alone PROPERTIES LABELS integration TIMEOUT 600
 
 add_test(NAME cli.render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.render PROPERTIES LABELS integration TIMEOUT 600)
+
+add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/map_cli_test.sh $<TARGET_FILE:gist>)
+set_tests_properties(cli.map PROPERTIES LABELS integration TIMEOUT 900)

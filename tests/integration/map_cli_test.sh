@@ -1,0 +1,92 @@
+#!/ usr / bin / env bash
+# `gist map` and `gist route` end to end on ci - small : the bundle's files, the
+#metrics of a simulated capture, determinism, a capture with no RGB(as real
+#scans may be), named route outcomes, and clear errors that leave nothing.
+set - uo pipefail gist = $1 work =
+    $(mktemp - d) trap 'rm -rf "$work"' EXIT failures = 0 fail() {
+  echo "FAIL: $*";
+  failures = $((failures + 1));
+}
+
+"$gist" map --help | grep -q -- '--no-metrics' || fail "map --help"
+"$gist" route --help | grep -q -- '--from' || fail "route --help"
+"$gist" -q generate --preset ci-small --seed 1 --out "$work/store" || fail "generate"
+#Every 60th pose(1 frame / s) over the whole walk : enough to map the store.
+"$gist" -q render "$work/store" --out "$work/cap" --every 60 || fail "render"
+
+"$gist" -q map "$work/cap" --out "$work/map" || fail "map"
+for f in map.json occupancy.pgm occupancy.yaml graph.geojson graph.graphml \
+         occupancy.png topology.png metrics.json routes.png;
+do
+  [ -s "$work/map/$f" ] || fail "missing map/$f"
+done
+grep -q '"format_version": 1' "$work/map/map.json" || fail "map.json format_version"
+grep -q '"coverage"' "$work/map/metrics.json" || fail "metrics.json topology coverage"
+grep -q 'edgedefault="undirected"' "$work/map/graph.graphml" || fail "graphml"
+grep -q '"startid"' "$work/map/graph.geojson" || fail "geojson edges"
+
+#Same capture and options : byte - identical bundle.
+"$gist" -q map "$work/cap" --out "$work/map2" || fail "map again"
+for f in map.json occupancy.pgm graph.geojson graph.graphml metrics.json;
+do
+  cmp - s "$work/map/$f"
+          "$work/map2/$f" ||
+      fail "$f differs between runs" done
+
+#A scan with depth, confidence and poses only(no RGB, no ground truth).
+              mkdir -
+          p "$work/scan" cp -
+          r
+          "$work/cap/depth"
+          "$work/cap/confidence"
+          "$work/cap/odometry.csv"
+          "$work/cap/camera_matrix.csv"
+          "$work/scan/"
+          "$gist" -
+          q map "$work/scan" --out "$work/scanmap" ||
+      fail "map of a capture without RGB"[-s "$work/scanmap/occupancy.pgm"] ||
+      fail
+      "no occupancy from the RGB-less scan"[!-e "$work/scanmap/metrics.json"] ||
+      fail "metrics without ground truth"
+
+#A route between the first and the last node of the graph.
+      coords(){#n - th node's "x,y" from map.json (1-based) awk -
+                   v n = "$1" '/"x":/ {x[++i]=$2} /"y":/ {y[++j]=$2} END{
+                   gsub(",", "", x[n]);
+gsub(",", "", y[n]);
+print x[n] "," y[n]
+}
+' \
+    <(sed -n ' /
+    "nodes" : \[/, /\] / p' "$work/map/map.json")
+}
+from=$(coords 1)
+to=$(coords 3)
+"$gist" route "$work/map" --from "$from" --to "$to" >"$work/route.txt" || fail "route $from → $to"
+grep -q '^1\. walk' "$work/route.txt" || fail "route text: $(cat "$work/route.txt")"
+"$gist" route "$work/map" --from "$from" --to "$to" --json >"$work/route.json" || fail "route --json"
+grep -q '"status": "ok"' "$work/route.json" || fail "route json status"
+"$gist" route "$work/map" --from "-50,-50" --to "$to" >"$work/out.txt"
+[ $? -eq 3 ] || fail "start outside the map: exit code not 3"
+grep -q 'start_outside_map' "$work/out.txt" || fail "outside-map outcome not named: $(cat "$work/out.txt")"
+
+expect_error() {  # name, pattern, command...
+  local name=$1 pattern=$2
+  shift 2
+  "$gist" "$@" >/dev/null 2>"$work/err.txt"
+  [ $? -eq 1 ] || fail "$name: exit code not 1"
+  [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "$name: not one line: $(cat "$work/err.txt")"
+  grep -q -- "$pattern" "$work/err.txt" || fail "$name: no '$pattern' in: $(cat "$work/err.txt")"
+}
+expect_error missing-capture "nope" map "$work/nope" --out "$work/out1"
+[ ! -e "$work/out1" ] || fail "output left after a missing capture"
+expect_error bad-option "topology.merge_radius: unknown key" map "$work/cap" --out "$work/out2" \
+  --set topology.merge_radius=1
+[ ! -e "$work/out2" ] || fail "output left after a bad option"
+expect_error not-a-map "map.json" route "$work/cap" --from 0,0 --to 1,1
+expect_error bad-route-option "route.turn_threshold_deg" route "$work/map" --from "$from" --to "$to" \
+  --set route.turn_threshold_deg=500
+if [ $failures -eq 0 ];
+then echo "map CLI: all checks passed";
+else exit 1;
+fi
