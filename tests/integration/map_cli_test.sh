@@ -1,23 +1,23 @@
-#!/ usr / bin / env bash
-# `gist map` and `gist route` end to end on ci - small : the bundle's files, the
-#metrics of a simulated capture, determinism, a capture with no RGB(as real
-#scans may be), named route outcomes, and clear errors that leave nothing.
-set - uo pipefail gist = $1 work =
-    $(mktemp - d) trap 'rm -rf "$work"' EXIT failures = 0 fail() {
-  echo "FAIL: $*";
-  failures = $((failures + 1));
-}
+#!/usr/bin/env bash
+# `gist map` and `gist route` end to end on ci-small: the bundle's files, the
+# metrics of a simulated capture, determinism, a capture with no RGB (as real
+# scans may be), named route outcomes, and clear errors that leave nothing.
+set -uo pipefail
+gist=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 "$gist" map --help | grep -q -- '--no-metrics' || fail "map --help"
 "$gist" route --help | grep -q -- '--from' || fail "route --help"
 "$gist" -q generate --preset ci-small --seed 1 --out "$work/store" || fail "generate"
-#Every 60th pose(1 frame / s) over the whole walk : enough to map the store.
+# Every 60th pose (1 frame/s) over the whole walk: enough to map the store.
 "$gist" -q render "$work/store" --out "$work/cap" --every 60 || fail "render"
 
 "$gist" -q map "$work/cap" --out "$work/map" || fail "map"
 for f in map.json occupancy.pgm occupancy.yaml graph.geojson graph.graphml \
-         occupancy.png topology.png metrics.json routes.png;
-do
+         occupancy.png topology.png metrics.json routes.png; do
   [ -s "$work/map/$f" ] || fail "missing map/$f"
 done
 grep -q '"format_version": 1' "$work/map/map.json" || fail "map.json format_version"
@@ -25,40 +25,25 @@ grep -q '"coverage"' "$work/map/metrics.json" || fail "metrics.json topology cov
 grep -q 'edgedefault="undirected"' "$work/map/graph.graphml" || fail "graphml"
 grep -q '"startid"' "$work/map/graph.geojson" || fail "geojson edges"
 
-#Same capture and options : byte - identical bundle.
+# Same capture and options: byte-identical bundle.
 "$gist" -q map "$work/cap" --out "$work/map2" || fail "map again"
-for f in map.json occupancy.pgm graph.geojson graph.graphml metrics.json;
-do
-  cmp - s "$work/map/$f"
-          "$work/map2/$f" ||
-      fail "$f differs between runs" done
+for f in map.json occupancy.pgm graph.geojson graph.graphml metrics.json; do
+  cmp -s "$work/map/$f" "$work/map2/$f" || fail "$f differs between runs"
+done
 
-#A scan with depth, confidence and poses only(no RGB, no ground truth).
-              mkdir -
-          p "$work/scan" cp -
-          r
-          "$work/cap/depth"
-          "$work/cap/confidence"
-          "$work/cap/odometry.csv"
-          "$work/cap/camera_matrix.csv"
-          "$work/scan/"
-          "$gist" -
-          q map "$work/scan" --out "$work/scanmap" ||
-      fail "map of a capture without RGB"[-s "$work/scanmap/occupancy.pgm"] ||
-      fail
-      "no occupancy from the RGB-less scan"[!-e "$work/scanmap/metrics.json"] ||
-      fail "metrics without ground truth"
+# A scan with depth, confidence and poses only (no RGB, no ground truth).
+mkdir -p "$work/scan"
+cp -r "$work/cap/depth" "$work/cap/confidence" "$work/cap/odometry.csv" \
+  "$work/cap/camera_matrix.csv" "$work/scan/"
+"$gist" -q map "$work/scan" --out "$work/scanmap" || fail "map of a capture without RGB"
+[ -s "$work/scanmap/occupancy.pgm" ] || fail "no occupancy from the RGB-less scan"
+[ ! -e "$work/scanmap/metrics.json" ] || fail "metrics without ground truth"
 
-#A route between the first and the last node of the graph.
-      coords(){#n - th node's "x,y" from map.json (1-based) awk -
-                   v n = "$1" '/"x":/ {x[++i]=$2} /"y":/ {y[++j]=$2} END{
-                   gsub(",", "", x[n]);
-gsub(",", "", y[n]);
-print x[n] "," y[n]
-}
-' \
-    <(sed -n ' /
-    "nodes" : \[/, /\] / p' "$work/map/map.json")
+# A route between the first and the third node of the graph.
+coords() {  # n-th node's "x,y" from map.json (1-based)
+  awk -v n="$1" '/"x":/ {x[++i]=$2} /"y":/ {y[++j]=$2}
+    END {gsub(",", "", x[n]); gsub(",", "", y[n]); print x[n] "," y[n]}' \
+    <(sed -n '/"nodes": \[/,/\]/p' "$work/map/map.json")
 }
 from=$(coords 1)
 to=$(coords 3)
@@ -86,7 +71,4 @@ expect_error bad-option "topology.merge_radius: unknown key" map "$work/cap" --o
 expect_error not-a-map "map.json" route "$work/cap" --from 0,0 --to 1,1
 expect_error bad-route-option "route.turn_threshold_deg" route "$work/map" --from "$from" --to "$to" \
   --set route.turn_threshold_deg=500
-if [ $failures -eq 0 ];
-then echo "map CLI: all checks passed";
-else exit 1;
-fi
+if [ $failures -eq 0 ]; then echo "map CLI: all checks passed"; else exit 1; fi
