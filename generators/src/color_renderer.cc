@@ -34,8 +34,10 @@
 //    s = (i + 0.5) / blur_samples, summed in integers and rounded: it is
 //    deterministic, and a pixel moving less than half a pixel is reproduced
 //    exactly. blur_samples = 1 or identical poses return the sharp image
-//    itself. Plain single-threaded loops: the caller runs one renderer per
-//    thread.
+//    itself. Single-threaded (the caller runs one renderer per thread), but
+//    branch-free where it can be so GCC vectorises it: the motion field, and
+//    per row and tap slice the tap positions and the sums, with only the
+//    gather scalar; the average is a multiply by the exact reciprocal.
 //
 // The projection reproduces the pinhole K exactly: a camera point (x, y, z)
 // (OpenCV axes) lands on the centre of pixel (fx·x/z + cx, fy·y/z + cy) of the
@@ -153,6 +155,16 @@ struct Vertex {
 static_assert(sizeof(Vertex) == 36);
 // The blur reads RGBA pixels as little-endian 32-bit words (R in bits 0–7).
 static_assert(std::endian::native == std::endian::little);
+
+// c ? x : y on the bits, which GCC vectorises (a ?: on floats that were
+// computed for every lane is kept as control flow under -ftrapping-math).
+// For the same reason the vectorised loops compare with the quiet
+// std::isgreater & co., which equal > & co. on numbers.
+inline float Blend(bool c, float x, float y) {
+  const uint32_t m = c ? ~0u : 0u;
+  return std::bit_cast<float>((std::bit_cast<uint32_t>(x) & m) |
+                              (std::bit_cast<uint32_t>(y) & ~m));
+}
 
 // A vertex of the buffer: a mesh vertex as used by one material and instance.
 struct VertexKey {
@@ -809,12 +821,12 @@ class OsMesaColorRenderer final : public ColorRenderer {
     // (the inverse of ProjectionFromIntrinsics).
     const float n = static_cast<float>(kNearM);
     const float f = static_cast<float>(kFarM);
-    float* z = depth_.ptr<float>(0);
+    float* __restrict z = depth_.ptr<float>(0);
     const size_t count = depth_.total();
     for (size_t i = 0; i < count; ++i) {
       const float d = z[i];
-      z[i] = d >= 1.0f ? 0.0f
-                       : 2.0f * f * n / (f + n - (2.0f * d - 1.0f) * (f - n));
+      const float eye_z = 2.0f * f * n / (f + n - (2.0f * d - 1.0f) * (f - n));
+      z[i] = Blend(std::isgreaterequal(d, 1.0f), 0.0f, eye_z);
     }
   }
 
@@ -838,30 +850,46 @@ class OsMesaColorRenderer final : public ColorRenderer {
 
     // 1. Motion per pixel: current position − position at the exposure start
     // (the direction the content moves); background and points behind the
-    // previous camera get none here.
-    motion_.resize(static_cast<size_t>(w) * h);
+    // previous camera get none here. Computed for every pixel and selected,
+    // so the loop is branch-free and vectorises.
+    const size_t pixels = static_cast<size_t>(w) * h;
+    motion_x_.resize(pixels);
+    motion_y_.resize(pixels);
+    x_normalised_.resize(static_cast<size_t>(w));
+    for (int u = 0; u < w; ++u) {
+      x_normalised_[static_cast<size_t>(u)] = (static_cast<float>(u) - cx) / fx;
+    }
     drawn_.resize(static_cast<size_t>(w));
     for (int v = 0; v < h; ++v) {
-      const float* z_row = depth_.ptr<float>(h - 1 - v);
-      Eigen::Vector2f* m = &motion_[static_cast<size_t>(v) * w];
-      const float yn = (static_cast<float>(v) - cy) / fy;
+      const float* __restrict z_row = depth_.ptr<float>(h - 1 - v);
+      const float* __restrict xn = x_normalised_.data();
+      float* __restrict mx = &motion_x_[static_cast<size_t>(v) * w];
+      float* __restrict my = &motion_y_[static_cast<size_t>(v) * w];
+      const float fv = static_cast<float>(v);
+      const float yn = (fv - cy) / fy;
       int drawn_count = 0;
       for (int u = 0; u < w; ++u) {
         const float z = z_row[u];
-        m[u].setZero();
-        if (!(z > 0.0f)) continue;
-        drawn_[static_cast<size_t>(drawn_count++)] = u;
-        const Eigen::Vector3f p(
-            (static_cast<float>(u) - cx) / fx * z, yn * z, z);
-        const Eigen::Vector3f q = R * p + t;
-        if (!(q.z() > min_z)) continue;
-        m[u] =
-            Eigen::Vector2f(static_cast<float>(u) - (fx * q.x() / q.z() + cx),
-                            static_cast<float>(v) - (fy * q.y() / q.z() + cy));
+        const float px = xn[u] * z, py = yn * z;
+        // q = R p + t, in Eigen's order of operations.
+        const float qx = R(0, 0) * px + (R(0, 1) * py + R(0, 2) * z) + t.x();
+        const float qy = R(1, 0) * px + (R(1, 1) * py + R(1, 2) * z) + t.y();
+        const float qz = R(2, 0) * px + (R(2, 1) * py + R(2, 2) * z) + t.z();
+        const bool drawn = std::isgreater(z, 0.0f);
+        const bool moved = drawn & std::isgreater(qz, min_z);
+        const float ex = static_cast<float>(u) - (fx * qx / qz + cx);
+        const float ey = fv - (fy * qy / qz + cy);
+        mx[u] = Blend(moved, ex, 0.0f);
+        my[u] = Blend(moved, ey, 0.0f);
+        drawn_count += drawn ? 1 : 0;
       }
       // Background pixels take the motion of the nearest drawn pixel in their
       // row (the left one on ties), so foreground edges smear over them.
       if (drawn_count == 0 || drawn_count == w) continue;
+      drawn_count = 0;
+      for (int u = 0; u < w; ++u) {
+        if (z_row[u] > 0.0f) drawn_[static_cast<size_t>(drawn_count++)] = u;
+      }
       int k = 0;  // drawn_[k] is the first drawn pixel at or right of u
       for (int u = 0; u < w; ++u) {
         while (k < drawn_count && drawn_[static_cast<size_t>(k)] < u) ++k;
@@ -876,77 +904,100 @@ class OsMesaColorRenderer final : public ColorRenderer {
           const int right = drawn_[static_cast<size_t>(k)];
           nearest = (u - left <= right - u) ? left : right;
         }
-        m[u] = m[nearest];
+        mx[u] = mx[nearest];
+        my[u] = my[nearest];
       }
     }
 
     // 2. Taps of the sharp image at the midpoints of `samples` equal slices of
     // the exposure: at time s (0 = now, 1 = exposure start) pixel x shows what
-    // is now at x + s·motion (for locally uniform motion).
-    rows_.resize(static_cast<size_t>(h));
-    for (int v = 0; v < h; ++v) {
-      rows_[static_cast<size_t>(v)] = color_readback_.ptr<uint8_t>(h - 1 - v);
-    }
-    const auto load = [&](int u, int v) {
-      uint32_t word;
-      std::memcpy(&word, rows_[static_cast<size_t>(v)] + 4 * u, 4);
-      return word;
-    };
+    // is now at x + s·motion (for locally uniform motion). Per row, one pass
+    // per tap over the pixels (nearest taps, rounded and clamped to the
+    // image), RGBA summed in 16-bit lanes (≤ 64 · 255), then the rounded
+    // average by a multiply with the exact reciprocal.
+    const uint32_t* sharp =
+        reinterpret_cast<const uint32_t*>(color_readback_.ptr<uint8_t>(0));
     const float max_u = static_cast<float>(w - 1);
     const float max_v = static_cast<float>(h - 1);
     const uint32_t n = static_cast<uint32_t>(samples);
+    // ceil(2^32 / n): (x · reciprocal) >> 32 = x / n for every x here
+    // (x ≤ 64 · 255 + 32, n ≤ 64; checked exhaustively).
+    const uint64_t reciprocal = ((uint64_t{1} << 32) + n - 1) / n;
     fractions_.resize(static_cast<size_t>(samples));
     for (int i = 0; i < samples; ++i) {
       fractions_[static_cast<size_t>(i)] =
           (static_cast<float>(i) + 0.5f) / static_cast<float>(samples);
     }
     const float s_max = fractions_.back();
+    sum_rb_.resize(static_cast<size_t>(w));
+    sum_ga_.resize(static_cast<size_t>(w));
+    tap_index_.resize(static_cast<size_t>(w));
+    tap_.resize(static_cast<size_t>(w));
     rgb->create(h, w, CV_8UC3);
     for (int v = 0; v < h; ++v) {
-      const Eigen::Vector2f* m = &motion_[static_cast<size_t>(v) * w];
-      uint8_t* out = rgb->ptr<uint8_t>(v);
+      const float* __restrict mx = &motion_x_[static_cast<size_t>(v) * w];
+      const float* __restrict my = &motion_y_[static_cast<size_t>(v) * w];
+      uint32_t* __restrict sum_rb = sum_rb_.data();
+      uint32_t* __restrict sum_ga = sum_ga_.data();
       const float fv = static_cast<float>(v);
-      for (int u = 0; u < w; ++u, out += 3) {
+      std::fill_n(sum_rb, w, 0u);
+      std::fill_n(sum_ga, w, 0u);
+      uint32_t* __restrict index = tap_index_.data();
+      uint32_t* __restrict tap = tap_.data();
+      for (const float s : fractions_) {
+        // Tap positions (vectorised), the gather (scalar), the sums
+        // (vectorised).
+        for (int u = 0; u < w; ++u) {
+          const float x = static_cast<float>(u) + s * mx[u];
+          const float y = fv + s * my[u];
+          const int tu =
+              static_cast<int>(std::min(std::max(x, 0.0f), max_u) + 0.5f);
+          const int tv =
+              static_cast<int>(std::min(std::max(y, 0.0f), max_v) + 0.5f);
+          index[u] = static_cast<uint32_t>((h - 1 - tv) * w + tu);
+        }
+        for (int u = 0; u < w; ++u) tap[u] = sharp[index[u]];
+        for (int u = 0; u < w; ++u) {
+          sum_rb[u] += tap[u] & 0x00ff00ffu;
+          sum_ga[u] += (tap[u] >> 8) & 0x00ff00ffu;
+        }
+      }
+      const uint32_t* __restrict sharp_row =
+          sharp + static_cast<size_t>(h - 1 - v) * w;
+      uint8_t* __restrict out = rgb->ptr<uint8_t>(v);
+      const auto average = [&](uint32_t sum) {
+        return static_cast<uint32_t>(((sum + n / 2) * reciprocal) >> 32);
+      };
+      for (int u = 0; u < w; ++u) {
         uint32_t pixel;
         // Every tap rounds back to (u, v) when the motion over the exposure
-        // is under half a pixel: the average is the sharp pixel, exactly.
-        if (std::abs(m[u].x()) * s_max < 0.5f &&
-            std::abs(m[u].y()) * s_max < 0.5f) {
-          pixel = load(u, v);
+        // is under half a pixel: the sharp pixel, exactly (and the same test
+        // as before the taps were batched, so the bytes do not change).
+        if (std::abs(mx[u]) * s_max < 0.5f && std::abs(my[u]) * s_max < 0.5f) {
+          pixel = sharp_row[u];
         } else {
-          // Nearest taps (rounded, clamped to the image); RGBA sums in 16-bit
-          // lanes, ≤ 64 · 255.
-          const float fu = static_cast<float>(u);
-          uint32_t sum_rb = 0, sum_ga = 0;
-          for (const float s : fractions_) {
-            const int tu = static_cast<int>(
-                std::clamp(fu + s * m[u].x(), 0.0f, max_u) + 0.5f);
-            const int tv = static_cast<int>(
-                std::clamp(fv + s * m[u].y(), 0.0f, max_v) + 0.5f);
-            const uint32_t tap = load(tu, tv);
-            sum_rb += tap & 0x00ff00ffu;
-            sum_ga += (tap >> 8) & 0x00ff00ffu;
-          }
-          const uint32_t r = ((sum_rb & 0xffffu) + n / 2) / n;
-          const uint32_t b = ((sum_rb >> 16) + n / 2) / n;
-          const uint32_t g = ((sum_ga & 0xffffu) + n / 2) / n;
+          const uint32_t r = average(sum_rb[u] & 0xffffu);
+          const uint32_t b = average(sum_rb[u] >> 16);
+          const uint32_t g = average(sum_ga[u] & 0xffffu);
           pixel = r | (g << 8) | (b << 16);
         }
-        out[0] = static_cast<uint8_t>(pixel >> 16);  // B
-        out[1] = static_cast<uint8_t>(pixel >> 8);   // G
-        out[2] = static_cast<uint8_t>(pixel);        // R
+        out[3 * u + 0] = static_cast<uint8_t>(pixel >> 16);  // B
+        out[3 * u + 1] = static_cast<uint8_t>(pixel >> 8);   // G
+        out[3 * u + 2] = static_cast<uint8_t>(pixel);        // R
       }
     }
   }
 
   void DecodeIds(cv::Mat* instance_ids) {
-    instance_ids->create(K_.height, K_.width, CV_32SC1);
-    for (int row = 0; row < K_.height; ++row) {
-      const uint8_t* in = id_readback_.ptr<uint8_t>(K_.height - 1 - row);
-      int32_t* out = instance_ids->ptr<int32_t>(row);
-      for (int col = 0; col < K_.width; ++col, in += 4) {
-        out[col] = static_cast<int32_t>((uint32_t{in[0]} << 16) |
-                                        (uint32_t{in[1]} << 8) | in[2]);
+    const int w = K_.width, h = K_.height;
+    instance_ids->create(h, w, CV_32SC1);
+    for (int row = 0; row < h; ++row) {
+      const uint8_t* __restrict in = id_readback_.ptr<uint8_t>(h - 1 - row);
+      int32_t* __restrict out = instance_ids->ptr<int32_t>(row);
+      for (int col = 0; col < w; ++col) {
+        out[col] = static_cast<int32_t>((uint32_t{in[4 * col]} << 16) |
+                                        (uint32_t{in[4 * col + 1]} << 8) |
+                                        in[4 * col + 2]);
       }
     }
   }
@@ -971,10 +1022,12 @@ class OsMesaColorRenderer final : public ColorRenderer {
   cv::Mat id_readback_;     // CV_8UC4 RGBA, GL row order
   cv::Mat depth_;      // CV_32FC1 metric z (0 = nothing drawn), GL row order
   cv::Mat converted_;  // CV_8UC3
-  std::vector<Eigen::Vector2f> motion_;  // per pixel, image rows
-  std::vector<int> drawn_;               // drawn columns of one row
-  std::vector<const uint8_t*> rows_;     // sharp image rows, image order
-  std::vector<float> fractions_;         // tap positions along the motion
+  std::vector<float> motion_x_, motion_y_;  // per pixel, image rows
+  std::vector<float> x_normalised_;         // (u − cx) / fx per column
+  std::vector<int> drawn_;                  // drawn columns of one row
+  std::vector<uint32_t> sum_rb_, sum_ga_;   // one row's tap sums
+  std::vector<uint32_t> tap_index_, tap_;   // one row's taps of one slice
+  std::vector<float> fractions_;            // tap positions along the motion
 };
 
 Status ValidateColorFields(const std::string& prefix,
