@@ -7,9 +7,11 @@
 //    the world (Lambert from a fixed overhead key light and a fill light, plus
 //    ambient), so each vertex's shade = material colour × light is baked on
 //    the CPU (float) and interpolated.
-//  * Draws: all untextured triangles in ONE draw (a shader without texture
+//  * Draws: all untextured triangles in one draw (a shader without texture
 //    fetch: floor, walls, fixtures, most of the screen), then one draw per
-//    texture atlas. The label textures are shelf-packed into a few 2048×2048
+//    texture atlas, each split in two: products and fixtures with back faces
+//    culled (closed solids, see CullsBackFaces), structure and clutter
+//    two-sided. The label textures are shelf-packed into a few 2048×2048
 //    RGB atlases (672 tiles of 64×96 each); a textured vertex's uv is
 //    remapped into its tile with a half-texel inset (uv 0 / 1 land on the
 //    centres of the tile's edge texels), which with GL_LINEAR and no mipmaps
@@ -418,6 +420,15 @@ Eigen::Matrix4d ProjectionFromIntrinsics(const capture::Intrinsics& K) {
   return P;
 }
 
+// Products and fixtures are closed solids wound counter-clockwise seen from
+// outside (scene_mesh.h), so their back faces are never visible and are
+// culled: on paper-grocery that halves the fragments llvmpipe rasterises and
+// depth-tests (depth complexity 5.5–9.5 → 3.2–5.3 per pixel along the walk).
+// Structure and clutter (assets need not be closed) stay two-sided.
+bool CullsBackFaces(uint32_t instance_id) {
+  return instance_id >= 1 && instance_id < kClutterIdBase;
+}
+
 bool IsFinite(const Eigen::Isometry3d& pose) {
   return pose.matrix().allFinite();
 }
@@ -480,7 +491,8 @@ class OsMesaColorRenderer final : public ColorRenderer {
 
     glDisable(GL_DITHER);
     glDisable(GL_BLEND);
-    glDisable(GL_CULL_FACE);  // meshes need not be closed or consistently wound
+    glCullFace(GL_BACK);  // enabled per draw (see CullsBackFaces)
+    glFrontFace(GL_CCW);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glViewport(0, 0, K_.width, K_.height);
@@ -532,6 +544,7 @@ class OsMesaColorRenderer final : public ColorRenderer {
   };
   struct DrawCall {
     GLuint texture;  // 0: untextured
+    bool cull;       // back faces culled
     GLsizei first;   // index offset
     GLsizei count;
   };
@@ -647,9 +660,10 @@ class OsMesaColorRenderer final : public ColorRenderer {
       light[v] = std::clamp(ambient + (1.0f - ambient) * diffuse, 0.0f, 1.0f);
     }
 
-    // Groups: 0 = untextured, 1 + a = atlas a. Within a group triangles keep
-    // the mesh order (deterministic).
-    const size_t groups = 1 + atlases_.size();
+    // Groups: 2 · (0 = untextured, 1 + a = atlas a) + (0: back faces culled,
+    // 1: two-sided; see CullsBackFaces). Within a group triangles keep the
+    // mesh order (deterministic).
+    const size_t groups = 2 * (1 + atlases_.size());
     std::vector<std::vector<uint32_t>> group_indices(groups);
     std::vector<Vertex> vertices;
     vertices.reserve(nv);
@@ -662,9 +676,10 @@ class OsMesaColorRenderer final : public ColorRenderer {
       const AtlasTile* tile =
           material.texture >= 0 ? &tiles[static_cast<size_t>(material.texture)]
                                 : nullptr;
+      const size_t texture_group =
+          tile != nullptr ? 1 + static_cast<size_t>(tile->atlas) : 0;
       std::vector<uint32_t>& out =
-          group_indices[tile != nullptr ? 1 + static_cast<size_t>(tile->atlas)
-                                        : 0];
+          group_indices[2 * texture_group + (CullsBackFaces(id) ? 0 : 1)];
       for (int c = 0; c < 3; ++c) {
         const uint32_t v = static_cast<uint32_t>(mesh.triangles[t][c]);
         const auto [it, inserted] = index_of.try_emplace(
@@ -706,7 +721,9 @@ class OsMesaColorRenderer final : public ColorRenderer {
     draws_.clear();
     for (size_t g = 0; g < groups; ++g) {
       if (group_indices[g].empty()) continue;
-      draws_.push_back({g == 0 ? 0 : atlases_[g - 1],
+      const size_t texture_group = g / 2;
+      draws_.push_back({texture_group == 0 ? 0 : atlases_[texture_group - 1],
+                        g % 2 == 0,
                         static_cast<GLsizei>(indices.size()),
                         static_cast<GLsizei>(group_indices[g].size())});
       indices.insert(
@@ -783,6 +800,11 @@ class OsMesaColorRenderer final : public ColorRenderer {
     glActiveTexture(GL_TEXTURE0);
     int current = -1;
     for (const DrawCall& draw : draws_) {
+      if (draw.cull) {
+        glEnable(GL_CULL_FACE);
+      } else {
+        glDisable(GL_CULL_FACE);
+      }
       const int textured = draw.texture != 0 ? 1 : 0;
       if (textured != current) {
         current = textured;
