@@ -11,11 +11,15 @@
 //    fetch: floor, walls, fixtures, most of the screen), then one draw per
 //    texture atlas, each split in two: products and fixtures with back faces
 //    culled (closed solids, see CullsBackFaces), structure and clutter
-//    two-sided. The label textures are shelf-packed into a few 2048×2048
-//    RGB atlases (672 tiles of 64×96 each); a textured vertex's uv is
-//    remapped into its tile with a half-texel inset (uv 0 / 1 land on the
-//    centres of the tile's edge texels), which with GL_LINEAR and no mipmaps
-//    reproduces clamp-to-edge and never samples a neighbouring tile.
+//    two-sided. Each draw is cut into runs of 128 triangles with their
+//    bounding boxes; per frame one glMultiDrawElements issues the runs whose
+//    box meets the view frustum (a skipped run has no fragment, so the image
+//    does not change), and llvmpipe shades only their vertices. The label
+//    textures are shelf-packed into a few 2048×2048 RGB atlases (672 tiles of
+//    64×96 each); a textured vertex's uv is remapped into its tile with a
+//    half-texel inset (uv 0 / 1 land on the centres of the tile's edge texels),
+//    which with GL_LINEAR and no mipmaps reproduces clamp-to-edge and never
+//    samples a neighbouring tile.
 //  * Ids: the same pass writes, through a second colour attachment of an FBO
 //    (colour RGBA8, ids RGBA8, depth 24), the instance id as 24-bit RGB,
 //    unlit, without blending or dithering, so every covered pixel decodes
@@ -98,6 +102,8 @@ const Eigen::Vector3f kFillToLight =
     Eigen::Vector3f(0.35f, 0.45f, 0.82f).normalized();
 
 constexpr int kAtlasSide = 2048;
+// Triangles per frustum-culling chunk (see Draw).
+constexpr size_t kChunkTriangles = 128;
 
 // One pass writes both images (two colour attachments of an FBO): the shaded
 // colour to gl_FragData[0] and the instance id as 24-bit RGB to
@@ -543,10 +549,15 @@ class OsMesaColorRenderer final : public ColorRenderer {
     GLint mvp = -1;
   };
   struct DrawCall {
-    GLuint texture;  // 0: untextured
-    bool cull;       // back faces culled
-    GLsizei first;   // index offset
-    GLsizei count;
+    GLuint texture = 0;                       // 0: untextured
+    bool cull = false;                        // back faces culled
+    size_t first_chunk = 0, chunk_count = 0;  // in chunks_
+  };
+  // A run of triangles of one draw and its bounding box (world frame).
+  struct Chunk {
+    Eigen::AlignedBox3f box;
+    size_t first = 0;  // index offset
+    GLsizei count = 0;
   };
 
   Status MakeCurrent() {
@@ -719,15 +730,30 @@ class OsMesaColorRenderer final : public ColorRenderer {
     std::vector<uint32_t> indices;
     indices.reserve(nt * 3);
     draws_.clear();
+    chunks_.clear();
     for (size_t g = 0; g < groups; ++g) {
-      if (group_indices[g].empty()) continue;
+      const std::vector<uint32_t>& group = group_indices[g];
+      if (group.empty()) continue;
       const size_t texture_group = g / 2;
-      draws_.push_back({texture_group == 0 ? 0 : atlases_[texture_group - 1],
-                        g % 2 == 0,
-                        static_cast<GLsizei>(indices.size()),
-                        static_cast<GLsizei>(group_indices[g].size())});
-      indices.insert(
-          indices.end(), group_indices[g].begin(), group_indices[g].end());
+      DrawCall draw;
+      draw.texture = texture_group == 0 ? 0 : atlases_[texture_group - 1];
+      draw.cull = g % 2 == 0;
+      draw.first_chunk = chunks_.size();
+      // Runs of kChunkTriangles consecutive triangles (the mesh is built
+      // object by object, so a run is compact in space) with their boxes.
+      for (size_t i = 0; i < group.size(); i += 3 * kChunkTriangles) {
+        const size_t end = std::min(group.size(), i + 3 * kChunkTriangles);
+        Chunk chunk;
+        chunk.first = indices.size() + i;
+        chunk.count = static_cast<GLsizei>(end - i);
+        for (size_t k = i; k < end; ++k) {
+          chunk.box.extend(Eigen::Vector3f(vertices[group[k]].position));
+        }
+        chunks_.push_back(chunk);
+      }
+      draw.chunk_count = chunks_.size() - draw.first_chunk;
+      draws_.push_back(draw);
+      indices.insert(indices.end(), group.begin(), group.end());
     }
 
     GLuint buffers[2] = {};
@@ -759,6 +785,26 @@ class OsMesaColorRenderer final : public ColorRenderer {
 
   static const void* Offset(size_t bytes) {
     return reinterpret_cast<const void*>(bytes);
+  }
+
+  // False only if the box is certainly outside the clip volume: all eight
+  // corners beyond one of its planes (with a relative margin of 1e-4 for
+  // rounding), which the convex box then is as a whole.
+  static bool InFrustum(const Eigen::Matrix4f& mvp,
+                        const Eigen::AlignedBox3f& box) {
+    unsigned outside_all = 0x3f;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3f p =
+          box.corner(static_cast<Eigen::AlignedBox3f::CornerType>(corner));
+      const Eigen::Vector4f c = mvp * p.homogeneous();
+      const float w = c.w() + 1e-4f * std::abs(c.w());
+      const unsigned out = (c.x() < -w ? 1u : 0u) | (c.x() > w ? 2u : 0u) |
+                           (c.y() < -w ? 4u : 0u) | (c.y() > w ? 8u : 0u) |
+                           (c.z() < -w ? 16u : 0u) | (c.z() > w ? 32u : 0u);
+      outside_all &= out;
+      if (outside_all == 0) return true;
+    }
+    return false;
   }
 
   // Colour and ids in one pass: the untextured draw, then one per atlas.
@@ -812,11 +858,30 @@ class OsMesaColorRenderer final : public ColorRenderer {
         glUniformMatrix4fv(programs_[textured].mvp, 1, GL_FALSE, mvp.data());
       }
       if (textured) glBindTexture(GL_TEXTURE_2D, draw.texture);
-      glDrawElements(
-          GL_TRIANGLES,
-          draw.count,
-          GL_UNSIGNED_INT,
-          Offset(static_cast<size_t>(draw.first) * sizeof(uint32_t)));
+      // The chunks whose box is in the view frustum, adjacent ones merged,
+      // in one call. A skipped chunk has no fragment, so the image is the
+      // same; llvmpipe then shades only the vertices of visible chunks.
+      range_offsets_.clear();
+      range_counts_.clear();
+      size_t run_end = 0;
+      for (size_t c = draw.first_chunk; c < draw.first_chunk + draw.chunk_count;
+           ++c) {
+        const Chunk& chunk = chunks_[c];
+        if (!InFrustum(mvp, chunk.box)) continue;
+        if (!range_counts_.empty() && run_end == chunk.first) {
+          range_counts_.back() += chunk.count;
+        } else {
+          range_offsets_.push_back(Offset(chunk.first * sizeof(uint32_t)));
+          range_counts_.push_back(chunk.count);
+        }
+        run_end = chunk.first + static_cast<size_t>(chunk.count);
+      }
+      if (range_counts_.empty()) continue;
+      glMultiDrawElements(GL_TRIANGLES,
+                          range_counts_.data(),
+                          GL_UNSIGNED_INT,
+                          range_offsets_.data(),
+                          static_cast<GLsizei>(range_counts_.size()));
     }
     glBindTexture(GL_TEXTURE_2D, 0);
     for (GLuint a : attribs) glDisableVertexAttribArray(a);
@@ -1038,6 +1103,9 @@ class OsMesaColorRenderer final : public ColorRenderer {
   GLuint vbo_ = 0;
   GLuint ibo_ = 0;
   std::vector<DrawCall> draws_;  // untextured first, then one per atlas
+  std::vector<Chunk> chunks_;    // of all draws, in index order
+  std::vector<const void*> range_offsets_;  // one draw's visible runs
+  std::vector<GLsizei> range_counts_;
 
   // Per-frame scratch, kept to avoid reallocations.
   cv::Mat color_readback_;  // CV_8UC4 RGBA, GL row order
