@@ -2,15 +2,26 @@
 // aisle (poses cycled), 1.35 m high, with `gist render`'s intrinsics:
 //   BM_EmbreeRawRays    plain Embree primary rays at 256×192 (the reference)
 //   BM_DepthRows        depth + confidence with the LiDAR model, one frame per
-//   call BM_DepthFrame       the same, rows split over 2 threads inside one
-//   call BM_ColorFrame       RGB 960×720 (motion blur) + instance ids, OSMesa
+//                       call, whole frames per thread as BM_EmbreeRawRays
+//   BM_DepthOverRaw     both alternately in one loop, per-call thread CPU:
+//                       raw_over_depth = raw CPU / depth CPU, the throughput
+//                       ratio, robust to other load on the machine
+//   BM_DepthFrame       depth + confidence, rows split over 2 threads inside
+//                       one call
+//   BM_ColorFrame       RGB 960×720 (motion blur) + instance ids, OSMesa
 //   BM_WholeFrame       depth + RGB + ids: what one `gist render` worker does
 //   BM_BuildSceneMesh, BM_BuildBvh  one-off set-up costs
 // ->Threads(2) runs two workers at once, as `gist render` does on 2 cores;
-// items_per_second is then frames/s over both.
+// items_per_second is then frames/s over both. The colour benchmarks measure
+// process CPU (llvmpipe's raster threads included): on an otherwise idle
+// machine frames/s ≈ cores / CPU per frame, which is the figure to compare
+// when others share the cores. The colour benchmarks' previous pose is the
+// previous aisle pose (0.5 m and up to 40° away): far more motion than the
+// 60 Hz step `gist render` blurs over, so the blur costs more here.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <ctime>
 #include <vector>
 
 #include "common/cached_store.h"
@@ -110,6 +121,47 @@ void BM_DepthFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_DepthFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+void BM_DepthOverRaw(benchmark::State& state) {
+  const DepthRenderer& r = PaperRenderer();
+  const auto poses = AislePoses();
+  const capture::Intrinsics K = DepthK();
+  cv::Mat raw, depth_mm, confidence;
+  double raw_s = 0, depth_s = 0;
+  uint64_t frame = 0;
+  for (auto _ : state) {
+    const auto& pose = poses[frame % poses.size()];
+    const double t0 = ThreadCpuSeconds();
+    r.RenderRaw(pose, K, &raw);
+    const double t1 = ThreadCpuSeconds();
+    r.RenderRows(pose, K, frame, 0, K.height, &depth_mm, &confidence);
+    const double t2 = ThreadCpuSeconds();
+    raw_s += t1 - t0;
+    depth_s += t2 - t1;
+    ++frame;
+    benchmark::DoNotOptimize(raw.data);
+    benchmark::DoNotOptimize(depth_mm.data);
+  }
+  const double n = static_cast<double>(state.iterations());
+  // Averaged over the threads (each thread's own loop).
+  const auto avg = [](double v) {
+    return benchmark::Counter(v, benchmark::Counter::kAvgThreads);
+  };
+  state.counters["raw_ms"] = avg(1e3 * raw_s / n);
+  state.counters["depth_ms"] = avg(1e3 * depth_s / n);
+  state.counters["raw_over_depth"] = avg(depth_s > 0 ? raw_s / depth_s : 0);
+}
+BENCHMARK(BM_DepthOverRaw)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Threads(1)
+    ->Threads(2);
+
 void BM_DepthRows(benchmark::State& state) {
   const DepthRenderer& r = PaperRenderer();
   const auto poses = AislePoses();
@@ -160,6 +212,7 @@ void BM_ColorFrame(benchmark::State& state) {
 BENCHMARK(BM_ColorFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
+    ->MeasureProcessCPUTime()
     ->Threads(1)
     ->Threads(2);
 
@@ -182,6 +235,7 @@ void BM_WholeFrame(benchmark::State& state) {
 BENCHMARK(BM_WholeFrame)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
+    ->MeasureProcessCPUTime()
     ->Threads(1)
     ->Threads(2);
 
