@@ -347,7 +347,8 @@ TEST(Trajectory, PaperGroceryLastsAboutFourteenAndAHalfMinutes) {
   EXPECT_NEAR(duration, 870, 87);
   EXPECT_NEAR(static_cast<double>(w->truth.size()), 52200, 5220);
   EXPECT_EQ(w->odometry.size(), w->truth.size());
-  EXPECT_LT(plan_s, 1.0);
+  // Planning time is printed, not asserted: tests make no timed claims
+  // (generators_benchmark measures it).
   // Walking speed in range: the route is longer than min speed × a minute.
   EXPECT_GT(w->length_m, 100);
 }
