@@ -5,6 +5,8 @@
 #include <limits>
 #include <numbers>
 
+#include "gist/map/line_cells.h"
+
 namespace gist::metrics {
 namespace {
 
@@ -47,25 +49,13 @@ void Sample(const Eigen::Vector2d& a,
 int OccupiedCellsOnLine(const map::OccupancyGrid& grid,
                         const Eigen::Vector2d& p,
                         const Eigen::Vector2d& q) {
-  const Eigen::Vector2i a = grid.CellOf(p), b = grid.CellOf(q);
-  int x0 = a.x(), y0 = a.y();
-  const int dx = std::abs(b.x() - x0), sx = x0 < b.x() ? 1 : -1;
-  const int dy = -std::abs(b.y() - y0), sy = y0 < b.y() ? 1 : -1;
-  int err = dx + dy, count = 0;
-  while (true) {
-    if (grid.Contains(x0, y0) && grid.at(x0, y0) == map::Cell::kOccupied)
-      ++count;
-    if (x0 == b.x() && y0 == b.y()) return count;
-    const int e2 = 2 * err;
-    if (e2 >= dy) {
-      err += dy;
-      x0 += sx;
-    }
-    if (e2 <= dx) {
-      err += dx;
-      y0 += sy;
-    }
-  }
+  int count = 0;
+  map::VisitLineCells(grid.CellOf(p), grid.CellOf(q), [&](int col, int row) {
+    count +=
+        grid.Contains(col, row) && grid.at(col, row) == map::Cell::kOccupied;
+    return true;
+  });
+  return count;
 }
 
 // The paper's side rule, the same one routing::GoalSide documents: within

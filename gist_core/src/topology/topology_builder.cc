@@ -10,6 +10,7 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "gist/map/line_cells.h"
 #include "gist/topology/thinning.h"
 
 namespace gist::topology {
@@ -724,27 +725,10 @@ nlohmann::json ToJson(const TopologyStats& s) {
 }
 
 bool LineOfSight(const cv::Mat& mask, Eigen::Vector2i a, Eigen::Vector2i b) {
-  int x0 = a.x(), y0 = a.y();
-  const int x1 = b.x(), y1 = b.y();
-  const int dx = std::abs(x1 - x0), sx = x0 < x1 ? 1 : -1;
-  const int dy = -std::abs(y1 - y0), sy = y0 < y1 ? 1 : -1;
-  int err = dx + dy;
-  while (true) {
-    if (x0 < 0 || y0 < 0 || x0 >= mask.cols || y0 >= mask.rows ||
-        mask.at<uint8_t>(y0, x0) == 0) {
-      return false;
-    }
-    if (x0 == x1 && y0 == y1) return true;
-    const int e2 = 2 * err;
-    if (e2 >= dy) {
-      err += dy;
-      x0 += sx;
-    }
-    if (e2 <= dx) {
-      err += dx;
-      y0 += sy;
-    }
-  }
+  return map::VisitLineCells(a, b, [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < mask.cols && y < mask.rows &&
+           mask.at<uint8_t>(y, x) != 0;
+  });
 }
 
 Result<Topology> BuildTopology(const map::OccupancyGrid& grid,
