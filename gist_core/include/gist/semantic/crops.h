@@ -1,0 +1,60 @@
+// Crop selection per keyframe (paper §3.2, Feature-Space Strategy): of a
+// frame's detections, keep the sharpest crop (variance of the Laplacian) and
+// the crop farthest from it in feature space (maximum cosine distance of
+// their embeddings). The produce pass is selected the same way on its own.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string_view>
+#include <vector>
+
+#include "gist/common/status.h"
+#include "gist/semantic/detector.h"
+#include "gist/semantic/frame_embedder.h"
+
+namespace gist::semantic {
+
+// Variance of the 3×3 Laplacian of the grey image (OpenCV CV_64F). Higher =
+// sharper. 0 for an empty image.
+double LaplacianVariance(const cv::Mat& bgr);
+
+struct CropOptions {
+  // Detections whose box is smaller than this on either side are skipped
+  // (nothing legible). Pixels of the RGB frame, range [1, 1000].
+  double min_box_side_px = 24;
+  // Crops per frame and pass: 1 = the sharpest only, 2 = the paper's sharpest
+  // + most distant; more adds the next most distant from those kept
+  // (farthest-point order). Range [1, 25].
+  int crops_per_pass = 2;
+  // Box grown by this fraction of its size on each side before cropping.
+  // Range [0, 1].
+  double padding = 0.05;
+
+  Status Validate() const;
+};
+nlohmann::json ToJson(const CropOptions& o);
+Result<CropOptions> CropOptionsFromJson(const nlohmann::json& j,
+                                        std::string_view source);
+
+struct Crop {
+  int frame = 0;      // capture frame index
+  int detection = 0;  // index into that frame's detections
+  DetectionPass pass = DetectionPass::kShelf;
+  cv::Rect box;              // the cropped region (padded, clipped), pixels
+  cv::Rect2d detection_box;  // the detector's box
+  double confidence = 0;
+  double sharpness = 0;  // LaplacianVariance of the crop
+  cv::Mat image;         // CV_8UC3, owned (a clone)
+};
+
+// The crops selected from one frame's detections, sharpest first. The
+// embedder gives the feature space (the frame embedder, as the paper uses
+// DINOv3 for both). Deterministic: ties go to the lower detection index.
+Result<std::vector<Crop>> SelectCrops(int frame,
+                                      const cv::Mat& bgr,
+                                      const std::vector<Detection>& detections,
+                                      const FrameEmbedder& embedder,
+                                      const CropOptions& options);
+
+}  // namespace gist::semantic
