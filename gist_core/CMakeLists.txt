@@ -9,7 +9,7 @@ if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
   set(CMAKE_CXX_STANDARD_REQUIRED ON)
   set(CMAKE_CXX_EXTENSIONS OFF)
   find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn)
   find_package(nlohmann_json 3.10 REQUIRED)
 endif()
 
@@ -17,7 +17,7 @@ file(GLOB_RECURSE GIST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 add_library(gist_core STATIC ${GIST_CORE_SOURCES})
 target_include_directories(gist_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(gist_core PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
-                                       opencv_videoio
+                                       opencv_videoio opencv_dnn
                                        nlohmann_json::nlohmann_json)
 if(COMMAND gist_target_options)
   gist_target_options(gist_core)

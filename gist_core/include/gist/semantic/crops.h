@@ -15,8 +15,9 @@
 
 namespace gist::semantic {
 
-// Variance of the 3×3 Laplacian of the grey image (OpenCV CV_64F). Higher =
-// sharper. 0 for an empty image.
+// Variance of the 3×3 Laplacian [0 1 0; 1 −4 1; 0 1 0] of the grey image
+// (cv::Laplacian, CV_64F, ksize 1, BORDER_REFLECT_101). Higher = sharper. 0
+// for an empty image. 1- and 4-channel images are accepted too.
 double LaplacianVariance(const cv::Mat& bgr);
 
 struct CropOptions {

@@ -38,22 +38,40 @@ class Detector {
 // (letterboxed), output [1, 4 + C, N] (YOLOv8/v9 export) or [1, N, 5 + C]
 // (YOLOv5: with objectness); boxes as centre x, y, width, height in input
 // pixels; class-wise max score, confidence threshold, then NMS.
+//
+// Letterbox: the frame is scaled by r = input_size / max(width, height) and
+// centred on a grey (114) square; a box maps back as (x − pad_x) / r and is
+// clipped to the frame. A box's class is the arg-max over all C classes; it
+// is dropped when that class is not in keep_classes, or its score (v5:
+// objectness × class score) is below confidence_threshold. NMS is
+// class-agnostic (one product, one box). Output order: confidence
+// descending, ties by anchor index.
+enum class YoloLayout {
+  kAuto,         // [1, A, B]: A < B → kChannelsFirst, else kAnchorsFirst
+  kChannelsFirst,  // [1, 4 + C, N] (YOLOv8/v9)
+  kAnchorsFirst,   // [1, N, 5 + C] (YOLOv5)
+};
 struct OnnxDetectorOptions {
   std::filesystem::path model;  // .onnx file
-  int input_size = 640;
-  double confidence_threshold = 0.25;  // paper
-  double nms_iou = 0.45;
+  int input_size = 640;         // pixels, range [16, 4096]
+  double confidence_threshold = 0.25;  // paper; range [0, 1]
+  double nms_iou = 0.45;               // range [0, 1]
   DetectionPass pass = DetectionPass::kShelf;
   // For a COCO model used as the produce pass: the class ids kept (COCO
   // banana 46, apple 47, orange 49, broccoli 50, carrot 51); empty = all.
   std::vector<int> keep_classes;
+  YoloLayout layout = YoloLayout::kAuto;
+
+  // InvalidArgument naming the field ("onnx_detector.input_size = 0: ...").
+  Status Validate() const;
 };
 // Loads and test-runs the model once (a wrong file fails here, naming it).
 Result<std::unique_ptr<Detector>> MakeOnnxDetector(
     const OnnxDetectorOptions& options);
 
-// Runs several detectors on each frame and concatenates their boxes (the
-// shelf pass and the produce pass).
+// Runs several detectors on each frame and concatenates their boxes in the
+// order of `passes` (the shelf pass and the produce pass); the first error
+// wins. name() joins the passes' names with "+".
 std::unique_ptr<Detector> CombineDetectors(
     std::vector<std::unique_ptr<Detector>> passes);
 

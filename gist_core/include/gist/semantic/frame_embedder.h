@@ -62,10 +62,14 @@ nlohmann::json ToJson(const ClassicalEmbedderOptions& o);
 Result<ClassicalEmbedderOptions> ClassicalEmbedderOptionsFromJson(
     const nlohmann::json& j, std::string_view source);
 
+// Invalid options give an embedder whose Embed() returns the validation
+// error (dim() 0). Cost: one INTER_AREA resize to the work size plus
+// O(work pixels); ~1 ms for a 960×720 frame.
 std::unique_ptr<FrameEmbedder> MakeClassicalEmbedder(
     const ClassicalEmbedderOptions& options);
 
-// An ONNX image model (e.g. an exported DINO/ViT): input 1×3×H×W float, the
+// An ONNX image model (e.g. an exported DINO/ViT): input 1×3×H×W float RGB
+// (the image resized to input_width × input_height, bilinear), the
 // output flattened (a [1, D] or [1, tokens, D] output is taken as is, or its
 // first token when cls_token is set) and L2-normalised.
 struct OnnxEmbedderOptions {
@@ -76,6 +80,10 @@ struct OnnxEmbedderOptions {
   std::vector<double> mean = {0.485, 0.456, 0.406};
   std::vector<double> std = {0.229, 0.224, 0.225};
   bool cls_token = true;  // for [1, tokens, D] outputs: use token 0
+
+  // InvalidArgument naming the field: sizes in [1, 4096], 3 means, 3
+  // positive stds.
+  Status Validate() const;
 };
 // Loads and test-runs the model once (so a wrong file fails here, naming it).
 Result<std::unique_ptr<FrameEmbedder>> MakeOnnxEmbedder(

@@ -44,9 +44,12 @@ struct KeyframeSelection {
   }
 };
 
-// Loads every considered frame's RGB (in parallel), embeds it, filters.
-// Errors: invalid options, a capture without RGB, a frame that fails to load
-// (naming the file). Progress step "keyframes".
+// Loads every considered frame's RGB (in parallel, `threads` workers claiming
+// frames in order), embeds it, filters. The result does not depend on the
+// thread count. The capture's last frame is dropped when its RGB file is
+// missing (real captures can be one frame short). Errors: invalid options, a
+// capture without RGB, a frame that fails to load (naming the file; the
+// lowest failing frame's error). Progress step "keyframes".
 Result<KeyframeSelection> SelectKeyframes(const capture::Capture& capture,
                                           const FrameEmbedder& embedder,
                                           const KeyframeOptions& options,

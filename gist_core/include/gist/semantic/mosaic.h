@@ -32,8 +32,10 @@ struct Mosaic {
   std::vector<cv::Rect> cells;
 };
 
-// Tiles crops in order; the last mosaic may be partly empty.
-std::vector<Mosaic> BuildMosaics(const std::vector<Crop>& crops,
-                                 const MosaicOptions& options);
+// Tiles crops in order; the last mosaic may be partly empty (its `crops` and
+// `cells` list the filled cells only). A crop with an empty image leaves its
+// cell white. Errors: invalid options.
+Result<std::vector<Mosaic>> BuildMosaics(const std::vector<Crop>& crops,
+                                         const MosaicOptions& options);
 
 }  // namespace gist::semantic

@@ -1,0 +1,461 @@
+#include "gist/semantic/product_map.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "gist/common/json_eigen.h"
+#include "gist/common/json_reader.h"
+#include "gist/common/strings.h"
+#include "gist/map/line_cells.h"
+
+namespace gist::semantic {
+namespace {
+
+using Eigen::Vector2d;
+using Eigen::Vector2i;
+using Eigen::Vector3d;
+
+Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
+  const std::string p = prefix.empty() ? "" : std::string(prefix) + ".";
+  auto range = [&](const char* name, double v, double lo, double hi,
+                   bool open_lo) -> Status {
+    const bool ok = (open_lo ? v > lo : v >= lo) && v <= hi;
+    if (ok) return Ok();
+    return InvalidArgument(StrFormat("%s%s = %g: must be in %c%g, %g]",
+                                     p.c_str(),
+                                     name,
+                                     v,
+                                     open_lo ? '(' : '[',
+                                     lo,
+                                     hi));
+  };
+  GIST_RETURN_IF_ERROR(
+      range("box_core_fraction", o.box_core_fraction, 0, 1, true));
+  GIST_RETURN_IF_ERROR(
+      range("min_depth_pixels", o.min_depth_pixels, 1, 10000, false));
+  GIST_RETURN_IF_ERROR(range("min_confidence", o.min_confidence, 0, 2, false));
+  GIST_RETURN_IF_ERROR(
+      range("snap_extension_m", o.snap_extension_m, 0, 5, false));
+  GIST_RETURN_IF_ERROR(range("max_snap_m", o.max_snap_m, 0, 5, false));
+  GIST_RETURN_IF_ERROR(range("merge_radius_m", o.merge_radius_m, 0, 10, false));
+  return Ok();
+}
+
+Vector2d ToMap(const Vector3d& world) { return {world.x(), -world.z()}; }
+
+double Median(std::vector<double> v) {
+  GIST_CHECK(!v.empty(), "median of nothing");
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) {
+    m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  }
+  return m;
+}
+
+Vector2d MedianPoint(const std::vector<Vector2d>& points) {
+  std::vector<double> xs, ys;
+  for (const auto& p : points) {
+    xs.push_back(p.x());
+    ys.push_back(p.y());
+  }
+  return {Median(xs), Median(ys)};
+}
+
+// The key observations merge on: name and brand, or for a partial answer
+// (no name) brand and category.
+std::string MergeKey(const ProductLabel& label) {
+  const std::string name = NormaliseLabelText(label.name);
+  const std::string brand = NormaliseLabelText(label.brand);
+  if (!name.empty()) return name + "|" + brand;
+  return "|" + brand + "|" + NormaliseLabelText(label.category);
+}
+
+std::string LabelIdentity(const ProductLabel& l) {
+  return l.name + "\x1f" + l.brand + "\x1f" + l.packaging + "\x1f" +
+         l.category;
+}
+
+struct Snap {
+  bool hit = false;          // the ray entered an occupied cell
+  Vector2d boundary_m;       // where it entered
+  Vector2d access_m;         // centre of the last non-occupied cell before it
+};
+
+// Walks the grid from the camera's cell through `point` to `extension_m`
+// past it; reports where the ray first enters an occupied cell.
+Snap CastToShelf(const map::OccupancyGrid& grid,
+                 const Vector2d& camera_m,
+                 const Vector2d& point_m,
+                 double extension_m) {
+  Snap snap;
+  const Vector2d d = point_m - camera_m;
+  const double len = d.norm();
+  if (len < 1e-6) return snap;
+  const Vector2d end_m = point_m + d / len * extension_m;
+  const Vector2i a = grid.CellOf(camera_m);
+  const Vector2i b = grid.CellOf(end_m);
+  if (!grid.Contains(a.x(), a.y())) return snap;
+  if (grid.at(a.x(), a.y()) == map::Cell::kOccupied) return snap;
+  Vector2i previous = a;
+  map::VisitLineCells(a, b, [&](int col, int row) {
+    if (!grid.Contains(col, row)) return false;
+    if (grid.at(col, row) == map::Cell::kOccupied) {
+      const Vector2d free_c = grid.CenterOf(previous.x(), previous.y());
+      const Vector2d occ_c = grid.CenterOf(col, row);
+      // The crossing between the two cell centres, projected on the ray.
+      const Vector2d mid = 0.5 * (free_c + occ_c);
+      const Vector2d u = d / len;
+      snap.hit = true;
+      snap.boundary_m = camera_m + u * u.dot(mid - camera_m);
+      snap.access_m = free_c;
+      return false;
+    }
+    previous = {col, row};
+    return true;
+  });
+  return snap;
+}
+
+}  // namespace
+
+Status ProductMapOptions::Validate() const { return ValidateFields("", *this); }
+
+nlohmann::json ToJson(const ProductMapOptions& o) {
+  return {{"box_core_fraction", o.box_core_fraction},
+          {"min_depth_pixels", o.min_depth_pixels},
+          {"min_confidence", o.min_confidence},
+          {"snap", o.snap},
+          {"snap_extension_m", o.snap_extension_m},
+          {"max_snap_m", o.max_snap_m},
+          {"merge_radius_m", o.merge_radius_m}};
+}
+
+Result<ProductMapOptions> ProductMapOptionsFromJson(const nlohmann::json& j,
+                                                    std::string_view source) {
+  ProductMapOptions o;
+  JsonReader r(j, std::string(source));
+  r.Optional("box_core_fraction", o.box_core_fraction);
+  r.Optional("min_depth_pixels", o.min_depth_pixels);
+  r.Optional("min_confidence", o.min_confidence);
+  r.Optional("snap", o.snap);
+  r.Optional("snap_extension_m", o.snap_extension_m);
+  r.Optional("max_snap_m", o.max_snap_m);
+  r.Optional("merge_radius_m", o.merge_radius_m);
+  GIST_RETURN_IF_ERROR(r.Finish());
+  GIST_RETURN_IF_ERROR(ValidateFields(source, o));
+  return o;
+}
+
+std::string NormaliseLabelText(std::string_view text) {
+  std::string out;
+  bool pending_space = false;
+  for (unsigned char c : text) {
+    if (std::isalnum(c)) {
+      if (pending_space && !out.empty()) out.push_back(' ');
+      pending_space = false;
+      out.push_back(static_cast<char>(std::tolower(c)));
+    } else if (c != '\'') {  // "Patak's" → "pataks"
+      pending_space = true;
+    }
+  }
+  return out;
+}
+
+Result<ProductMap> LocateProducts(const capture::Capture& capture,
+                                  const map::OccupancyGrid& grid,
+                                  double floor_height_m,
+                                  const std::vector<Crop>& crops,
+                                  const std::vector<ProductLabel>& labels,
+                                  const ProductMapOptions& options) {
+  GIST_RETURN_IF_ERROR(ValidateFields("product_map", options));
+  if (crops.size() != labels.size()) {
+    return InvalidArgument(StrFormat("%zu crops but %zu labels",
+                                     crops.size(),
+                                     labels.size()));
+  }
+  ProductMap out;
+  // Crops arrive grouped by frame: load each frame's depth once.
+  int loaded_frame = -1;
+  cv::Mat depth, confidence;
+  for (size_t c = 0; c < crops.size(); ++c) {
+    const Crop& crop = crops[c];
+    if (!labels[c].is_product) {
+      ++out.not_products;
+      continue;
+    }
+    if (crop.frame < 0 || crop.frame >= capture.size()) {
+      return InvalidArgument(StrFormat(
+          "crop %zu: frame %d is not in the capture", c, crop.frame));
+    }
+    if (crop.frame != loaded_frame) {
+      GIST_ASSIGN_OR_RETURN(depth, capture.LoadDepth(crop.frame));
+      GIST_ASSIGN_OR_RETURN(confidence, capture.LoadConfidence(crop.frame));
+      loaded_frame = crop.frame;
+    }
+    const capture::Frame& frame = capture.frame(crop.frame);
+    const capture::Intrinsics rgb_k =
+        frame.rgb_intrinsics.value_or(capture.rgb_intrinsics());
+    Observation o;
+    o.crop = static_cast<int>(c);
+    o.frame = crop.frame;
+    o.pass = crop.pass;
+    o.box = crop.detection_box;
+    o.label = labels[c];
+
+    // Median depth over the box core, at depth resolution.
+    const double sx = static_cast<double>(depth.cols) / rgb_k.width;
+    const double sy = static_cast<double>(depth.rows) / rgb_k.height;
+    const double f = options.box_core_fraction;
+    const cv::Rect2d& b = crop.detection_box;
+    const double cu = b.x + 0.5 * b.width, cv_ = b.y + 0.5 * b.height;
+    const int u0 = std::max(0, static_cast<int>(std::floor((cu - 0.5 * f * b.width) * sx)));
+    const int u1 = std::min(depth.cols - 1, static_cast<int>(std::floor((cu + 0.5 * f * b.width) * sx)));
+    const int v0 = std::max(0, static_cast<int>(std::floor((cv_ - 0.5 * f * b.height) * sy)));
+    const int v1 = std::min(depth.rows - 1, static_cast<int>(std::floor((cv_ + 0.5 * f * b.height) * sy)));
+    std::vector<double> zs;
+    for (int v = v0; v <= v1; ++v) {
+      const uint16_t* dz = depth.ptr<uint16_t>(v);
+      const uint8_t* cf = confidence.ptr<uint8_t>(v);
+      for (int u = u0; u <= u1; ++u) {
+        if (dz[u] > 0 && cf[u] >= options.min_confidence)
+          zs.push_back(dz[u] * 1e-3);
+      }
+    }
+    if (static_cast<int>(zs.size()) < options.min_depth_pixels) {
+      ++out.dropped_no_depth;
+      out.observations.push_back(std::move(o));
+      continue;
+    }
+    o.has_depth = true;
+    o.depth_m = Median(std::move(zs));
+    // X = t + Z · R · K⁻¹ · ũ at the box centre (RGB intrinsics).
+    const Vector3d ray((cu - rgb_k.cx) / rgb_k.fx, (cv_ - rgb_k.cy) / rgb_k.fy,
+                       1.0);
+    const Eigen::Isometry3d& T = frame.world_T_camera;
+    const Vector3d world = T.translation() + o.depth_m * (T.linear() * ray);
+    o.camera_m = ToMap(T.translation());
+    o.raw_m = ToMap(world);
+    o.height_m = world.y() - floor_height_m;
+    o.position_m = o.raw_m;
+    o.access_m = o.raw_m;
+    if (options.snap) {
+      const Snap s =
+          CastToShelf(grid, o.camera_m, o.raw_m, options.snap_extension_m);
+      if (s.hit && (s.boundary_m - o.raw_m).norm() <= options.max_snap_m) {
+        o.snapped = (s.boundary_m - o.raw_m).norm() > 1e-9;
+        o.position_m = s.boundary_m;
+        o.access_m = s.access_m;
+      }
+    }
+    if (o.snapped) ++out.snapped;
+    out.observations.push_back(std::move(o));
+  }
+
+  // Merge: group by key (ordered map → deterministic), then single-linkage
+  // clusters within merge_radius_m, in observation order.
+  std::map<std::string, std::vector<int>> by_key;
+  for (size_t i = 0; i < out.observations.size(); ++i) {
+    const Observation& o = out.observations[i];
+    if (!o.has_depth) continue;
+    by_key[MergeKey(o.label)].push_back(static_cast<int>(i));
+  }
+  struct Cluster {
+    std::string key;
+    std::vector<int> members;
+  };
+  std::vector<Cluster> clusters;
+  for (const auto& [key, members] : by_key) {
+    std::vector<int> parent(members.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    auto find = [&](int x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (size_t i = 0; i < members.size(); ++i) {
+      for (size_t k = i + 1; k < members.size(); ++k) {
+        const double d = (out.observations[members[i]].position_m -
+                          out.observations[members[k]].position_m)
+                             .norm();
+        if (d <= options.merge_radius_m) {
+          const int ri = find(static_cast<int>(i));
+          const int rk = find(static_cast<int>(k));
+          if (ri != rk) parent[std::max(ri, rk)] = std::min(ri, rk);
+        }
+      }
+    }
+    std::map<int, std::vector<int>> groups;  // root → members, root order
+    for (size_t i = 0; i < members.size(); ++i)
+      groups[find(static_cast<int>(i))].push_back(members[i]);
+    for (auto& [root, group] : groups) clusters.push_back({key, group});
+  }
+  // Products in order of their first observation (stable across runs).
+  std::sort(clusters.begin(), clusters.end(),
+            [](const Cluster& a, const Cluster& b) {
+              return a.members.front() < b.members.front();
+            });
+  for (const Cluster& cl : clusters) {
+    Product p;
+    p.id = static_cast<int>(out.products.size());
+    p.key = cl.key;
+    p.count = static_cast<int>(cl.members.size());
+    std::vector<Vector2d> pos, raw, access;
+    std::vector<double> heights;
+    std::map<std::string, int> votes;
+    for (int m : cl.members) {
+      Observation& o = out.observations[m];
+      o.product = p.id;
+      pos.push_back(o.position_m);
+      raw.push_back(o.raw_m);
+      access.push_back(o.access_m);
+      heights.push_back(o.height_m);
+      // Sharp observations' labels outvote blurry ones.
+      votes[LabelIdentity(o.label)] += o.label.blurry ? 1 : 3;
+      p.sharp = p.sharp || !o.label.blurry;
+      p.observations.push_back(m);
+    }
+    int best = -1;
+    for (int m : cl.members) {
+      const Observation& o = out.observations[m];
+      const int v = votes[LabelIdentity(o.label)];
+      if (v > best) {
+        best = v;
+        p.label = o.label;
+        p.pass = o.pass;
+      }
+    }
+    p.label.blurry = !p.sharp;
+    p.position_m = MedianPoint(pos);
+    p.raw_position_m = MedianPoint(raw);
+    p.access_m = MedianPoint(access);
+    p.height_m = Median(heights);
+    out.products.push_back(std::move(p));
+  }
+  return out;
+}
+
+void BindProducts(const topology::Graph& graph,
+                  const map::OccupancyGrid& grid,
+                  ProductMap* products) {
+  if (graph.num_edges() == 0) return;
+  const auto clear = [&](const Vector2d& from, const Vector2d& to) {
+    const Vector2i a = grid.CellOf(from), b = grid.CellOf(to);
+    return map::VisitLineCells(a, b, [&](int col, int row) {
+      return grid.Contains(col, row) &&
+             grid.at(col, row) != map::Cell::kOccupied;
+    });
+  };
+  for (Product& p : products->products) {
+    std::vector<routing::EdgeBinding> candidates;
+    for (int e = 0; e < graph.num_edges(); ++e)
+      candidates.push_back(routing::ProjectOntoEdge(graph, e, p.position_m));
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const auto& a, const auto& b) {
+                       return a.distance_m < b.distance_m;
+                     });
+    p.binding = candidates.front();
+    for (const auto& c : candidates) {
+      if (clear(c.projection_m, p.access_m)) {
+        p.binding = c;
+        break;
+      }
+    }
+  }
+}
+
+nlohmann::json ProductsToJson(const ProductMap& map) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const Product& p : map.products) {
+    nlohmann::json frames = nlohmann::json::array();
+    for (int o : p.observations) frames.push_back(map.observations[o].frame);
+    nlohmann::json j = {
+        {"id", p.id},
+        {"name", p.label.name},
+        {"brand", p.label.brand},
+        {"packaging", p.label.packaging},
+        {"category", p.label.category},
+        {"pass", DetectionPassName(p.pass)},
+        {"position_m", p.position_m},
+        {"raw_position_m", p.raw_position_m},
+        {"access_m", p.access_m},
+        {"height_m", p.height_m},
+        {"count", p.count},
+        {"sharp", p.sharp},
+        {"frames", std::move(frames)},
+    };
+    if (p.binding) {
+      j["edge"] = p.binding->edge_id;
+      j["t"] = p.binding->t;
+      j["side"] = routing::SideName(p.binding->side);
+      j["distance_m"] = p.binding->distance_m;
+      j["projection_m"] = p.binding->projection_m;
+    }
+    list.push_back(std::move(j));
+  }
+  return list;
+}
+
+Result<std::vector<Product>> ProductsFromJson(const nlohmann::json& j,
+                                              std::string_view source) {
+  if (!j.is_array())
+    return ParseError(std::string(source) + ": must be an array");
+  std::vector<Product> out;
+  for (size_t i = 0; i < j.size(); ++i) {
+    const std::string where = StrFormat("%.*s[%zu]",
+                                        static_cast<int>(source.size()),
+                                        source.data(),
+                                        i);
+    JsonReader r(j[i], where);
+    Product p;
+    std::string pass = "shelf", side;
+    std::vector<int> frames;
+    int edge = -1;
+    double t = 0, distance = 0;
+    Vector2d projection = Vector2d::Zero();
+    r.Required("id", p.id);
+    r.Required("name", p.label.name);
+    r.Required("brand", p.label.brand);
+    r.Required("packaging", p.label.packaging);
+    r.Required("category", p.label.category);
+    r.Optional("pass", pass);
+    r.Required("position_m", p.position_m);
+    r.Optional("raw_position_m", p.raw_position_m);
+    r.Optional("access_m", p.access_m);
+    r.Optional("height_m", p.height_m);
+    r.Required("count", p.count);
+    r.Required("sharp", p.sharp);
+    r.Optional("frames", frames);
+    r.Optional("edge", edge);
+    r.Optional("t", t);
+    r.Optional("side", side);
+    r.Optional("distance_m", distance);
+    r.Optional("projection_m", projection);
+    if (pass != "shelf" && pass != "produce")
+      r.Fail("pass", "must be \"shelf\" or \"produce\"");
+    if (p.id != static_cast<int>(i)) r.Fail("id", "must equal the position in the list");
+    GIST_RETURN_IF_ERROR(r.Finish());
+    p.pass = pass == "produce" ? DetectionPass::kProduce : DetectionPass::kShelf;
+    p.label.blurry = !p.sharp;
+    p.key = MergeKey(p.label);
+    if (edge >= 0) {
+      routing::EdgeBinding b;
+      b.edge_id = edge;
+      b.t = t;
+      b.point_m = p.position_m;
+      b.projection_m = projection;
+      b.distance_m = distance;
+      b.side = side == "left"    ? routing::Side::kLeft
+               : side == "right" ? routing::Side::kRight
+                                 : routing::Side::kOn;
+      p.binding = b;
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+}  // namespace gist::semantic

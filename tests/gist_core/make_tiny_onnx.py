@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Writes the tiny ONNX models of onnx_models_test.cc into a folder.
+
+  make_tiny_onnx.py OUT_DIR
+
+embedder.onnx      input [1, 3, 8, 8] -> GlobalAveragePool -> Flatten -> [1, 3]
+                   (the mean of each normalised RGB channel).
+embedder_tokens.onnx
+                   input [1, 3, 8, 8] -> GlobalAveragePool -> Reshape [1, 1, 3]
+                   -> Concat with a constant token [1, 1, 3] = (0, 0, 5)
+                   -> [1, 2, 3]: token 0 is the image's channel means.
+detector_v8.onnx   input [1, 3, 64, 64] -> an output [1, 4 + C, N] equal to
+                   DETECTIONS (whatever the image): GlobalAveragePool, a 1x1
+                   Conv with zero weights and the detections as its bias,
+                   Reshape.
+detector_v5.onnx   the same boxes as [1, N, 5 + C] with objectness.
+
+The box table below is mirrored in onnx_models_test.cc; change both together.
+"""
+import os
+import sys
+
+import numpy as np
+import onnx
+from onnx import TensorProto, helper, numpy_helper
+
+CLASSES = 2
+# cx, cy, w, h in input pixels (64 x 64), class scores.
+DETECTIONS = [
+    (16, 32, 8, 8, 0.9, 0.1),     # A: kept
+    (17, 32, 8, 8, 0.8, 0.0),     # B: IoU with A = 0.78 -> suppressed by NMS
+    (48, 32, 8, 8, 0.1, 0.2),     # C: below the 0.25 threshold
+    (48, 24, 8, 4, 0.0, 0.7),     # D: class 1, kept unless keep_classes={0}
+    (2, 20, 8, 8, 0.6, 0.0),      # E: crosses the left edge -> clipped
+    (32, 4, 8, 8, 0.95, 0.0),     # F: entirely in the top padding -> dropped
+    (0, 0, 0, 0, 0.0, 0.0),       # padding anchors, score 0
+    (0, 0, 0, 0, 0.0, 0.0),
+]
+N = len(DETECTIONS)
+
+
+def save(model, path):
+    model.opset_import[0].version = 11
+    model.ir_version = 6
+    onnx.checker.check_model(model)
+    onnx.save(model, path)
+
+
+def embedder(path):
+    x = helper.make_tensor_value_info("images", TensorProto.FLOAT, [1, 3, 8, 8])
+    y = helper.make_tensor_value_info("embedding", TensorProto.FLOAT, [1, 3])
+    nodes = [
+        helper.make_node("GlobalAveragePool", ["images"], ["pooled"]),
+        helper.make_node("Flatten", ["pooled"], ["embedding"], axis=1),
+    ]
+    graph = helper.make_graph(nodes, "tiny_embedder", [x], [y])
+    save(helper.make_model(graph), path)
+
+
+def embedder_tokens(path):
+    x = helper.make_tensor_value_info("images", TensorProto.FLOAT, [1, 3, 8, 8])
+    y = helper.make_tensor_value_info("tokens", TensorProto.FLOAT, [1, 2, 3])
+    shape = numpy_helper.from_array(np.array([1, 1, 3], dtype=np.int64), "shape")
+    extra = numpy_helper.from_array(
+        np.array([[[0, 0, 5]]], dtype=np.float32), "extra")
+    nodes = [
+        helper.make_node("GlobalAveragePool", ["images"], ["pooled"]),
+        helper.make_node("Reshape", ["pooled", "shape"], ["token0"]),
+        helper.make_node("Concat", ["token0", "extra"], ["tokens"], axis=1),
+    ]
+    graph = helper.make_graph(nodes, "tiny_tokens", [x], [y], [shape, extra])
+    save(helper.make_model(graph), path)
+
+
+def constant_detector(path, table, out_shape):
+    flat = np.asarray(table, dtype=np.float32).reshape(-1)
+    k = flat.size
+    x = helper.make_tensor_value_info("images", TensorProto.FLOAT, [1, 3, 64, 64])
+    y = helper.make_tensor_value_info("output0", TensorProto.FLOAT, out_shape)
+    w = numpy_helper.from_array(np.zeros((k, 3, 1, 1), dtype=np.float32), "w")
+    b = numpy_helper.from_array(flat, "b")
+    shape = numpy_helper.from_array(np.array(out_shape, dtype=np.int64), "shape")
+    nodes = [
+        helper.make_node("GlobalAveragePool", ["images"], ["pooled"]),
+        helper.make_node("Conv", ["pooled", "w", "b"], ["conv"],
+                         kernel_shape=[1, 1]),
+        helper.make_node("Reshape", ["conv", "shape"], ["output0"]),
+    ]
+    graph = helper.make_graph(nodes, "tiny_detector", [x], [y], [w, b, shape])
+    save(helper.make_model(graph), path)
+
+
+def main():
+    out = sys.argv[1]
+    os.makedirs(out, exist_ok=True)
+    embedder(os.path.join(out, "embedder.onnx"))
+    embedder_tokens(os.path.join(out, "embedder_tokens.onnx"))
+    table = np.asarray(DETECTIONS, dtype=np.float32)  # [N, 4 + C]
+    # YOLOv8: [1, 4 + C, N], channel-major.
+    constant_detector(os.path.join(out, "detector_v8.onnx"), table.T,
+                      [1, 4 + CLASSES, N])
+    # YOLOv5: [1, N, 5 + C]; objectness 0.5 and class scores doubled keep
+    # the same products (capped at 1 by construction: 2 * 0.95 * 0.5 < 1).
+    v5 = np.concatenate(
+        [table[:, :4], np.full((N, 1), 0.5, np.float32), 2 * table[:, 4:]],
+        axis=1)
+    constant_detector(os.path.join(out, "detector_v5.onnx"), v5,
+                      [1, N, 5 + CLASSES])
+
+
+if __name__ == "__main__":
+    main()
