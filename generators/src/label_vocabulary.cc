@@ -313,17 +313,23 @@ std::string ReplaceAll(std::string s,
   return s;
 }
 
-// Toggles a trailing plural "s" on the last word.
+// Toggles the plural of the last word ("Mixes" ↔ "Mix", "Pulses" → "Pulse",
+// "Curry" → "Curries").
 std::string TogglePlural(std::string s) {
   if (s.empty() || !std::isalpha(static_cast<unsigned char>(s.back())))
     return s;
-  if (s.size() > 3 && (s.back() == 's' || s.back() == 'S') &&
-      s[s.size() - 2] != 's') {
-    s.pop_back();
-  } else if (s.back() != 's') {
-    s += 's';
-  }
-  return s;
+  const std::string l = Lower(s);
+  auto ends = [&](std::string_view e) { return l.ends_with(e); };
+  if (ends("ies") && l.size() > 4) return s.substr(0, s.size() - 3) + "y";
+  if (ends("xes") || ends("ches") || ends("shes") || ends("sses"))
+    return s.substr(0, s.size() - 2);
+  if (ends("s") && !ends("ss") && l.size() > 3)
+    return s.substr(0, s.size() - 1);
+  if (ends("x") || ends("ch") || ends("sh") || ends("ss")) return s + "es";
+  if (ends("y") && l.size() > 1 &&
+      std::string_view("aeiou").find(l[l.size() - 2]) == std::string::npos)
+    return s.substr(0, s.size() - 1) + "ies";
+  return s + "s";
 }
 
 // "frozen_snacks" → "Frozen snacks".
