@@ -1,9 +1,16 @@
-// gist map: a capture (real or simulated) → the geometric part of a map
-// bundle: occupancy grid (ROS map_server), navigation graph (map.json,
-// nav2 GeoJSON, GraphML) and figures. A simulated capture's ground truth is
-// scored into metrics.json.
+// gist map: a capture (real or simulated) → a map bundle: occupancy grid
+// (ROS map_server), navigation graph (map.json, nav2 GeoJSON, GraphML), the
+// product map (keyframes, detection, crops, mosaics, labels, positions) and
+// figures. A simulated capture's ground truth is scored into metrics.json.
+//
+// Back ends: the frame embedder is the classical descriptor unless
+// --embedder onnx:FILE; the detector and labeller default to the simulated
+// sensors when the capture has ground truth (a rendered capture) and to none
+// otherwise (a real scan without models: geometry only, said so).
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <optional>
 
 #include "commands.h"
 #include "gist/bundle/map_bundle.h"
@@ -11,10 +18,12 @@
 #include "gist/common/json_override.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "gist/generators/simulated_sensors.h"
 #include "gist/io/atomic_file.h"
 #include "gist/map/occupancy_builder.h"
 #include "gist/reports/map_figures.h"
 #include "gist/routing/route.h"
+#include "gist/semantic/semantic_map.h"
 #include "gist/topology/graph_io.h"
 #include "gist/topology/topology_builder.h"
 #include "map_scoring.h"
@@ -31,11 +40,121 @@ struct MapArgs {
   int threads = 0;
   bool no_metrics = false;
   std::vector<std::string> overrides;
+  std::string embedder = "classical";
+  std::string detector = "auto";
+  std::string produce_detector;
+  std::string labeler = "auto";
+  uint64_t sensor_seed = 1;
 };
+
+// "onnx:FILE" → FILE; "" otherwise.
+std::string OnnxPath(const std::string& spec) {
+  return spec.starts_with("onnx:") ? spec.substr(5) : std::string();
+}
+
+struct Backends {
+  std::unique_ptr<semantic::FrameEmbedder> embedder;
+  std::unique_ptr<semantic::Detector> detector;
+  std::unique_ptr<semantic::Labeler> labeler;
+  std::string why_none;  // set when the semantic stages cannot run
+};
+
+Result<Backends> MakeBackends(const MapArgs& args,
+                              const capture::Capture& capture,
+                              const semantic::SemanticOptions& options,
+                              const nlohmann::json& sensors) {
+  Backends b;
+  const bool simulated = fs::exists(fs::path(args.capture_dir) /
+                                    "ground_truth" / "instances.json");
+  if (args.embedder == "classical") {
+    b.embedder = semantic::MakeClassicalEmbedder(options.embedder);
+  } else if (!OnnxPath(args.embedder).empty()) {
+    semantic::OnnxEmbedderOptions o;
+    o.model = OnnxPath(args.embedder);
+    GIST_ASSIGN_OR_RETURN(b.embedder, semantic::MakeOnnxEmbedder(o));
+  } else {
+    return InvalidArgument("--embedder " + args.embedder +
+                           ": must be classical or onnx:FILE");
+  }
+  std::string detector = args.detector;
+  if (detector == "auto") detector = simulated ? "simulated" : "none";
+  std::vector<std::unique_ptr<semantic::Detector>> passes;
+  if (detector == "simulated") {
+    if (!simulated) {
+      return FailedPrecondition(
+          args.capture_dir +
+          ": --detector simulated needs the capture's ground_truth/ (a "
+          "capture rendered by gist render)");
+    }
+    GIST_ASSIGN_OR_RETURN(
+        auto o,
+        generators::SimulatedDetectorOptionsFromJson(
+            sensors["simulated_detector"], "simulated_detector"));
+    GIST_ASSIGN_OR_RETURN(auto d,
+                          generators::MakeSimulatedDetector(
+                              args.capture_dir, o, args.sensor_seed));
+    passes.push_back(std::move(d));
+  } else if (!OnnxPath(detector).empty()) {
+    semantic::OnnxDetectorOptions o;
+    o.model = OnnxPath(detector);
+    GIST_ASSIGN_OR_RETURN(auto d, semantic::MakeOnnxDetector(o));
+    passes.push_back(std::move(d));
+  } else if (detector != "none") {
+    return InvalidArgument("--detector " + args.detector +
+                           ": must be auto, simulated, none or onnx:FILE");
+  }
+  if (!args.produce_detector.empty()) {
+    if (OnnxPath(args.produce_detector).empty())
+      return InvalidArgument("--produce-detector " + args.produce_detector +
+                             ": must be onnx:FILE");
+    semantic::OnnxDetectorOptions o;
+    o.model = OnnxPath(args.produce_detector);
+    o.pass = semantic::DetectionPass::kProduce;
+    o.keep_classes = {46, 47, 49, 50, 51};  // COCO banana … carrot
+    GIST_ASSIGN_OR_RETURN(auto d, semantic::MakeOnnxDetector(o));
+    passes.push_back(std::move(d));
+  }
+  if (passes.size() == 1) {
+    b.detector = std::move(passes.front());
+  } else if (passes.size() > 1) {
+    b.detector = semantic::CombineDetectors(std::move(passes));
+  }
+  std::string labeler = args.labeler;
+  if (labeler == "auto") labeler = simulated ? "simulated" : "none";
+  if (labeler == "simulated") {
+    if (!simulated) {
+      return FailedPrecondition(
+          args.capture_dir +
+          ": --labeler simulated needs the capture's ground_truth/");
+    }
+    GIST_ASSIGN_OR_RETURN(
+        auto o,
+        generators::SimulatedLabelerOptionsFromJson(
+            sensors["simulated_labeler"], "simulated_labeler"));
+    GIST_ASSIGN_OR_RETURN(b.labeler,
+                          generators::MakeSimulatedLabeler(
+                              args.capture_dir, o, args.sensor_seed));
+  } else if (labeler != "none") {
+    return InvalidArgument("--labeler " + args.labeler +
+                           ": must be auto, simulated or none");
+  }
+  if (!capture.has_rgb()) {
+    b.why_none = "the capture has no RGB";
+  } else if (!b.detector) {
+    b.why_none = "no detector (--detector onnx:FILE)";
+  } else if (!b.labeler) {
+    b.why_none = "no labeller (--labeler)";
+  }
+  return b;
+}
 
 int RunMap(const MapArgs& args, CliContext& ctx) {
   auto fail = [&](const Error& e) { return ctx.Fail("map", e); };
   nlohmann::json config = bundle::DefaultMapConfig();
+  config["simulated_detector"] =
+      generators::ToJson(generators::SimulatedDetectorOptions{});
+  config["simulated_labeler"] =
+      generators::ToJson(generators::SimulatedLabelerOptions{});
   if (!args.config.empty()) {
     auto file = ReadJsonFile(args.config);
     if (!file) return fail(file.error());
@@ -44,7 +163,16 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   for (const auto& o : args.overrides) {
     if (auto s = ApplyOverride(config, o); !s) return fail(s.error());
   }
-  if (args.threads > 0) config["occupancy"]["threads"] = args.threads;
+  if (args.threads > 0) {
+    config["occupancy"]["threads"] = args.threads;
+    config["semantic"]["keyframes"]["threads"] = args.threads;
+  }
+  // The simulated sensors are the harness's, not the core's parameters.
+  nlohmann::json sensors = {
+      {"simulated_detector", config["simulated_detector"]},
+      {"simulated_labeler", config["simulated_labeler"]}};
+  config.erase("simulated_detector");
+  config.erase("simulated_labeler");
   auto params = bundle::MapParametersFromJson(
       config, args.config.empty() ? "map options" : args.config);
   if (!params) return fail(params.error());
@@ -65,6 +193,36 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   if (!topology) return fail(topology.error().WithContext(args.capture_dir));
   ctx.StopStage();
 
+  auto backends = MakeBackends(args, *capture, params->semantic, sensors);
+  if (!backends) return fail(backends.error());
+  std::optional<semantic::SemanticBuild> semantic;
+  if (backends->why_none.empty()) {
+    ctx.StartStage("semantic");
+    auto built = semantic::BuildSemanticMap(*capture,
+                                            occupancy->grid,
+                                            occupancy->floor_height_m,
+                                            topology->graph,
+                                            params->semantic,
+                                            {backends->embedder.get(),
+                                             backends->detector.get(),
+                                             backends->labeler.get()},
+                                            ctx.progress());
+    if (!built) return fail(built.error());
+    semantic = *std::move(built);
+    ctx.StopStage();
+  } else {
+    ctx.Info("product map skipped: " + backends->why_none +
+             "; writing the geometry only");
+  }
+  bundle::SemanticPart part;
+  if (semantic) {
+    part.build = &*semantic;
+    part.embedder = backends->embedder->name();
+    part.detector = backends->detector->name();
+    part.labeler = backends->labeler->name();
+    part.sensors = sensors;
+  }
+
   auto stage = io::StagedDirectory::Create(args.out);
   if (!stage) return fail(stage.error());
   ctx.StartStage("write");
@@ -73,7 +231,8 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                                       *capture,
                                       *params,
                                       *occupancy,
-                                      *topology);
+                                      *topology,
+                                      semantic ? &part : nullptr);
       !s) {
     return fail(s.error());
   }
@@ -99,6 +258,21 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
       !s) {
     return fail(s.error());
   }
+  if (semantic) {
+    std::vector<reports::ProductDot> dots;
+    for (const auto& p : semantic->products.products)
+      dots.push_back({p.position_m, p.sharp});
+    if (auto s = io::WriteImageAtomic(
+            stage->path() / "products.png",
+            reports::DrawProductMapFigure(
+                occupancy->grid,
+                topology->graph,
+                dots,
+                StrFormat("semantic topology of %s", name.c_str())));
+        !s) {
+      return fail(s.error());
+    }
+  }
   ctx.StopStage();
 
   const fs::path truth = fs::path(args.capture_dir) / "ground_truth";
@@ -109,7 +283,13 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                                         truth / "scene.json",
                                         *params,
                                         occupancy->grid,
-                                        *topology);
+                                        *topology,
+                                        semantic ? &*semantic : nullptr,
+                                        *capture,
+                                        occupancy->floor_height_m,
+                                        args.capture_dir,
+                                        sensors,
+                                        args.sensor_seed);
     if (!summary) return fail(summary.error());
     scored = "; " + *summary;
     ctx.StopStage();
@@ -117,9 +297,18 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   if (auto s = stage->Commit(); !s) return fail(s.error());
 
   const auto& g = topology->graph;
+  std::string products;
+  if (semantic) {
+    products =
+        StrFormat(", %zu keyframes, %zu crops in %zu mosaics, %zu products",
+                  semantic->keyframes.keyframes.size(),
+                  semantic->crops.crops.size(),
+                  semantic->mosaics.size(),
+                  semantic->products.products.size());
+  }
   ctx.Info(StrFormat(
       "%d frames → %d×%d cells (%.2f m/px), graph of %d nodes and %d edges "
-      "(%.0f m)%s → %s",
+      "(%.0f m)%s%s → %s",
       occupancy->frames_used,
       occupancy->grid.width(),
       occupancy->grid.height(),
@@ -127,6 +316,7 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
       g.num_nodes(),
       g.num_edges(),
       g.TotalLength_m(),
+      products.c_str(),
       scored.c_str(),
       args.out.c_str()));
   return 0;
@@ -156,6 +346,24 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option("--threads",
                   args->threads,
                   "Worker threads for the occupancy build (default 2)");
+  cmd->add_option("--embedder",
+                  args->embedder,
+                  "Frame embedder: classical (default, no weights) or "
+                  "onnx:FILE");
+  cmd->add_option("--detector",
+                  args->detector,
+                  "Product detector: auto (simulated for a rendered capture, "
+                  "else none), simulated, none or onnx:FILE (YOLO export)");
+  cmd->add_option("--produce-detector",
+                  args->produce_detector,
+                  "A second, COCO-style detector for loose produce: onnx:FILE");
+  cmd->add_option("--labeler",
+                  args->labeler,
+                  "Labeller: auto (simulated for a rendered capture, else "
+                  "none), simulated or none");
+  cmd->add_option("--sensor-seed",
+                  args->sensor_seed,
+                  "Seed of the simulated detector and labeller (default 1)");
   cmd->add_flag("--no-metrics",
                 args->no_metrics,
                 "Do not score against the capture's ground truth");

@@ -1,9 +1,11 @@
 #include "map_scoring.h"
 
 #include "gist/common/strings.h"
+#include "gist/generators/simulated_sensors.h"
 #include "gist/generators/store_generator.h"
 #include "gist/io/atomic_file.h"
 #include "gist/metrics/occupancy_metrics.h"
+#include "gist/metrics/product_metrics.h"
 #include "gist/metrics/topology_metrics.h"
 #include "gist/reports/map_figures.h"
 #include "gist/scenes/scene.h"
@@ -15,7 +17,13 @@ Result<std::string> ScoreMapAgainstTruth(
     const std::filesystem::path& scene_json,
     const bundle::MapParameters& params,
     const map::OccupancyGrid& built,
-    const topology::Topology& topology) {
+    const topology::Topology& topology,
+    const semantic::SemanticBuild* semantic,
+    const capture::Capture& capture,
+    double floor_height_m,
+    const std::filesystem::path& capture_dir,
+    const nlohmann::json& sensors,
+    uint64_t sensor_seed) {
   GIST_ASSIGN_OR_RETURN(scenes::Scene scene, scenes::ReadScene(scene_json));
   GIST_ASSIGN_OR_RETURN(generators::StoreSpec spec,
                         generators::StoreSpecFromJson(
@@ -39,7 +47,7 @@ Result<std::string> ScoreMapAgainstTruth(
 
   nlohmann::json scenario_rows = nlohmann::json::array();
   for (const auto& r : rows) scenario_rows.push_back(metrics::ToJson(r));
-  const nlohmann::json doc = {
+  nlohmann::json doc = {
       {"format_version", 1},
       {"scene", {{"preset", scene.preset}, {"seed", scene.seed}}},
       {"occupancy", metrics::ToJson(occupancy)},
@@ -48,6 +56,65 @@ Result<std::string> ScoreMapAgainstTruth(
        {{"summary", metrics::ToJson(summary)},
         {"rows", std::move(scenario_rows)}}},
   };
+  std::string product_summary;
+  if (semantic != nullptr) {
+    GIST_ASSIGN_OR_RETURN(
+        scenes::Catalogue catalogue,
+        scenes::ReadCatalogue(scene_json.parent_path() / scene.catalogue_file));
+    GIST_ASSIGN_OR_RETURN(
+        metrics::CropTruth truth,
+        metrics::CropTruth::Load(capture_dir, semantic->crops.crops));
+    const metrics::ProductScore score = metrics::ScoreProducts(
+        semantic->products, topology.graph, truth, scene, catalogue);
+    nlohmann::json products = metrics::ToJson(score);
+    products["pipeline"] = semantic::StatsToJson(*semantic);
+    // Sensitivity to the labeller's accuracy: the same keyframes, crops and
+    // mosaics, labelled again and placed again.
+    if (semantic->labels.size() == semantic->crops.crops.size()) {
+      nlohmann::json rows_p = nlohmann::json::array();
+      for (double p : {1.0, 0.9, 0.7}) {
+        nlohmann::json lj =
+            sensors.value("simulated_labeler", nlohmann::json::object());
+        lj["accuracy"] = p;
+        GIST_ASSIGN_OR_RETURN(auto lo,
+                              generators::SimulatedLabelerOptionsFromJson(
+                                  lj, "simulated_labeler"));
+        GIST_ASSIGN_OR_RETURN(
+            auto labeler,
+            generators::MakeSimulatedLabeler(capture_dir, lo, sensor_seed));
+        GIST_ASSIGN_OR_RETURN(auto labels,
+                              semantic::LabelMosaics(semantic->mosaics,
+                                                     semantic->crops.crops,
+                                                     *labeler,
+                                                     NullProgress()));
+        GIST_ASSIGN_OR_RETURN(
+            auto located,
+            semantic::LocateProducts(capture,
+                                     built,
+                                     floor_height_m,
+                                     semantic->crops.crops,
+                                     labels,
+                                     params.semantic.products));
+        semantic::BindProducts(topology.graph, built, &located);
+        nlohmann::json row = metrics::ToJson(metrics::ScoreProducts(
+            located, topology.graph, truth, scene, catalogue));
+        row["labeler_accuracy"] = p;
+        rows_p.push_back(std::move(row));
+      }
+      products["labeler_sensitivity"] = std::move(rows_p);
+    }
+    doc["products"] = std::move(products);
+    product_summary = StrFormat(
+        ", products: %d entries, %d/%d placements found, labels exact %.0f "
+        "%%, position error median %.2f m (raw %.2f m), side %.0f %%",
+        score.products,
+        score.placements_found,
+        score.placements,
+        100.0 * score.label_exact / std::max(1, score.products_true),
+        score.error_snapped.median_m,
+        score.error_raw.median_m,
+        100.0 * score.side_correct / std::max(1, score.side_checked));
+  }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "metrics.json", doc.dump(1) + "\n"));
 
@@ -72,7 +139,7 @@ Result<std::string> ScoreMapAgainstTruth(
   return StrFormat(
       "free IoU %.3f, occupied IoU %.3f, aisle coverage %.1f %%, %d edges "
       "through obstacles, %d/%d scenarios routed, mean reach %.2f m (%.2f m "
-      "without virtual nodes)",
+      "without virtual nodes)%s",
       occupancy.free.iou,
       occupancy.occupied.iou,
       100.0 * topo.coverage,
@@ -80,7 +147,8 @@ Result<std::string> ScoreMapAgainstTruth(
       summary.routed,
       summary.scenarios,
       summary.mean_reach_m,
-      summary.mean_reach_no_virtual_m);
+      summary.mean_reach_no_virtual_m,
+      product_summary.c_str());
 }
 
 }  // namespace gist::harness

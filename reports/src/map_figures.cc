@@ -214,6 +214,40 @@ cv::Mat DrawTopologyFigure(const map::OccupancyGrid& grid,
   return canvas.image;
 }
 
+cv::Mat DrawProductMapFigure(const map::OccupancyGrid& grid,
+                             const topology::Graph& graph,
+                             const std::vector<ProductDot>& products,
+                             const std::string& title) {
+  Canvas canvas(grid);
+  canvas.DrawOccupancy();
+  const cv::Scalar teal(150, 150, 0), green(60, 170, 40), orange(0, 140, 255);
+  canvas.Graph(graph, teal, false);
+  for (const auto& n : graph.nodes())
+    cv::circle(canvas.image,
+               canvas.ToPixel(n.position_m),
+               4,
+               green,
+               cv::FILLED,
+               cv::LINE_AA);
+  int sharp = 0;
+  for (const ProductDot& d : products) {
+    sharp += d.sharp ? 1 : 0;
+    cv::circle(canvas.image,
+               canvas.ToPixel(d.p_m),
+               3,
+               orange,
+               d.sharp ? cv::FILLED : 1,
+               cv::LINE_AA);
+  }
+  canvas.Title(title);
+  canvas.Legend(
+      {{green, StrFormat("walking node (%d)", graph.num_nodes())},
+       {teal, StrFormat("traversable edge (%d)", graph.num_edges())},
+       {orange, StrFormat("product (%zu, %d sharp)", products.size(), sharp)}});
+  canvas.ScaleBar();
+  return canvas.image;
+}
+
 cv::Mat DrawRoutesFigure(const map::OccupancyGrid& grid,
                          const topology::Graph& graph,
                          const std::vector<LabelledRoute>& routes,

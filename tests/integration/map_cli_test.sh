@@ -17,17 +17,23 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 "$gist" -q map "$work/cap" --out "$work/map" || fail "map"
 for f in map.json occupancy.pgm occupancy.yaml graph.geojson graph.graphml \
-         occupancy.png topology.png metrics.json routes.png; do
+         occupancy.png topology.png metrics.json routes.png products.png \
+         mosaics/mosaic_000.jpg; do
   [ -s "$work/map/$f" ] || fail "missing map/$f"
 done
-grep -q '"format_version": 1' "$work/map/map.json" || fail "map.json format_version"
+grep -q '"format_version": 2' "$work/map/map.json" || fail "map.json format_version"
+grep -q '"products": \[' "$work/map/map.json" || fail "map.json has no products"
+grep -q '"labeler": "simulated"' "$work/map/map.json" || fail "map.json labeler"
+grep -q '"labeler_sensitivity"' "$work/map/metrics.json" || fail "metrics.json sensitivity"
+grep -q '"recall_by_level"' "$work/map/metrics.json" || fail "metrics.json recall by level"
 grep -q '"coverage"' "$work/map/metrics.json" || fail "metrics.json topology coverage"
 grep -q 'edgedefault="undirected"' "$work/map/graph.graphml" || fail "graphml"
 grep -q '"startid"' "$work/map/graph.geojson" || fail "geojson edges"
 
 # Same capture and options: byte-identical bundle.
 "$gist" -q map "$work/cap" --out "$work/map2" || fail "map again"
-for f in map.json occupancy.pgm graph.geojson graph.graphml metrics.json; do
+for f in map.json occupancy.pgm graph.geojson graph.graphml metrics.json \
+         mosaics/mosaic_000.jpg; do
   cmp -s "$work/map/$f" "$work/map2/$f" || fail "$f differs between runs"
 done
 
@@ -38,6 +44,8 @@ cp -r "$work/cap/depth" "$work/cap/confidence" "$work/cap/odometry.csv" \
 "$gist" -q map "$work/scan" --out "$work/scanmap" || fail "map of a capture without RGB"
 [ -s "$work/scanmap/occupancy.pgm" ] || fail "no occupancy from the RGB-less scan"
 [ ! -e "$work/scanmap/metrics.json" ] || fail "metrics without ground truth"
+[ ! -e "$work/scanmap/products.png" ] || fail "products without RGB"
+grep -q '"products"' "$work/scanmap/map.json" && fail "products in an RGB-less map"
 
 # A route between the first and the third node of the graph.
 coords() {  # n-th node's "x,y" from map.json (1-based)
@@ -68,6 +76,13 @@ expect_error missing-capture "nope" map "$work/nope" --out "$work/out1"
 expect_error bad-option "topology.merge_radius: unknown key" map "$work/cap" --out "$work/out2" \
   --set topology.merge_radius=1
 [ ! -e "$work/out2" ] || fail "output left after a bad option"
+expect_error bad-sensor-option "simulated_labeler.accuracy" map "$work/cap" --out "$work/out3" \
+  --set simulated_labeler.accuracy=1.5
+[ ! -e "$work/out3" ] || fail "output left after a bad sensor option"
+expect_error bad-detector "--detector" map "$work/cap" --out "$work/out4" --detector yolo
+expect_error missing-model "nope.onnx" map "$work/cap" --out "$work/out5" --detector onnx:"$work/nope.onnx"
+[ ! -e "$work/out5" ] || fail "output left after a missing model"
+expect_error simulated-needs-truth "ground_truth" map "$work/scan" --out "$work/out6" --detector simulated
 expect_error not-a-map "map.json" route "$work/cap" --from 0,0 --to 1,1
 expect_error bad-route-option "route.turn_threshold_deg" route "$work/map" --from "$from" --to "$to" \
   --set route.turn_threshold_deg=500

@@ -1,6 +1,7 @@
 #include "gist/bundle/map_bundle.h"
 
 #include "gist/common/json_reader.h"
+#include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
 #include "gist/topology/graph_io.h"
 
@@ -12,7 +13,8 @@ nlohmann::json DefaultMapConfig() { return ToJson(MapParameters{}); }
 nlohmann::json ToJson(const MapParameters& p) {
   return {{"occupancy", map::ToJson(p.occupancy)},
           {"topology", topology::ToJson(p.topology)},
-          {"route", routing::ToJson(p.route)}};
+          {"route", routing::ToJson(p.route)},
+          {"semantic", semantic::ToJson(p.semantic)}};
 }
 
 Result<MapParameters> MapParametersFromJson(const nlohmann::json& j,
@@ -22,12 +24,15 @@ Result<MapParameters> MapParametersFromJson(const nlohmann::json& j,
   const nlohmann::json& occupancy = r.Object("occupancy");
   const nlohmann::json& topology = r.Object("topology");
   const nlohmann::json& route = r.Object("route");
+  const nlohmann::json& sem = r.Object("semantic");
   GIST_RETURN_IF_ERROR(r.Finish());
   GIST_ASSIGN_OR_RETURN(p.occupancy,
                         map::OccupancyOptionsFromJson(occupancy, "occupancy"));
   GIST_ASSIGN_OR_RETURN(
       p.topology, topology::TopologyOptionsFromJson(topology, "topology"));
   GIST_ASSIGN_OR_RETURN(p.route, routing::RouteOptionsFromJson(route, "route"));
+  GIST_ASSIGN_OR_RETURN(p.semantic,
+                        semantic::SemanticOptionsFromJson(sem, "semantic"));
   return p;
 }
 
@@ -36,7 +41,8 @@ Status WriteMapBundle(const fs::path& dir,
                       const capture::Capture& capture,
                       const MapParameters& params,
                       const map::OccupancyBuild& occupancy,
-                      const topology::Topology& topology) {
+                      const topology::Topology& topology,
+                      const SemanticPart* semantic) {
   GIST_RETURN_IF_ERROR(map::WriteRosMap(occupancy.grid, dir, "occupancy"));
   nlohmann::json build = map::ToJson(occupancy);
   build.erase("seconds");  // map.json is byte-identical for equal inputs
@@ -60,6 +66,29 @@ Status WriteMapBundle(const fs::path& dir,
       {"topology", {{"stats", topology::ToJson(topology.stats)}}},
       {"graph", topology::GraphToJson(topology.graph)},
   };
+  if (semantic != nullptr && semantic->build != nullptr) {
+    const semantic::SemanticBuild& b = *semantic->build;
+    nlohmann::json mosaics = nlohmann::json::array();
+    std::error_code ec;
+    fs::create_directories(dir / "mosaics", ec);
+    if (ec) {
+      return IoError((dir / "mosaics").string() +
+                     ": cannot create folder: " + ec.message());
+    }
+    for (const semantic::Mosaic& m : b.mosaics) {
+      const std::string name = StrFormat("mosaics/mosaic_%03d.jpg", m.index);
+      GIST_RETURN_IF_ERROR(io::WriteImageAtomic(dir / name, m.image));
+      mosaics.push_back(name);
+    }
+    doc["semantic"] = {{"embedder", semantic->embedder},
+                       {"detector", semantic->detector},
+                       {"labeler", semantic->labeler},
+                       {"back_end_options", semantic->sensors},
+                       {"keyframes", b.keyframes.keyframes},
+                       {"mosaics", std::move(mosaics)},
+                       {"stats", semantic::StatsToJson(b)}};
+    doc["products"] = semantic::ProductsToJson(b.products);
+  }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "map.json", doc.dump(1) + "\n"));
   GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
@@ -82,12 +111,14 @@ Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
       !doc["format_version"].is_number_integer()) {
     return ParseError(source + ": format_version missing");
   }
-  if (doc["format_version"].get<int>() != kMapFormatVersion) {
-    return ParseError(source + ": format_version " +
-                      doc["format_version"].dump() + " is not supported (" +
+  const int version = doc["format_version"].get<int>();
+  if (version < 1 || version > kMapFormatVersion) {
+    return ParseError(source + ": format_version " + std::to_string(version) +
+                      " is not supported (this build reads 1 to " +
                       std::to_string(kMapFormatVersion) + ")");
   }
   LoadedMap out;
+  out.format_version = version;
   if (!doc.contains("parameters") || !doc.contains("graph")) {
     return ParseError(source + ": needs \"parameters\" and \"graph\"");
   }
@@ -97,6 +128,23 @@ Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
   GIST_ASSIGN_OR_RETURN(
       out.graph, topology::GraphFromJson(doc["graph"], source + ": graph"));
   GIST_ASSIGN_OR_RETURN(out.grid, map::ReadRosMap(dir / "occupancy.yaml"));
+  if (doc.contains("products")) {
+    out.has_products = true;
+    GIST_ASSIGN_OR_RETURN(
+        out.products,
+        semantic::ProductsFromJson(doc["products"], source + ": products"));
+    for (const auto& p : out.products) {
+      if (p.binding && p.binding->edge_id >= out.graph.num_edges()) {
+        return ParseError(
+            StrFormat("%s: products[%d].edge = %d: the graph "
+                      "has %d edges",
+                      source.c_str(),
+                      p.id,
+                      p.binding->edge_id,
+                      out.graph.num_edges()));
+      }
+    }
+  }
   return out;
 }
 

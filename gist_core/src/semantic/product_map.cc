@@ -20,7 +20,10 @@ using Eigen::Vector3d;
 
 Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
   const std::string p = prefix.empty() ? "" : std::string(prefix) + ".";
-  auto range = [&](const char* name, double v, double lo, double hi,
+  auto range = [&](const char* name,
+                   double v,
+                   double lo,
+                   double hi,
                    bool open_lo) -> Status {
     const bool ok = (open_lo ? v > lo : v >= lo) && v <= hi;
     if (ok) return Ok();
@@ -76,14 +79,13 @@ std::string MergeKey(const ProductLabel& label) {
 }
 
 std::string LabelIdentity(const ProductLabel& l) {
-  return l.name + "\x1f" + l.brand + "\x1f" + l.packaging + "\x1f" +
-         l.category;
+  return l.name + "\x1f" + l.brand + "\x1f" + l.packaging + "\x1f" + l.category;
 }
 
 struct Snap {
-  bool hit = false;          // the ray entered an occupied cell
-  Vector2d boundary_m;       // where it entered
-  Vector2d access_m;         // centre of the last non-occupied cell before it
+  bool hit = false;     // the ray entered an occupied cell
+  Vector2d boundary_m;  // where it entered
+  Vector2d access_m;    // centre of the last non-occupied cell before it
 };
 
 // Walks the grid from the camera's cell through `point` to `extension_m`
@@ -174,9 +176,8 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
                                   const ProductMapOptions& options) {
   GIST_RETURN_IF_ERROR(ValidateFields("product_map", options));
   if (crops.size() != labels.size()) {
-    return InvalidArgument(StrFormat("%zu crops but %zu labels",
-                                     crops.size(),
-                                     labels.size()));
+    return InvalidArgument(
+        StrFormat("%zu crops but %zu labels", crops.size(), labels.size()));
   }
   ProductMap out;
   // Crops arrive grouped by frame: load each frame's depth once.
@@ -189,8 +190,8 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
       continue;
     }
     if (crop.frame < 0 || crop.frame >= capture.size()) {
-      return InvalidArgument(StrFormat(
-          "crop %zu: frame %d is not in the capture", c, crop.frame));
+      return InvalidArgument(
+          StrFormat("crop %zu: frame %d is not in the capture", c, crop.frame));
     }
     if (crop.frame != loaded_frame) {
       GIST_ASSIGN_OR_RETURN(depth, capture.LoadDepth(crop.frame));
@@ -213,10 +214,16 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
     const double f = options.box_core_fraction;
     const cv::Rect2d& b = crop.detection_box;
     const double cu = b.x + 0.5 * b.width, cv_ = b.y + 0.5 * b.height;
-    const int u0 = std::max(0, static_cast<int>(std::floor((cu - 0.5 * f * b.width) * sx)));
-    const int u1 = std::min(depth.cols - 1, static_cast<int>(std::floor((cu + 0.5 * f * b.width) * sx)));
-    const int v0 = std::max(0, static_cast<int>(std::floor((cv_ - 0.5 * f * b.height) * sy)));
-    const int v1 = std::min(depth.rows - 1, static_cast<int>(std::floor((cv_ + 0.5 * f * b.height) * sy)));
+    const int u0 = std::max(
+        0, static_cast<int>(std::floor((cu - 0.5 * f * b.width) * sx)));
+    const int u1 =
+        std::min(depth.cols - 1,
+                 static_cast<int>(std::floor((cu + 0.5 * f * b.width) * sx)));
+    const int v0 = std::max(
+        0, static_cast<int>(std::floor((cv_ - 0.5 * f * b.height) * sy)));
+    const int v1 =
+        std::min(depth.rows - 1,
+                 static_cast<int>(std::floor((cv_ + 0.5 * f * b.height) * sy)));
     std::vector<double> zs;
     for (int v = v0; v <= v1; ++v) {
       const uint16_t* dz = depth.ptr<uint16_t>(v);
@@ -234,8 +241,8 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
     o.has_depth = true;
     o.depth_m = Median(std::move(zs));
     // X = t + Z · R · K⁻¹ · ũ at the box centre (RGB intrinsics).
-    const Vector3d ray((cu - rgb_k.cx) / rgb_k.fx, (cv_ - rgb_k.cy) / rgb_k.fy,
-                       1.0);
+    const Vector3d ray(
+        (cu - rgb_k.cx) / rgb_k.fx, (cv_ - rgb_k.cy) / rgb_k.fy, 1.0);
     const Eigen::Isometry3d& T = frame.world_T_camera;
     const Vector3d world = T.translation() + o.depth_m * (T.linear() * ray);
     o.camera_m = ToMap(T.translation());
@@ -294,10 +301,10 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
     for (auto& [root, group] : groups) clusters.push_back({key, group});
   }
   // Products in order of their first observation (stable across runs).
-  std::sort(clusters.begin(), clusters.end(),
-            [](const Cluster& a, const Cluster& b) {
-              return a.members.front() < b.members.front();
-            });
+  std::sort(
+      clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) {
+        return a.members.front() < b.members.front();
+      });
   for (const Cluster& cl : clusters) {
     Product p;
     p.id = static_cast<int>(out.products.size());
@@ -353,10 +360,10 @@ void BindProducts(const topology::Graph& graph,
     std::vector<routing::EdgeBinding> candidates;
     for (int e = 0; e < graph.num_edges(); ++e)
       candidates.push_back(routing::ProjectOntoEdge(graph, e, p.position_m));
-    std::stable_sort(candidates.begin(), candidates.end(),
-                     [](const auto& a, const auto& b) {
-                       return a.distance_m < b.distance_m;
-                     });
+    std::stable_sort(
+        candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
+          return a.distance_m < b.distance_m;
+        });
     p.binding = candidates.front();
     for (const auto& c : candidates) {
       if (clear(c.projection_m, p.access_m)) {
@@ -405,10 +412,8 @@ Result<std::vector<Product>> ProductsFromJson(const nlohmann::json& j,
     return ParseError(std::string(source) + ": must be an array");
   std::vector<Product> out;
   for (size_t i = 0; i < j.size(); ++i) {
-    const std::string where = StrFormat("%.*s[%zu]",
-                                        static_cast<int>(source.size()),
-                                        source.data(),
-                                        i);
+    const std::string where = StrFormat(
+        "%.*s[%zu]", static_cast<int>(source.size()), source.data(), i);
     JsonReader r(j[i], where);
     Product p;
     std::string pass = "shelf", side;
@@ -436,9 +441,11 @@ Result<std::vector<Product>> ProductsFromJson(const nlohmann::json& j,
     r.Optional("projection_m", projection);
     if (pass != "shelf" && pass != "produce")
       r.Fail("pass", "must be \"shelf\" or \"produce\"");
-    if (p.id != static_cast<int>(i)) r.Fail("id", "must equal the position in the list");
+    if (p.id != static_cast<int>(i))
+      r.Fail("id", "must equal the position in the list");
     GIST_RETURN_IF_ERROR(r.Finish());
-    p.pass = pass == "produce" ? DetectionPass::kProduce : DetectionPass::kShelf;
+    p.pass =
+        pass == "produce" ? DetectionPass::kProduce : DetectionPass::kShelf;
     p.label.blurry = !p.sharp;
     p.key = MergeKey(p.label);
     if (edge >= 0) {

@@ -14,8 +14,7 @@ namespace gist::semantic {
 namespace {
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                       start)
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
       .count();
 }
 
@@ -143,9 +142,11 @@ Result<std::vector<ProductLabel>> LabelMosaics(
     }
     if (answer->size() != m.crops.size()) {
       progress.End();
-      return ParseError(StrFormat(
-          "%s, mosaic %d: %zu labels for %zu cells",
-          labeler.name().c_str(), m.index, answer->size(), m.crops.size()));
+      return ParseError(StrFormat("%s, mosaic %d: %zu labels for %zu cells",
+                                  labeler.name().c_str(),
+                                  m.index,
+                                  answer->size(),
+                                  m.crops.size()));
     }
     for (size_t i = 0; i < m.crops.size(); ++i) {
       labels[m.crops[i]] = (*answer)[i];
@@ -176,34 +177,43 @@ Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
   }
   SemanticBuild b;
   auto start = std::chrono::steady_clock::now();
-  GIST_ASSIGN_OR_RETURN(b.keyframes,
-                        SelectKeyframes(capture, *backends.embedder,
-                                        options.keyframes, progress));
+  GIST_ASSIGN_OR_RETURN(
+      b.keyframes,
+      SelectKeyframes(
+          capture, *backends.embedder, options.keyframes, progress));
   b.keyframe_seconds = SecondsSince(start);
 
   GIST_ASSIGN_OR_RETURN(b.crops,
-                        DetectAndCrop(capture, b.keyframes.keyframes,
-                                      *backends.embedder, *backends.detector,
-                                      options.crops, options.keyframes.threads,
+                        DetectAndCrop(capture,
+                                      b.keyframes.keyframes,
+                                      *backends.embedder,
+                                      *backends.detector,
+                                      options.crops,
+                                      options.keyframes.threads,
                                       progress));
   b.crop_seconds = b.crops.seconds;
 
   start = std::chrono::steady_clock::now();
-  GIST_ASSIGN_OR_RETURN(b.mosaics, BuildMosaics(b.crops.crops, options.mosaics));
+  GIST_ASSIGN_OR_RETURN(b.mosaics,
+                        BuildMosaics(b.crops.crops, options.mosaics));
   for (Crop& c : b.crops.crops) c.image.release();
   b.mosaic_seconds = SecondsSince(start);
 
   start = std::chrono::steady_clock::now();
   const int calls_before = backends.labeler->calls();
-  GIST_ASSIGN_OR_RETURN(b.labels, LabelMosaics(b.mosaics, b.crops.crops,
-                                               *backends.labeler, progress));
+  GIST_ASSIGN_OR_RETURN(
+      b.labels,
+      LabelMosaics(b.mosaics, b.crops.crops, *backends.labeler, progress));
   b.labeler_calls = backends.labeler->calls() - calls_before;
   b.label_seconds = SecondsSince(start);
 
   start = std::chrono::steady_clock::now();
   GIST_ASSIGN_OR_RETURN(b.products,
-                        LocateProducts(capture, grid, floor_height_m,
-                                       b.crops.crops, b.labels,
+                        LocateProducts(capture,
+                                       grid,
+                                       floor_height_m,
+                                       b.crops.crops,
+                                       b.labels,
                                        options.products));
   BindProducts(graph, grid, &b.products);
   b.locate_seconds = SecondsSince(start);

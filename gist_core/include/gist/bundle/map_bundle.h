@@ -7,9 +7,13 @@
 //   MAP/occupancy.yaml      unknown; origin = lower-left pixel)
 //   MAP/graph.geojson     nav2 Route Server graph
 //   MAP/graph.graphml     the same graph for networkx / Gephi / yEd
+//   MAP/mosaics/          the labeller's 5×5 mosaics (mosaic_000.jpg, ...)
+//                         when the semantic stages ran
 //
-// Later stages (products, zones, pose map) add their fields and files; the
-// harness adds figures and, for simulated captures, metrics.json.
+// map.json format 2 adds "semantic" (back ends, statistics) and "products"
+// (the product map); format 1 bundles (geometry only) still load. Later
+// stages (zones, pose map) add their fields and files; the harness adds
+// figures and, for simulated captures, metrics.json.
 #pragma once
 
 #include <filesystem>
@@ -21,40 +25,60 @@
 #include "gist/map/occupancy_builder.h"
 #include "gist/map/occupancy_grid.h"
 #include "gist/routing/route.h"
+#include "gist/semantic/product_map.h"
+#include "gist/semantic/semantic_map.h"
 #include "gist/topology/graph.h"
 #include "gist/topology/topology_builder.h"
 
 namespace gist::bundle {
 
-inline constexpr int kMapFormatVersion = 1;
+inline constexpr int kMapFormatVersion = 2;
 
 // Every option of the geometric pipeline, grouped as in map.json.
 struct MapParameters {
   map::OccupancyOptions occupancy;
   topology::TopologyOptions topology;
   routing::RouteOptions route;
+  semantic::SemanticOptions semantic;
 };
 
-// {"occupancy": {...}, "topology": {...}, "route": {...}} with defaults.
+// {"occupancy": {...}, "topology": {...}, "route": {...}, "semantic": {...}}
+// with defaults.
 nlohmann::json DefaultMapConfig();
 nlohmann::json ToJson(const MapParameters& params);
 // Strict; `source` names the file or "map options".
 Result<MapParameters> MapParametersFromJson(const nlohmann::json& j,
                                             const std::string& source);
 
-// Writes the bundle's files into `dir` (each atomically).
+// The semantic stages' output and which back ends made it.
+struct SemanticPart {
+  const semantic::SemanticBuild* build = nullptr;
+  std::string embedder;  // FrameEmbedder::name()
+  std::string detector;  // Detector::name()
+  std::string labeler;   // Labeler::name()
+  // Options of the back ends that are not core parameters (the simulated
+  // sensors' models), recorded as given; may be null.
+  nlohmann::json sensors;
+};
+
+// Writes the bundle's files into `dir` (each atomically). `semantic` may be
+// null (geometry only: a capture without RGB, or no detector).
 Status WriteMapBundle(const std::filesystem::path& dir,
                       const std::string& capture_dir,
                       const capture::Capture& capture,
                       const MapParameters& params,
                       const map::OccupancyBuild& occupancy,
-                      const topology::Topology& topology);
+                      const topology::Topology& topology,
+                      const SemanticPart* semantic);
 
-// A bundle read back for routing.
+// A bundle read back for routing and search.
 struct LoadedMap {
+  int format_version = kMapFormatVersion;
   MapParameters params;
   map::OccupancyGrid grid;
   topology::Graph graph;
+  bool has_products = false;  // the semantic stages ran
+  std::vector<semantic::Product> products;
 };
 Result<LoadedMap> ReadMapBundle(const std::filesystem::path& dir);
 

@@ -30,6 +30,18 @@ cv::Mat DrawTopologyFigure(const map::OccupancyGrid& grid,
                            const topology::Graph& graph,
                            const std::string& title);
 
+// The paper's semantic topology figure: graph nodes (green) and edges
+// (teal) over the occupancy grid, with the mapped products as orange dots
+// (filled: sharp; hollow: only blurry observations).
+struct ProductDot {
+  Eigen::Vector2d p_m = Eigen::Vector2d::Zero();
+  bool sharp = true;
+};
+cv::Mat DrawProductMapFigure(const map::OccupancyGrid& grid,
+                             const topology::Graph& graph,
+                             const std::vector<ProductDot>& products,
+                             const std::string& title);
+
 struct LabelledRoute {
   std::string label;  // "s01"
   routing::RouteResult route;

@@ -1,0 +1,140 @@
+// Product positions (paper §3.3): each labelled crop is placed on the map by
+// median-depth unprojection of its box centre, X = t + Z·R·K⁻¹·ũ, snapped
+// along the camera's line of sight to the shelf boundary (Bresenham on the
+// occupancy grid), and repeated observations of one product across keyframes
+// are merged into one map entry with a count. Each entry is then bound to its
+// nearest visible graph edge and aisle side.
+//
+//   GIST_ASSIGN_OR_RETURN(ProductMap products,
+//                         LocateProducts(capture, grid, floor_y, crops, labels,
+//                                        ProductMapOptions{}));
+//   BindProducts(topology.graph, grid, &products);
+//
+// Map frame as map::OccupancyGrid: (world x, −world z); height above the
+// floor = world y − floor_height_m.
+#pragma once
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "gist/capture/capture.h"
+#include "gist/common/status.h"
+#include "gist/map/occupancy_grid.h"
+#include "gist/routing/route.h"
+#include "gist/semantic/crops.h"
+#include "gist/semantic/labeler.h"
+#include "gist/topology/graph.h"
+
+namespace gist::semantic {
+
+struct ProductMapOptions {
+  // The median depth is taken over the central part of the box, this fraction
+  // of its width and height (the box edges catch the shelf and neighbours).
+  // Range (0, 1].
+  double box_core_fraction = 0.5;
+  // Fewer valid depth pixels (non-zero, confidence ≥ min_confidence) than this
+  // in the core: the observation is dropped (no depth). Range [1, 10000].
+  int min_depth_pixels = 3;
+  int min_confidence = 1;  // ARKit confidence 0/1/2, range [0, 2]
+  // Bresenham snap (paper §3.3): the ray camera → raw point is walked on the
+  // grid up to this far past the point; the product moves to where the ray
+  // first enters an occupied cell (pulled back when the point lies inside an
+  // obstacle, dragged forward when it falls short of the shelf). A boundary
+  // farther than max_snap_m from the raw point is not trusted: the point
+  // stays. Metres, ranges [0, 5] and [0, 5]; snap = false is the ablation.
+  bool snap = true;
+  double snap_extension_m = 1.0;
+  double max_snap_m = 1.0;
+  // Observations whose labels normalise to the same key (name and brand, or
+  // brand and category for partial answers) and lie within this distance of
+  // each other (single linkage) are one product. Metres, range [0, 10].
+  double merge_radius_m = 0.75;
+
+  Status Validate() const;
+};
+nlohmann::json ToJson(const ProductMapOptions& o);
+Result<ProductMapOptions> ProductMapOptionsFromJson(const nlohmann::json& j,
+                                                    std::string_view source);
+
+// Lower case, ASCII letters and digits only, words separated by one space:
+// "Laxmi  Chana-Dal" → "laxmi chana dal". The key labels are merged on.
+std::string NormaliseLabelText(std::string_view text);
+
+// One labelled crop placed on the map.
+struct Observation {
+  int crop = 0;   // index into the crops given to LocateProducts
+  int frame = 0;  // capture frame
+  DetectionPass pass = DetectionPass::kShelf;
+  cv::Rect2d box;  // detector box, RGB pixels
+  ProductLabel label;
+  bool has_depth = false;  // false: dropped (no depth in the box core)
+  double depth_m = 0;      // median z-depth in the box core
+  Eigen::Vector2d camera_m = Eigen::Vector2d::Zero();
+  Eigen::Vector2d raw_m = Eigen::Vector2d::Zero();  // unprojected, map frame
+  double height_m = 0;                              // above the floor
+  bool snapped = false;                             // the snap moved it
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();  // after the snap
+  // The free cell in front of the product along the line of sight (where a
+  // shopper stands to see it); raw_m when the ray met no obstacle.
+  Eigen::Vector2d access_m = Eigen::Vector2d::Zero();
+  int product = -1;  // the map entry it was merged into; -1 when dropped
+};
+
+// One map entry: a product seen in one or more keyframes.
+struct Product {
+  int id = 0;          // index in ProductMap::products
+  ProductLabel label;  // the most frequent label among its observations
+  std::string key;     // normalised merge key
+  DetectionPass pass = DetectionPass::kShelf;
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();      // median, snapped
+  Eigen::Vector2d raw_position_m = Eigen::Vector2d::Zero();  // median, raw
+  Eigen::Vector2d access_m = Eigen::Vector2d::Zero();        // median
+  double height_m = 0;  // median above the floor
+  int count = 0;        // observations merged
+  // Some observation was labelled sharp: only these feed localization, zones
+  // and landmarks (paper §3.3).
+  bool sharp = false;
+  std::vector<int> observations;  // indices into ProductMap::observations
+  // Set by BindProducts: the edge the product is reached from, and its side.
+  std::optional<routing::EdgeBinding> binding;
+};
+
+struct ProductMap {
+  std::vector<Observation> observations;  // one per labelled crop
+  std::vector<Product> products;
+  int not_products = 0;      // cells the labeller called no product
+  int dropped_no_depth = 0;  // product cells without depth in the box core
+  int snapped = 0;           // observations the snap moved
+};
+
+// Places every crop labelled as a product. `labels` is parallel to `crops`.
+// Errors: sizes disagree, a depth or confidence image fails to load (naming
+// the file), invalid options.
+Result<ProductMap> LocateProducts(const capture::Capture& capture,
+                                  const map::OccupancyGrid& grid,
+                                  double floor_height_m,
+                                  const std::vector<Crop>& crops,
+                                  const std::vector<ProductLabel>& labels,
+                                  const ProductMapOptions& options);
+
+// Binds each product to the nearest edge from whose projection point the
+// product's access point is in line of sight on the grid (so a product on
+// the far side of a shelf never binds to the wrong aisle), falling back to
+// the nearest edge. No-op on a graph without edges.
+void BindProducts(const topology::Graph& graph,
+                  const map::OccupancyGrid& grid,
+                  ProductMap* products);
+
+// map.json's "products": [{id, name, brand, packaging, category, pass,
+// position_m, raw_position_m, access_m, height_m, count, sharp, edge, t,
+// side, distance_m, frames}] and "observations" summary counts.
+nlohmann::json ProductsToJson(const ProductMap& map);
+// Reads the entries back (observations are not stored). Strict.
+Result<std::vector<Product>> ProductsFromJson(const nlohmann::json& j,
+                                              std::string_view source);
+
+}  // namespace gist::semantic

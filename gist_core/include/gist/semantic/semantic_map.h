@@ -1,0 +1,107 @@
+// The semantic half of `gist map` (paper §3.2–3.3), from a capture and its
+// occupancy grid and graph to a product map:
+//
+//   keyframes  every frame embedded, sequential cosine filter
+//   detect     the Detector on each keyframe (shelf pass + produce pass)
+//   crops      per keyframe and pass: sharpest + most distant in feature space
+//   mosaics    5 × 5 tiles of the crops
+//   label      one Labeler call per mosaic
+//   locate     median-depth unprojection, Bresenham snap, merge, bind
+//
+// The model-backed steps are the interfaces in `backends`; the stages are
+// also callable one by one (the harness reruns label + locate to measure how
+// the map degrades with a worse labeller).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string_view>
+#include <vector>
+
+#include "gist/capture/capture.h"
+#include "gist/common/progress.h"
+#include "gist/common/status.h"
+#include "gist/map/occupancy_grid.h"
+#include "gist/semantic/crops.h"
+#include "gist/semantic/detector.h"
+#include "gist/semantic/frame_embedder.h"
+#include "gist/semantic/keyframes.h"
+#include "gist/semantic/labeler.h"
+#include "gist/semantic/mosaic.h"
+#include "gist/semantic/product_map.h"
+#include "gist/topology/graph.h"
+
+namespace gist::semantic {
+
+// Every option of the semantic stages, grouped as in map.json.
+struct SemanticOptions {
+  ClassicalEmbedderOptions embedder;
+  KeyframeOptions keyframes;
+  CropOptions crops;
+  MosaicOptions mosaics;
+  ProductMapOptions products;
+};
+nlohmann::json ToJson(const SemanticOptions& o);
+// {"embedder": {...}, "keyframes": {...}, "crops": {...}, "mosaics": {...},
+// "products": {...}}; strict, absent groups keep defaults.
+Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
+                                                std::string_view source);
+
+struct SemanticBackends {
+  const FrameEmbedder* embedder = nullptr;
+  const Detector* detector = nullptr;
+  Labeler* labeler = nullptr;
+};
+
+// What the detect + crop stage made.
+struct CropStage {
+  int detections_shelf = 0;
+  int detections_produce = 0;
+  std::vector<Crop> crops;  // in keyframe order, sharpest first per frame
+  double seconds = 0;
+};
+
+struct SemanticBuild {
+  KeyframeSelection keyframes;
+  CropStage crops;  // crop images are released once tiled into mosaics
+  std::vector<Mosaic> mosaics;
+  std::vector<ProductLabel> labels;  // parallel to crops.crops
+  int labeler_calls = 0;
+  ProductMap products;
+  // Wall time by stage (not in JSON).
+  double keyframe_seconds = 0, crop_seconds = 0, mosaic_seconds = 0,
+         label_seconds = 0, locate_seconds = 0;
+};
+
+// Detects on every keyframe and selects its crops, `threads` frames at a time
+// (0 = hardware concurrency). Progress step "detect".
+Result<CropStage> DetectAndCrop(const capture::Capture& capture,
+                                const std::vector<int>& keyframes,
+                                const FrameEmbedder& embedder,
+                                const Detector& detector,
+                                const CropOptions& options,
+                                int threads,
+                                Progress& progress);
+
+// One labeller call per mosaic; labels parallel to `crops`. Errors: the
+// labeller fails or answers with the wrong number of cells (naming the
+// mosaic).
+Result<std::vector<ProductLabel>> LabelMosaics(
+    const std::vector<Mosaic>& mosaics,
+    const std::vector<Crop>& crops,
+    Labeler& labeler,
+    Progress& progress);
+
+// All stages. `floor_height_m` is the occupancy build's floor (world y).
+Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
+                                       const map::OccupancyGrid& grid,
+                                       double floor_height_m,
+                                       const topology::Graph& graph,
+                                       const SemanticOptions& options,
+                                       const SemanticBackends& backends,
+                                       Progress& progress);
+
+// Counts for map.json: keyframes, reduction, detections by pass, crops,
+// mosaics, labeller calls, observations, products, sharp products.
+nlohmann::json StatsToJson(const SemanticBuild& build);
+
+}  // namespace gist::semantic

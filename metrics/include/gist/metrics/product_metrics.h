@@ -1,0 +1,98 @@
+// Scores of the product map against a simulated capture's ground truth
+// (issue "Semantic product map"): recall of placements by shelf level, label
+// accuracy, position error before and after the Bresenham snap, aisle-side
+// accuracy.
+//
+// Which product an observation saw is read from the ground truth: the
+// placement covering most of its detection box's central half in the
+// frame's instance image (ground_truth/instances/NNNNNN.png). A map entry's
+// true placement is the one most of its observations saw.
+//
+//   GIST_ASSIGN_OR_RETURN(auto truth, CropTruth::Load(capture_dir, crops));
+//   ProductScore s = ScoreProducts(products, graph, truth, scene, catalogue);
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "gist/common/status.h"
+#include "gist/scenes/catalogue.h"
+#include "gist/scenes/scene.h"
+#include "gist/semantic/crops.h"
+#include "gist/semantic/product_map.h"
+#include "gist/topology/graph.h"
+
+namespace gist::metrics {
+
+// The true placement behind each crop (-1: background, a false detection).
+struct CropTruth {
+  std::vector<int> placement;  // parallel to the crops; index into
+                               // Scene::placements
+  // Reads instances.json and the instance image of every frame with a crop.
+  static Result<CropTruth> Load(const std::filesystem::path& capture_dir,
+                                const std::vector<semantic::Crop>& crops);
+};
+
+// How a free-text label compares with the true SKU. Text is compared after
+// semantic::NormaliseLabelText; the category counts as right when a word of
+// it (plural "s"/"es" stripped) is a word of the SKU's category name, its
+// zone's name, its category id or its product type ("dal" ~ "Chana Dal",
+// "Pulses" ~ "Lentils, beans & pulses") — a lenient reading of what a VLM
+// means; words under 3 letters and "and", "the", "goods", "food", "items",
+// "other" never match.
+enum class LabelMatch {
+  kExact,         // the true name is in the label's name
+  kBrandOnly,     // not exact, but the brand is right
+  kCategoryOnly,  // neither, but the category is right
+  kWrong,
+};
+LabelMatch MatchLabel(const semantic::ProductLabel& label,
+                      const scenes::Sku& sku,
+                      const scenes::Scene& scene);
+
+struct LevelRecall {
+  int level = 0;
+  int placements = 0;   // stocked placements on this level
+  int found = 0;        // seen by some map entry
+  int found_exact = 0;  // seen by an entry whose label is exact
+};
+
+struct ErrorStats {
+  int n = 0;
+  double median_m = 0, p90_m = 0, mean_m = 0;
+};
+
+struct ProductScore {
+  int products = 0;             // map entries
+  int products_background = 0;  // entries whose observations saw no product
+  int products_true = 0;        // entries with a true placement
+  int distinct_skus_found = 0;  // SKUs some entry saw
+  int skus_stocked = 0;         // SKUs on a shelf in the scene
+  int placements = 0;
+  int placements_found = 0;
+  std::vector<LevelRecall> by_level;
+  // Of the entries with a true placement, by label match.
+  int label_exact = 0, label_brand_only = 0, label_category_only = 0,
+      label_wrong = 0;
+  // Of the sharp entries only (what localization, zones and landmarks use).
+  int sharp_products = 0, sharp_exact = 0;
+  ErrorStats error_raw;      // entry raw position → true front centre
+  ErrorStats error_snapped;  // entry position → true front centre
+  // Entries with a binding whose true position lies on the same side of the
+  // bound edge as the entry (kOn counts as wrong).
+  int side_checked = 0, side_correct = 0;
+  // Bound to an edge within 1.5 m of the placement's shelf face's aisle
+  // point (true front centre + 0.5 m along the face normal).
+  int edge_checked = 0, edge_near_truth = 0;
+};
+
+ProductScore ScoreProducts(const semantic::ProductMap& products,
+                           const topology::Graph& graph,
+                           const CropTruth& truth,
+                           const scenes::Scene& scene,
+                           const scenes::Catalogue& catalogue);
+nlohmann::json ToJson(const ProductScore& score);
+
+}  // namespace gist::metrics
