@@ -11,6 +11,8 @@ packages=(
   libeigen3-dev libopencv-dev libopencv-contrib-dev nlohmann-json3-dev
   libembree-dev libosmesa6-dev libassimp-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
+  # onnx_models_test writes its tiny ONNX models with these.
+  python3-onnx python3-numpy
 )
 
 # One dpkg-query for all packages; anything not "install ok installed" is missing.

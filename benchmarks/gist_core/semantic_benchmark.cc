@@ -61,8 +61,9 @@ BENCHMARK(BM_ClassicalEmbed)->Unit(benchmark::kMicrosecond)->UseRealTime();
 // writes), written once per process.
 const capture::Capture& BenchCapture() {
   static const capture::Capture cap = [] {
-    const fs::path dir = fs::temp_directory_path() /
-                         ("gist_semantic_benchmark_" + std::to_string(::getpid()));
+    const fs::path dir =
+        fs::temp_directory_path() /
+        ("gist_semantic_benchmark_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     const capture::Intrinsics k{700, 700, 480, 360, 960, 720};
     auto writer = capture::CaptureWriter::Create(dir, k, {});

@@ -33,7 +33,8 @@ TEST(LaplacianVariance, SharperIsHigherAndFlatIsZero) {
   cv::Mat blurred;
   cv::GaussianBlur(sharp, blurred, cv::Size(9, 9), 3);
   EXPECT_GT(LaplacianVariance(sharp), 10 * LaplacianVariance(blurred));
-  EXPECT_EQ(LaplacianVariance(cv::Mat(20, 20, CV_8UC3, cv::Scalar(7, 7, 7))), 0);
+  EXPECT_EQ(LaplacianVariance(cv::Mat(20, 20, CV_8UC3, cv::Scalar(7, 7, 7))),
+            0);
   EXPECT_EQ(LaplacianVariance(cv::Mat()), 0);
 }
 
@@ -88,8 +89,8 @@ struct Scene {
 Scene MakeScene() {
   Scene s;
   s.frame = cv::Mat(200, 400, CV_8UC3, cv::Scalar(128, 128, 128));
-  const cv::Mat red = Checker(
-      60, 60, 6, cv::Scalar(0, 0, 255), cv::Scalar(255, 255, 255));
+  const cv::Mat red =
+      Checker(60, 60, 6, cv::Scalar(0, 0, 255), cv::Scalar(255, 255, 255));
   red.copyTo(s.frame(cv::Rect(20, 20, 60, 60)));
   cv::Mat blurred;
   cv::GaussianBlur(red, blurred, cv::Size(15, 15), 5);
@@ -98,8 +99,8 @@ Scene MakeScene() {
       .copyTo(s.frame(cv::Rect(220, 20, 60, 60)));
   cv::Mat stripes(60, 60, CV_8UC3, cv::Scalar(255, 0, 0));
   for (int x = 0; x < 60; x += 10) {
-    cv::rectangle(stripes, cv::Rect(x, 0, 5, 60), cv::Scalar(0, 255, 255),
-                  cv::FILLED);
+    cv::rectangle(
+        stripes, cv::Rect(x, 0, 5, 60), cv::Scalar(0, 255, 255), cv::FILLED);
   }
   stripes.copyTo(s.frame(cv::Rect(20, 120, 60, 60)));
   s.detections = {
@@ -208,8 +209,7 @@ TEST(SelectCrops, ErrorsOnBadInput) {
   EXPECT_NE(r.error().message.find("frame 4"), std::string::npos);
   CropOptions bad;
   bad.padding = -1;
-  auto b = SelectCrops(
-      0, cv::Mat(10, 10, CV_8UC3), {}, *embedder, bad);
+  auto b = SelectCrops(0, cv::Mat(10, 10, CV_8UC3), {}, *embedder, bad);
   ASSERT_FALSE(b);
   EXPECT_NE(b.error().message.find("padding"), std::string::npos);
   auto none = SelectCrops(0, cv::Mat(10, 10, CV_8UC3), {}, *embedder, {});

@@ -98,7 +98,8 @@ TEST(ClassicalEmbedder, DimensionAndUnitNorm) {
     for (float v : *e) EXPECT_GE(v, 0.0f);
   }
   // A flat image has no gradients but is still normalised (colour only).
-  auto flat = embedder->Embed(cv::Mat(50, 70, CV_8UC3, cv::Scalar(10, 200, 30)));
+  auto flat =
+      embedder->Embed(cv::Mat(50, 70, CV_8UC3, cv::Scalar(10, 200, 30)));
   ASSERT_TRUE(flat);
   EXPECT_NEAR(Norm(*flat), 1.0, 1e-5);
 }
@@ -119,8 +120,8 @@ TEST(ClassicalEmbedder, SmallChangeStaysCloserThanAnotherScene) {
   // The same scene shifted by 8 pixels (a small camera motion).
   cv::Mat shifted;
   const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, 8, 0, 1, 0);
-  cv::warpAffine(scene, shifted, m, scene.size(), cv::INTER_LINEAR,
-                 cv::BORDER_REPLICATE);
+  cv::warpAffine(
+      scene, shifted, m, scene.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   auto a = embedder->Embed(scene);
   auto b = embedder->Embed(shifted);
   auto c = embedder->Embed(MakeScene(12));

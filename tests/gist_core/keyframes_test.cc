@@ -16,8 +16,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() /
-               ("gist_keyframes_test_" + name + "_" + std::to_string(::getpid()));
+  fs::path p = fs::temp_directory_path() / ("gist_keyframes_test_" + name +
+                                            "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -35,8 +35,9 @@ Embedding Unit(std::vector<float> v) {
 cv::Mat SceneFrame(int i) {
   cv::Mat img(120, 160, CV_8UC3, cv::Scalar(90, 90, 90));
   const int scene = i / 4, step = i % 4;
-  const cv::Scalar colours[] = {
-      cv::Scalar(20, 40, 220), cv::Scalar(200, 60, 20), cv::Scalar(40, 200, 60)};
+  const cv::Scalar colours[] = {cv::Scalar(20, 40, 220),
+                                cv::Scalar(200, 60, 20),
+                                cv::Scalar(40, 200, 60)};
   for (int k = 0; k < 6; ++k) {
     const int x = 10 + 25 * k + 2 * step;
     if (scene == 0) {
@@ -55,10 +56,8 @@ capture::Capture WriteTestCapture(const fs::path& dir, int frames) {
   auto writer = capture::CaptureWriter::Create(dir, k, {});
   EXPECT_TRUE(writer) << writer.error().message;
   std::vector<capture::Frame> poses;
-  const cv::Mat depth(capture::kDepthHeight,
-                      capture::kDepthWidth,
-                      CV_16UC1,
-                      cv::Scalar(1000));
+  const cv::Mat depth(
+      capture::kDepthHeight, capture::kDepthWidth, CV_16UC1, cv::Scalar(1000));
   for (int i = 0; i < frames; ++i) {
     EXPECT_TRUE(writer->WriteFrame(i, SceneFrame(i), depth, cv::Mat()));
     capture::Frame f;
@@ -118,8 +117,8 @@ TEST(FilterSequential, KeepsFirstAndFramesDissimilarToTheLastKeyframe) {
   std::vector<Embedding> e;
   for (int k = 0; k < 6; ++k) {
     const double a = k * 10.0 * M_PI / 180.0;
-    e.push_back(Unit({static_cast<float>(std::cos(a)),
-                      static_cast<float>(std::sin(a))}));
+    e.push_back(Unit(
+        {static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a))}));
   }
   // cos 20° = 0.940 < 0.95 < cos 10° = 0.985: every second frame.
   EXPECT_EQ(FilterSequential(e, 0.95), (std::vector<int>{0, 2, 4}));
@@ -135,8 +134,8 @@ TEST(FilterSequential, ComparesWithTheLastKeyframeNotThePreviousFrame) {
   std::vector<Embedding> e;
   for (int k = 0; k < 10; ++k) {
     const double a = k * 5.0 * M_PI / 180.0;
-    e.push_back(Unit({static_cast<float>(std::cos(a)),
-                      static_cast<float>(std::sin(a))}));
+    e.push_back(Unit(
+        {static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a))}));
   }
   // cos 15° = 0.966 < 0.97 < cos 10° = 0.985.
   EXPECT_EQ(FilterSequential(e, 0.97), (std::vector<int>{0, 3, 6, 9}));
@@ -151,7 +150,8 @@ TEST(SelectKeyframes, KeepsOneFramePerSceneOnATinyCapture) {
   std::vector<Embedding> e;
   for (int i = 0; i < 12; ++i) e.push_back(*embedder->Embed(SceneFrame(i)));
   for (int i = 1; i < 12; ++i) {
-    std::printf("sim(%d, %d) = %.4f\n", i - 1, i, CosineSimilarity(e[i - 1], e[i]));
+    std::printf(
+        "sim(%d, %d) = %.4f\n", i - 1, i, CosineSimilarity(e[i - 1], e[i]));
   }
   KeyframeOptions o;
   o.similarity_threshold = 0.9;
@@ -254,14 +254,29 @@ TEST(KeyframesCalibration, DISABLED_KeepShareOnCapture) {
               path,
               e.size(),
               KeyframeOptions{}.similarity_threshold);
-  for (int t = 800; t <= 999; t += 1) {
+  // The paper's share: 660 of 8,668 frames.
+  const double target = 660.0 / 8668.0;
+  double best_threshold = 0, best_gap = 1;
+  for (int t = 300; t <= 999; t += 1) {
     const double threshold = t / 1000.0;
     const size_t kept = FilterSequential(e, threshold).size();
-    std::printf("threshold %.3f: %zu kept (%.2f %%)\n",
-                threshold,
-                kept,
-                100.0 * static_cast<double>(kept) / static_cast<double>(e.size()));
+    const double share =
+        static_cast<double>(kept) / static_cast<double>(e.size());
+    std::printf(
+        "threshold %.3f: %zu kept (%.2f %%)\n", threshold, kept, 100.0 * share);
+    if (std::abs(share - target) < best_gap) {
+      best_gap = std::abs(share - target);
+      best_threshold = threshold;
+    }
   }
+  const size_t kept_default =
+      FilterSequential(e, KeyframeOptions{}.similarity_threshold).size();
+  std::printf("default threshold %.3f keeps %zu of %zu\n",
+              KeyframeOptions{}.similarity_threshold,
+              kept_default,
+              e.size());
+  std::printf(
+      "closest to %.2f %%: threshold %.3f\n", 100.0 * target, best_threshold);
 }
 
 }  // namespace

@@ -63,8 +63,10 @@ TEST(BuildMosaics, GeometryAndCellOrder) {
   ASSERT_EQ((*mosaics)[1].crops.size(), 2u);
   EXPECT_EQ((*mosaics)[1].crops, (std::vector<int>{25, 26}));
   // Row-major: cell 7 is row 1, column 2.
-  EXPECT_EQ((*mosaics)[0].cells[7], cv::Rect(4 + 2 * 196, 4 + 1 * 196, 192, 192));
-  EXPECT_EQ((*mosaics)[0].cells[24], cv::Rect(4 + 4 * 196, 4 + 4 * 196, 192, 192));
+  EXPECT_EQ((*mosaics)[0].cells[7],
+            cv::Rect(4 + 2 * 196, 4 + 1 * 196, 192, 192));
+  EXPECT_EQ((*mosaics)[0].cells[24],
+            cv::Rect(4 + 4 * 196, 4 + 4 * 196, 192, 192));
   // A 40×20 crop scaled ×4.8 to 192×96, centred vertically: rows 48..143 of
   // the cell carry it, the rest is white. Crop 7 has blue = 7.
   const cv::Mat& img = (*mosaics)[0].image;

@@ -25,8 +25,9 @@ const std::optional<fs::path>& Models() {
     const fs::path script =
         fs::path(__FILE__).parent_path() / "make_tiny_onnx.py";
     if (!fs::exists(script)) return std::nullopt;
-    const fs::path out = fs::temp_directory_path() /
-                         ("gist_onnx_models_test_" + std::to_string(::getpid()));
+    const fs::path out =
+        fs::temp_directory_path() /
+        ("gist_onnx_models_test_" + std::to_string(::getpid()));
     fs::remove_all(out);
     // pyenv and venvs may shadow the system python3 that has python3-onnx.
     for (const char* python : {"python3", "/usr/bin/python3"}) {
@@ -42,10 +43,10 @@ const std::optional<fs::path>& Models() {
   return dir;
 }
 
-#define REQUIRE_MODELS()                                                     \
-  if (!Models()) {                                                           \
-    GTEST_SKIP() << "python3 with the onnx module (Debian: python3-onnx) "   \
-                    "is not available to write the tiny test models";        \
+#define REQUIRE_MODELS()                                                   \
+  if (!Models()) {                                                         \
+    GTEST_SKIP() << "python3 with the onnx module (Debian: python3-onnx) " \
+                    "is not available to write the tiny test models";      \
   }
 
 // The box table of make_tiny_onnx.py, decoded for a 128×64 frame through a
@@ -122,8 +123,7 @@ TEST(OnnxDetector, KeepClassesThresholdAndNmsOptions) {
   ASSERT_TRUE(det);
   auto d = (*det)->Detect(0, cv::Mat(64, 128, CV_8UC3));
   ASSERT_TRUE(d);
-  ExpectDetections(
-      *d, {kAllClasses[0], kAllClasses[2]}, DetectionPass::kShelf);
+  ExpectDetections(*d, {kAllClasses[0], kAllClasses[2]}, DetectionPass::kShelf);
 
   // Threshold 0.65 drops E (0.6); IoU 0.9 keeps B (0.78 overlap with A).
   o.keep_classes.clear();
@@ -133,11 +133,10 @@ TEST(OnnxDetector, KeepClassesThresholdAndNmsOptions) {
   ASSERT_TRUE(loose);
   auto l = (*loose)->Detect(0, cv::Mat(64, 128, CV_8UC3));
   ASSERT_TRUE(l);
-  ExpectDetections(*l,
-                   {kAllClasses[0],
-                    {cv::Rect2d(26, 24, 16, 16), 0.8},
-                    kAllClasses[1]},
-                   DetectionPass::kShelf);
+  ExpectDetections(
+      *l,
+      {kAllClasses[0], {cv::Rect2d(26, 24, 16, 16), 0.8}, kAllClasses[1]},
+      DetectionPass::kShelf);
 }
 
 TEST(OnnxDetector, LetterboxMapsATallFrame) {
@@ -170,7 +169,8 @@ TEST(OnnxDetector, ThreadSafe) {
     threads.emplace_back([&, t] {
       for (int k = 0; k < 25; ++k) {
         auto d = (*det)->Detect(k, cv::Mat(64, 128, CV_8UC3, cv::Scalar(k)));
-        if (d && d->size() == 3 && d->front().box == cv::Rect2d(24, 24, 16, 16)) {
+        if (d && d->size() == 3 &&
+            d->front().box == cv::Rect2d(24, 24, 16, 16)) {
           ++ok[static_cast<size_t>(t)];
         }
       }
@@ -193,7 +193,8 @@ TEST(OnnxModels, MissingFileIsNotFoundNamingIt) {
   auto m = MakeOnnxEmbedder(e);
   ASSERT_FALSE(m);
   EXPECT_EQ(m.error().code, ErrorCode::kNotFound);
-  EXPECT_NE(m.error().message.find("/nonexistent/dino.onnx"), std::string::npos);
+  EXPECT_NE(m.error().message.find("/nonexistent/dino.onnx"),
+            std::string::npos);
 }
 
 TEST(OnnxModels, CorruptFileIsAParseErrorNamingIt) {
@@ -267,15 +268,16 @@ TEST(OnnxEmbedder, OutputsTheNormalisedChannelMeans) {
   EXPECT_EQ((*embedder)->dim(), 3);
   EXPECT_EQ((*embedder)->name(), "onnx:embedder.onnx");
   // BGR (0, 0, 255) is RGB (1, 0, 0).
-  auto red = (*embedder)->Embed(cv::Mat(30, 50, CV_8UC3, cv::Scalar(0, 0, 255)));
+  auto red =
+      (*embedder)->Embed(cv::Mat(30, 50, CV_8UC3, cv::Scalar(0, 0, 255)));
   ASSERT_TRUE(red) << red.error().message;
   ASSERT_EQ(red->size(), 3u);
   EXPECT_NEAR((*red)[0], 1.0, 1e-6);
   EXPECT_NEAR((*red)[1], 0.0, 1e-6);
   EXPECT_NEAR((*red)[2], 0.0, 1e-6);
   // RGB (0.4, 0.3, 0) → (0.8, 0.6, 0) after normalisation. 0.4·255 = 102.
-  auto mixed = (*embedder)->Embed(
-      cv::Mat(8, 8, CV_8UC3, cv::Scalar(0, 76.5, 102)));
+  auto mixed =
+      (*embedder)->Embed(cv::Mat(8, 8, CV_8UC3, cv::Scalar(0, 76.5, 102)));
   ASSERT_TRUE(mixed);
   // 76.5 rounds to 76 or 77 in 8 bits: tolerance 0.005.
   EXPECT_NEAR((*mixed)[0], 0.8, 5e-3);

@@ -39,13 +39,16 @@ Status ValidateFields(std::string_view p, const CropOptions& o) {
 
 // The detection box grown by `padding` of its size on each side, rounded
 // outwards to whole pixels and clipped to the image.
-cv::Rect PaddedBox(const cv::Rect2d& box, double padding, const cv::Size& size) {
+cv::Rect PaddedBox(const cv::Rect2d& box,
+                   double padding,
+                   const cv::Size& size) {
   const double px = box.width * padding, py = box.height * padding;
   const int x0 = static_cast<int>(std::floor(box.x - px));
   const int y0 = static_cast<int>(std::floor(box.y - py));
   const int x1 = static_cast<int>(std::ceil(box.x + box.width + px));
   const int y1 = static_cast<int>(std::ceil(box.y + box.height + py));
-  return cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, size.width, size.height);
+  return cv::Rect(x0, y0, x1 - x0, y1 - y0) &
+         cv::Rect(0, 0, size.width, size.height);
 }
 
 }  // namespace
@@ -166,8 +169,8 @@ Result<std::vector<Crop>> SelectCrops(int frame,
       size_t best = candidates.size();
       for (size_t i = 0; i < candidates.size(); ++i) {
         if (taken[i]) continue;
-        min_distance[i] =
-            std::min(min_distance[i], 1.0 - CosineSimilarity(embeddings[i], last));
+        min_distance[i] = std::min(min_distance[i],
+                                   1.0 - CosineSimilarity(embeddings[i], last));
         if (best == candidates.size() || min_distance[i] > min_distance[best] ||
             (min_distance[i] == min_distance[best] &&
              candidates[i].detection < candidates[best].detection)) {

@@ -44,7 +44,8 @@ Status ValidateFields(std::string_view p, const ClassicalEmbedderOptions& o) {
 }
 
 // Reads an integer key wide and range-checks it before narrowing.
-void OptionalInt(JsonReader& r, std::string_view key, int& out, int lo, int hi) {
+void OptionalInt(
+    JsonReader& r, std::string_view key, int& out, int lo, int hi) {
   int64_t v = out;
   r.Optional(key, v);
   r.CheckRange(key, static_cast<double>(v), lo, hi);
@@ -162,7 +163,8 @@ class ClassicalEmbedder final : public FrameEmbedder {
     // and gradient parts equal norm whatever their cell counts.
     const int colour_cells = o_.colour_grid * o_.colour_grid;
     const int gradient_cells = o_.gradient_grid * o_.gradient_grid;
-    const float colour_weight = 1.0f / std::sqrt(static_cast<float>(colour_cells));
+    const float colour_weight =
+        1.0f / std::sqrt(static_cast<float>(colour_cells));
     const float gradient_weight =
         1.0f / std::sqrt(static_cast<float>(gradient_cells));
     for (int c = 0; c < colour_cells; ++c) {

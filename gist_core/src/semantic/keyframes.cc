@@ -12,11 +12,16 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 
-// Calibration of KeyframeOptions::similarity_threshold for the classical
-// descriptor (ClassicalEmbedderOptions defaults): see keyframes.h. It is
-// reproduced by the disabled test
-// KeyframesCalibration.DISABLED_KeepShareOnCapture in
-// tests/gist_core/keyframes_test.cc.
+// Calibration of the default KeyframeOptions::similarity_threshold (0.778)
+// for the classical descriptor with its default options, as keyframes.h
+// records: the simulated paper-grocery capture (seed as `gist generate
+// paper-grocery` writes it, rendered by `gist render`, 8,700 frames) was
+// embedded once and FilterSequential swept over thresholds 0.300 … 0.999;
+// 0.778 keeps 662 frames (7.61 %), the paper's 660 / 8,668 (7.61 %). To
+// redo it (e.g. after changing the descriptor):
+//   GIST_CALIBRATION_CAPTURE=<capture dir> gist_core_tests
+//       --gtest_also_run_disabled_tests --gtest_filter='*KeepShareOnCapture'
+// prints the share kept per threshold and the closest one.
 
 namespace gist::semantic {
 namespace {
@@ -46,7 +51,8 @@ Status ValidateFields(std::string_view p, const KeyframeOptions& o) {
   return Ok();
 }
 
-void OptionalInt(JsonReader& r, std::string_view key, int& out, int lo, int hi) {
+void OptionalInt(
+    JsonReader& r, std::string_view key, int& out, int lo, int hi) {
   int64_t v = out;
   r.Optional(key, v);
   r.CheckRange(key, static_cast<double>(v), lo, hi);
@@ -102,9 +108,9 @@ Result<KeyframeSelection> SelectKeyframes(const capture::Capture& capture,
                                           Progress& progress) {
   GIST_RETURN_IF_ERROR(options.Validate());
   if (!capture.has_rgb()) {
-    return FailedPrecondition(StrFormat(
-        "%s: the capture has no RGB frames; keyframes need them",
-        capture.dir().string().c_str()));
+    return FailedPrecondition(
+        StrFormat("%s: the capture has no RGB frames; keyframes need them",
+                  capture.dir().string().c_str()));
   }
   std::vector<int> considered;
   for (int i = 0; i < capture.size(); i += options.frame_stride) {
@@ -117,7 +123,8 @@ Result<KeyframeSelection> SelectKeyframes(const capture::Capture& capture,
 
   int threads = options.threads;
   if (threads == 0) {
-    threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    threads =
+        std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   }
   threads = std::min(threads, n);
 
@@ -138,8 +145,8 @@ Result<KeyframeSelection> SelectKeyframes(const capture::Capture& capture,
       const int k = next.fetch_add(1);
       if (k >= n) return;
       Result<Embedding> e = [&]() -> Result<Embedding> {
-        GIST_ASSIGN_OR_RETURN(cv::Mat bgr,
-                              capture.LoadRgb(considered[static_cast<size_t>(k)]));
+        GIST_ASSIGN_OR_RETURN(
+            cv::Mat bgr, capture.LoadRgb(considered[static_cast<size_t>(k)]));
         Result<Embedding> out = embedder.Embed(bgr);
         if (!out) {
           return std::unexpected(out.error().WithContext(

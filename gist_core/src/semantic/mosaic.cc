@@ -28,7 +28,8 @@ Status ValidateFields(std::string_view p, const MosaicOptions& o) {
   return Ok();
 }
 
-void OptionalInt(JsonReader& r, std::string_view key, int& out, int lo, int hi) {
+void OptionalInt(
+    JsonReader& r, std::string_view key, int& out, int lo, int hi) {
   int64_t v = out;
   r.Optional(key, v);
   r.CheckRange(key, static_cast<double>(v), lo, hi);
@@ -62,10 +63,8 @@ void DrawFitted(const cv::Mat& image, const cv::Rect& cell, cv::Mat& canvas) {
     }
     scaled = converted;
   }
-  const cv::Rect target(cell.x + (cell.width - w) / 2,
-                        cell.y + (cell.height - h) / 2,
-                        w,
-                        h);
+  const cv::Rect target(
+      cell.x + (cell.width - w) / 2, cell.y + (cell.height - h) / 2, w, h);
   scaled.copyTo(canvas(target));
 }
 
@@ -101,7 +100,8 @@ Result<MosaicOptions> MosaicOptionsFromJson(const nlohmann::json& j,
 Result<std::vector<Mosaic>> BuildMosaics(const std::vector<Crop>& crops,
                                          const MosaicOptions& options) {
   GIST_RETURN_IF_ERROR(options.Validate());
-  const int g = options.grid, cell = options.cell_px, border = options.border_px;
+  const int g = options.grid, cell = options.cell_px,
+            border = options.border_px;
   const int per_mosaic = g * g;
   const int side = g * cell + (g + 1) * border;
   std::vector<Mosaic> mosaics;

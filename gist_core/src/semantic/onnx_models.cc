@@ -87,10 +87,9 @@ class NetPool {
       lease.net().setInput(blob);
       cv::Mat out = lease.net().forward();
       if (out.type() != CV_32F) {
-        return FailedPrecondition(
-            StrFormat("%s: output type %d is not float32",
-                      model_.string().c_str(),
-                      out.type()));
+        return FailedPrecondition(StrFormat("%s: output type %d is not float32",
+                                            model_.string().c_str(),
+                                            out.type()));
       }
       return out.clone();  // the net reuses its output memory
     } catch (const cv::Exception& e) {
@@ -248,8 +247,10 @@ class OnnxDetector final : public Detector {
     GIST_RETURN_IF_ERROR(CheckImage(bgr, name()));
     const int s = o_.input_size;
     const double r = static_cast<double>(s) / std::max(bgr.cols, bgr.rows);
-    const int nw = std::clamp(static_cast<int>(std::lround(bgr.cols * r)), 1, s);
-    const int nh = std::clamp(static_cast<int>(std::lround(bgr.rows * r)), 1, s);
+    const int nw =
+        std::clamp(static_cast<int>(std::lround(bgr.cols * r)), 1, s);
+    const int nh =
+        std::clamp(static_cast<int>(std::lround(bgr.rows * r)), 1, s);
     const int left = (s - nw) / 2, top = (s - nh) / 2;
     cv::Mat boxed(s, s, CV_8UC3, cv::Scalar(114, 114, 114));
     cv::Mat scaled;
@@ -288,8 +289,9 @@ class OnnxDetector final : public Detector {
     }
     const float* data = out.ptr<float>();
     auto at = [&](int anchor, int channel) {
-      return channels_first ? data[static_cast<size_t>(channel) * n + anchor]
-                            : data[static_cast<size_t>(anchor) * width + channel];
+      return channels_first
+                 ? data[static_cast<size_t>(channel) * n + anchor]
+                 : data[static_cast<size_t>(anchor) * width + channel];
     };
 
     const int first_class = channels_first ? 4 : 5;
@@ -316,10 +318,8 @@ class OnnxDetector final : public Detector {
         continue;
       }
       const double cx = at(i, 0), cy = at(i, 1), w = at(i, 2), h = at(i, 3);
-      const cv::Rect2d box((cx - w / 2 - left) / rx,
-                           (cy - h / 2 - top) / ry,
-                           w / rx,
-                           h / ry);
+      const cv::Rect2d box(
+          (cx - w / 2 - left) / rx, (cy - h / 2 - top) / ry, w / rx, h / ry);
       const cv::Rect2d clipped = box & frame;
       if (!(clipped.width > 0 && clipped.height > 0)) continue;
       boxes.push_back(clipped);
@@ -333,8 +333,8 @@ class OnnxDetector final : public Detector {
         cv::dnn::NMSBoxes(
             boxes, scores, 0.0f, static_cast<float>(o_.nms_iou), keep);
       } catch (const cv::Exception& e) {
-        return FailedPrecondition(o_.model.string() + ": NMS failed: " +
-                                  e.what());
+        return FailedPrecondition(o_.model.string() +
+                                  ": NMS failed: " + e.what());
       }
     }
     std::sort(keep.begin(), keep.end(), [&](int x, int y) {
@@ -375,14 +375,14 @@ Status OnnxEmbedderOptions::Validate() const {
         "onnx_embedder.input_height = %d: must be in [1, 4096]", input_height));
   }
   if (mean.size() != 3) {
-    return InvalidArgument(StrFormat(
-        "onnx_embedder.mean: has %zu values, must have 3 (R, G, B)",
-        mean.size()));
+    return InvalidArgument(
+        StrFormat("onnx_embedder.mean: has %zu values, must have 3 (R, G, B)",
+                  mean.size()));
   }
   if (std.size() != 3) {
-    return InvalidArgument(StrFormat(
-        "onnx_embedder.std: has %zu values, must have 3 (R, G, B)",
-        std.size()));
+    return InvalidArgument(
+        StrFormat("onnx_embedder.std: has %zu values, must have 3 (R, G, B)",
+                  std.size()));
   }
   for (size_t c = 0; c < 3; ++c) {
     if (!std::isfinite(mean[c])) {
@@ -390,9 +390,8 @@ Status OnnxEmbedderOptions::Validate() const {
           StrFormat("onnx_embedder.mean[%zu]: must be finite", c));
     }
     if (!(std[c] > 0 && std::isfinite(std[c]))) {
-      return InvalidArgument(StrFormat("onnx_embedder.std[%zu] = %s: must be > 0",
-                                       c,
-                                       Num(std[c]).c_str()));
+      return InvalidArgument(StrFormat(
+          "onnx_embedder.std[%zu] = %s: must be > 0", c, Num(std[c]).c_str()));
     }
   }
   return Ok();
@@ -446,8 +445,10 @@ Result<std::unique_ptr<Detector>> MakeOnnxDetector(
   GIST_ASSIGN_OR_RETURN(std::unique_ptr<NetPool> pool,
                         NetPool::Load(options.model));
   auto detector = std::make_unique<OnnxDetector>(options, std::move(pool));
-  const cv::Mat probe(
-      options.input_size, options.input_size, CV_8UC3, cv::Scalar(114, 114, 114));
+  const cv::Mat probe(options.input_size,
+                      options.input_size,
+                      CV_8UC3,
+                      cv::Scalar(114, 114, 114));
   GIST_RETURN_IF_ERROR(detector->Detect(0, probe));
   return std::unique_ptr<Detector>(std::move(detector));
 }

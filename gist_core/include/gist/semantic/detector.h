@@ -18,7 +18,7 @@ enum class DetectionPass { kShelf, kProduce };
 std::string_view DetectionPassName(DetectionPass pass);  // "shelf", "produce"
 
 struct Detection {
-  cv::Rect2d box;  // pixels of the RGB frame, clipped to it
+  cv::Rect2d box;         // pixels of the RGB frame, clipped to it
   double confidence = 0;  // in [0, 1]
   DetectionPass pass = DetectionPass::kShelf;
 };
@@ -47,13 +47,13 @@ class Detector {
 // class-agnostic (one product, one box). Output order: confidence
 // descending, ties by anchor index.
 enum class YoloLayout {
-  kAuto,         // [1, A, B]: A < B → kChannelsFirst, else kAnchorsFirst
+  kAuto,           // [1, A, B]: A < B → kChannelsFirst, else kAnchorsFirst
   kChannelsFirst,  // [1, 4 + C, N] (YOLOv8/v9)
   kAnchorsFirst,   // [1, N, 5 + C] (YOLOv5)
 };
 struct OnnxDetectorOptions {
-  std::filesystem::path model;  // .onnx file
-  int input_size = 640;         // pixels, range [16, 4096]
+  std::filesystem::path model;         // .onnx file
+  int input_size = 640;                // pixels, range [16, 4096]
   double confidence_threshold = 0.25;  // paper; range [0, 1]
   double nms_iou = 0.45;               // range [0, 1]
   DetectionPass pass = DetectionPass::kShelf;

@@ -47,13 +47,13 @@ class FrameEmbedder {
 // weighted by magnitude per cell of a gradient_grid × gradient_grid layout,
 // each block square-rooted (Hellinger) and the whole L2-normalised.
 struct ClassicalEmbedderOptions {
-  int work_width = 128;  // pixels, range [16, 1024]
-  int work_height = 96;  // pixels, range [16, 1024]
-  int colour_grid = 2;   // cells per side for colour histograms, [1, 8]
-  int hue_bins = 8;      // [2, 32]
-  int saturation_bins = 3;  // [1, 16]
-  int value_bins = 3;       // [1, 16]
-  int gradient_grid = 4;    // cells per side for gradient histograms, [1, 16]
+  int work_width = 128;      // pixels, range [16, 1024]
+  int work_height = 96;      // pixels, range [16, 1024]
+  int colour_grid = 2;       // cells per side for colour histograms, [1, 8]
+  int hue_bins = 8;          // [2, 32]
+  int saturation_bins = 3;   // [1, 16]
+  int value_bins = 3;        // [1, 16]
+  int gradient_grid = 4;     // cells per side for gradient histograms, [1, 16]
   int orientation_bins = 8;  // unsigned orientations over 180°, [2, 36]
 
   Status Validate() const;

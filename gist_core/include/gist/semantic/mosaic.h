@@ -13,9 +13,9 @@
 namespace gist::semantic {
 
 struct MosaicOptions {
-  int grid = 5;        // cells per side (paper: 5), range [1, 10]
-  int cell_px = 192;   // cell side in pixels, range [32, 1024]
-  int border_px = 4;   // white gutter between cells, range [0, 64]
+  int grid = 5;       // cells per side (paper: 5), range [1, 10]
+  int cell_px = 192;  // cell side in pixels, range [32, 1024]
+  int border_px = 4;  // white gutter between cells, range [0, 64]
   Status Validate() const;
 };
 nlohmann::json ToJson(const MosaicOptions& o);
