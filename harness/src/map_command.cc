@@ -210,6 +210,19 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
     if (!built) return fail(built.error());
     semantic = *std::move(built);
     ctx.StopStage();
+    if (ctx.verbose) {
+      ctx.Info(StrFormat(
+          "semantic stages: keyframes %.2f s (%d frames, %.0f frames/s), "
+          "detect + crops %.2f s, mosaics %.2f s, label %.2f s, locate + bind "
+          "%.2f s",
+          semantic->keyframe_seconds,
+          semantic->keyframes.frames_considered,
+          semantic->keyframes.frames_per_second(),
+          semantic->crop_seconds,
+          semantic->mosaic_seconds,
+          semantic->label_seconds,
+          semantic->locate_seconds));
+    }
   } else {
     ctx.Info("product map skipped: " + backends->why_none +
              "; writing the geometry only");

@@ -209,6 +209,59 @@ TEST(LocateProducts, DropsCellsWithoutProductOrDepth) {
   fs::remove_all(dir);
 }
 
+TEST(LocateProducts, WithoutDepthTheRayIsWalkedOnTheGrid) {
+  const fs::path dir = TempDir("grid_ray");
+  auto capture = MakeCapture(dir / "cap", {{0, 0}}, 0);  // beyond range
+  auto map = LocateProducts(
+      capture, MakeGrid(3.0, 3.5), 0.0, {CentreCrop(0)}, {Label("A", "B")}, {});
+  ASSERT_TRUE(map.has_value());
+  ASSERT_EQ(map->products.size(), 1u);
+  EXPECT_TRUE(map->observations[0].from_grid);
+  EXPECT_EQ(map->placed_by_grid, 1);
+  EXPECT_NEAR(map->products[0].position_m.x(), 3.0, 0.03);
+  EXPECT_NEAR(map->products[0].height_m, 1.4, 1e-9);  // a level ray
+  ProductMapOptions off;
+  off.grid_ray_without_depth = false;
+  auto dropped = LocateProducts(capture,
+                                MakeGrid(3.0, 3.5),
+                                0.0,
+                                {CentreCrop(0)},
+                                {Label("A", "B")},
+                                off);
+  ASSERT_TRUE(dropped.has_value());
+  EXPECT_EQ(dropped->products.size(), 0u);
+  EXPECT_EQ(dropped->dropped_no_depth, 1);
+  fs::remove_all(dir);
+}
+
+TEST(LocateProducts, SnapToleranceKeepsPointsNearTheBoundary) {
+  const fs::path dir = TempDir("tolerance");
+  auto capture = MakeCapture(dir / "cap", {{0, 0}}, 2000);
+  ProductMapOptions options;
+  options.snap_tolerance_m = 0.2;
+  // Boundary 0.1 m past the point: within tolerance, kept.
+  auto near = LocateProducts(capture,
+                             MakeGrid(2.1, 3.0),
+                             0.0,
+                             {CentreCrop(0)},
+                             {Label("A", "B")},
+                             options);
+  ASSERT_TRUE(near.has_value());
+  EXPECT_FALSE(near->observations[0].snapped);
+  EXPECT_NEAR(near->products[0].position_m.x(), 2.0, 1e-9);
+  EXPECT_LT(near->products[0].access_m.x(), 2.1);  // still in front of it
+  // 0.5 m: snapped.
+  auto far = LocateProducts(capture,
+                            MakeGrid(2.5, 3.0),
+                            0.0,
+                            {CentreCrop(0)},
+                            {Label("A", "B")},
+                            options);
+  ASSERT_TRUE(far.has_value());
+  EXPECT_TRUE(far->observations[0].snapped);
+  fs::remove_all(dir);
+}
+
 TEST(BindProducts,
      PrefersTheEdgeThatSeesTheProductOverANearerOneBehindTheShelf) {
   const fs::path dir = TempDir("bind");

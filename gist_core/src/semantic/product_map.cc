@@ -43,6 +43,9 @@ Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
   GIST_RETURN_IF_ERROR(
       range("snap_extension_m", o.snap_extension_m, 0, 5, false));
   GIST_RETURN_IF_ERROR(range("max_snap_m", o.max_snap_m, 0, 5, false));
+  GIST_RETURN_IF_ERROR(
+      range("snap_tolerance_m", o.snap_tolerance_m, 0, 1, false));
+  GIST_RETURN_IF_ERROR(range("grid_ray_max_m", o.grid_ray_max_m, 0, 50, true));
   GIST_RETURN_IF_ERROR(range("merge_radius_m", o.merge_radius_m, 0, 10, false));
   return Ok();
 }
@@ -134,6 +137,9 @@ nlohmann::json ToJson(const ProductMapOptions& o) {
           {"snap", o.snap},
           {"snap_extension_m", o.snap_extension_m},
           {"max_snap_m", o.max_snap_m},
+          {"snap_tolerance_m", o.snap_tolerance_m},
+          {"grid_ray_without_depth", o.grid_ray_without_depth},
+          {"grid_ray_max_m", o.grid_ray_max_m},
           {"merge_radius_m", o.merge_radius_m}};
 }
 
@@ -147,6 +153,9 @@ Result<ProductMapOptions> ProductMapOptionsFromJson(const nlohmann::json& j,
   r.Optional("snap", o.snap);
   r.Optional("snap_extension_m", o.snap_extension_m);
   r.Optional("max_snap_m", o.max_snap_m);
+  r.Optional("snap_tolerance_m", o.snap_tolerance_m);
+  r.Optional("grid_ray_without_depth", o.grid_ray_without_depth);
+  r.Optional("grid_ray_max_m", o.grid_ray_max_m);
   r.Optional("merge_radius_m", o.merge_radius_m);
   GIST_RETURN_IF_ERROR(r.Finish());
   GIST_RETURN_IF_ERROR(ValidateFields(source, o));
@@ -233,19 +242,42 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
           zs.push_back(dz[u] * 1e-3);
       }
     }
+    // X = t + Z · R · K⁻¹ · ũ at the box centre (RGB intrinsics).
+    const Vector3d ray(
+        (cu - rgb_k.cx) / rgb_k.fx, (cv_ - rgb_k.cy) / rgb_k.fy, 1.0);
+    const Eigen::Isometry3d& T = frame.world_T_camera;
+    const Vector3d ray_world = T.linear() * ray;
+    o.camera_m = ToMap(T.translation());
     if (static_cast<int>(zs.size()) < options.min_depth_pixels) {
-      ++out.dropped_no_depth;
+      // No depth: walk the ray's floor projection on the grid.
+      const Vector2d dir = ToMap(ray_world);
+      const double horizontal = dir.norm();
+      Snap s;
+      if (options.grid_ray_without_depth && horizontal > 1e-6) {
+        s = CastToShelf(grid,
+                        o.camera_m,
+                        o.camera_m + dir / horizontal * options.grid_ray_max_m,
+                        0.0);
+      }
+      if (!s.hit) {
+        ++out.dropped_no_depth;
+        out.observations.push_back(std::move(o));
+        continue;
+      }
+      const double run = (s.boundary_m - o.camera_m).norm();
+      o.has_depth = true;
+      o.from_grid = true;
+      o.raw_m = o.position_m = s.boundary_m;
+      o.access_m = s.access_m;
+      o.height_m = T.translation().y() + run * ray_world.y() / horizontal -
+                   floor_height_m;
+      ++out.placed_by_grid;
       out.observations.push_back(std::move(o));
       continue;
     }
     o.has_depth = true;
     o.depth_m = Median(std::move(zs));
-    // X = t + Z · R · K⁻¹ · ũ at the box centre (RGB intrinsics).
-    const Vector3d ray(
-        (cu - rgb_k.cx) / rgb_k.fx, (cv_ - rgb_k.cy) / rgb_k.fy, 1.0);
-    const Eigen::Isometry3d& T = frame.world_T_camera;
-    const Vector3d world = T.translation() + o.depth_m * (T.linear() * ray);
-    o.camera_m = ToMap(T.translation());
+    const Vector3d world = T.translation() + o.depth_m * ray_world;
     o.raw_m = ToMap(world);
     o.height_m = world.y() - floor_height_m;
     o.position_m = o.raw_m;
@@ -253,10 +285,13 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
     if (options.snap) {
       const Snap s =
           CastToShelf(grid, o.camera_m, o.raw_m, options.snap_extension_m);
-      if (s.hit && (s.boundary_m - o.raw_m).norm() <= options.max_snap_m) {
-        o.snapped = (s.boundary_m - o.raw_m).norm() > 1e-9;
-        o.position_m = s.boundary_m;
+      const double move = s.hit ? (s.boundary_m - o.raw_m).norm() : 0.0;
+      if (s.hit && move <= options.max_snap_m) {
         o.access_m = s.access_m;
+        if (move > options.snap_tolerance_m && move > 1e-9) {
+          o.snapped = true;
+          o.position_m = s.boundary_m;
+        }
       }
     }
     if (o.snapped) ++out.snapped;

@@ -49,6 +49,16 @@ struct ProductMapOptions {
   bool snap = true;
   double snap_extension_m = 1.0;
   double max_snap_m = 1.0;
+  // A point whose boundary lies within this distance along the ray stays
+  // where the depth put it: the snap corrects outliers, and at a grazing
+  // angle a one-cell error of the grid becomes several cells along the ray.
+  // 0 = the paper's unconditional snap. Metres, range [0, 1].
+  double snap_tolerance_m = 0.0;
+  // A box without depth (beyond the LiDAR's range, dropouts) is placed where
+  // its centre ray, walked on the grid from the camera, first enters an
+  // occupied cell within grid_ray_max_m; false drops it. Metres, (0, 50].
+  bool grid_ray_without_depth = true;
+  double grid_ray_max_m = 8.0;
   // Observations whose labels normalise to the same key (name and brand, or
   // brand and category for partial answers) and lie within this distance of
   // each other (single linkage) are one product. Metres, range [0, 10].
@@ -71,8 +81,11 @@ struct Observation {
   DetectionPass pass = DetectionPass::kShelf;
   cv::Rect2d box;  // detector box, RGB pixels
   ProductLabel label;
-  bool has_depth = false;  // false: dropped (no depth in the box core)
-  double depth_m = 0;      // median z-depth in the box core
+  // Placed on the map: by depth, or (from_grid) by the grid ray. false:
+  // dropped (no depth in the box core and no obstacle along the ray).
+  bool has_depth = false;
+  bool from_grid = false;
+  double depth_m = 0;  // median z-depth in the box core (0 when from_grid)
   Eigen::Vector2d camera_m = Eigen::Vector2d::Zero();
   Eigen::Vector2d raw_m = Eigen::Vector2d::Zero();  // unprojected, map frame
   double height_m = 0;                              // above the floor
@@ -107,7 +120,8 @@ struct ProductMap {
   std::vector<Observation> observations;  // one per labelled crop
   std::vector<Product> products;
   int not_products = 0;      // cells the labeller called no product
-  int dropped_no_depth = 0;  // product cells without depth in the box core
+  int dropped_no_depth = 0;  // product cells placed neither by depth nor grid
+  int placed_by_grid = 0;    // product cells without depth, placed by the ray
   int snapped = 0;           // observations the snap moved
 };
 
