@@ -444,7 +444,10 @@ SearchHit ProductSearch::MakeHit(const Scored& s) const {
   h.hit_class = s.hit_class;
   h.product = s.product;
   h.product_id = p.id;
-  h.name = p.label.name;
+  // A label without a name (unreadable text): its category text names it.
+  h.name = !p.label.name.empty()       ? p.label.name
+           : !p.label.category.empty() ? "(unnamed " + p.label.category + ")"
+                                       : "(unnamed)";
   h.brand = p.label.brand;
   if (e.category >= 0) h.category = ontology_.categories()[e.category].id;
   h.zone = e.zone_id;

@@ -1,0 +1,298 @@
+// gist search: intent-aware product search on a map bundle (paper §4.2), with
+// a walking route to the target, or a multi-stop route for a dish.
+//
+// Exit codes: 0 answered (a product or a zone estimate for the query, or for
+// some ingredient of a dish); 3 nothing found (neither the product nor its
+// zone is on the map: the answer is printed); 1 bad input (missing map,
+// unreadable ontology, an empty query or one without letters, bad --top),
+// with a one-line error.
+//
+// The route starts at --from, or by default at the lowest-id node of the
+// graph's largest connected component (the map bundle records no entrance;
+// small islands of a scan cannot be routed from).
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "commands.h"
+#include "gist/bundle/map_bundle.h"
+#include "gist/common/json_reader.h"
+#include "gist/common/strings.h"
+#include "gist/routing/multi_stop.h"
+#include "gist/routing/route.h"
+#include "gist/semantic/ontology.h"
+#include "gist/semantic/search.h"
+#include "gist/semantic/zones.h"
+
+namespace gist::harness {
+namespace {
+
+struct SearchArgs {
+  std::string map_dir;
+  std::string query;
+  std::vector<double> from;
+  bool json = false;
+  std::string ontology;
+  int top = 10;
+};
+
+// The fallback targets of map.json's "zones" section, when the bundle has
+// one. Read leniently for now (the section's writer is new): an array of
+// zones, or an object holding one under "zones"; each {id, fallback_m [x, y]
+// (optional), has_fallback (optional)}; anything else means no zones.
+std::optional<semantic::ZoneMap> ReadBundleZones(const std::string& map_dir) {
+  auto j = ReadJsonFile(map_dir + "/map.json");
+  if (!j || !j->is_object() || !j->contains("zones")) return std::nullopt;
+  const nlohmann::json* list = &(*j)["zones"];
+  if (list->is_object() && list->contains("zones")) list = &(*list)["zones"];
+  if (!list->is_array()) return std::nullopt;
+  semantic::ZoneMap zones;
+  for (const auto& z : *list) {
+    if (!z.is_object() || !z.contains("id") || !z["id"].is_string()) continue;
+    semantic::ZoneSummary s;
+    s.id = z["id"].get<std::string>();
+    const auto f = z.find("fallback_m");
+    if (f != z.end() && f->is_array() && f->size() == 2 &&
+        (*f)[0].is_number() && (*f)[1].is_number()) {
+      s.fallback_m = {(*f)[0].get<double>(), (*f)[1].get<double>()};
+      s.has_fallback = true;
+    }
+    if (auto h = z.find("has_fallback"); h != z.end() && h->is_boolean())
+      s.has_fallback = s.has_fallback && h->get<bool>();
+    zones.zone_ids.push_back(s.id);
+    zones.zones.push_back(std::move(s));
+  }
+  return zones;
+}
+
+// The lowest-id node of the graph's largest connected component (by edge
+// length): scans leave small islands (a corner seen once) that nothing can
+// be routed to from, and node 0 may be on one. −1 for a graph without edges.
+int DefaultStartNode(const topology::Graph& g) {
+  std::vector<int> component(g.num_nodes(), -1);
+  std::vector<double> length;
+  std::vector<int> first;
+  for (int n = 0; n < g.num_nodes(); ++n) {
+    if (component[n] >= 0) continue;
+    const int c = static_cast<int>(length.size());
+    length.push_back(0.0);
+    first.push_back(n);
+    std::vector<int> stack = {n};
+    component[n] = c;
+    while (!stack.empty()) {
+      const int at = stack.back();
+      stack.pop_back();
+      for (const auto& [edge, next] : g.neighbours(at)) {
+        if (at < next) length[c] += g.edge(edge).length_m;
+        if (component[next] < 0) {
+          component[next] = c;
+          stack.push_back(next);
+        }
+      }
+    }
+  }
+  int best = -1;
+  for (size_t c = 0; c < length.size(); ++c)
+    if (length[c] > 0 && (best < 0 || length[c] > length[best]))
+      best = static_cast<int>(c);
+  return best < 0 ? -1 : first[best];
+}
+
+std::string Xy(const Eigen::Vector2d& p) {
+  return StrFormat("(%.2f, %.2f)", p.x(), p.y());
+}
+
+int RunSearch(const SearchArgs& args, CliContext& ctx) {
+  auto fail = [&](const Error& e) { return ctx.Fail("search", e); };
+  auto loaded = bundle::ReadMapBundle(args.map_dir);
+  if (!loaded) return fail(loaded.error());
+  const std::filesystem::path onto_path =
+      args.ontology.empty() ? semantic::Ontology::DefaultPath()
+                            : std::filesystem::path(args.ontology);
+  auto ontology = semantic::Ontology::Load(onto_path);
+  if (!ontology) return fail(ontology.error());
+  semantic::SearchOptions options;
+  options.max_results = args.top;
+  if (auto s = options.Validate(); !s) return fail(s.error());
+
+  const std::optional<semantic::ZoneMap> zones = ReadBundleZones(args.map_dir);
+  if (!loaded->has_products)
+    ctx.Info(
+        "the map has no products (geometry only): answers are zone estimates "
+        "at best");
+  if (!zones)
+    ctx.Info(
+        "the map has no zones section: zone fallbacks use the mapped products");
+  semantic::ProductSearch search(
+      *ontology, loaded->products, zones ? &*zones : nullptr);
+  auto answer = search.Search(args.query, options);
+  if (!answer) return fail(answer.error());
+  if (answer->status == semantic::SearchStatus::kInvalidQuery)
+    return fail(
+        Error{ErrorCode::kInvalidArgument, "query: " + answer->message});
+
+  // Route from the start through every target with a position.
+  Eigen::Vector2d from_m = Eigen::Vector2d::Zero();
+  bool has_from = false;
+  if (args.from.size() == 2) {
+    from_m = {args.from[0], args.from[1]};
+    has_from = true;
+  } else if (const int node = DefaultStartNode(loaded->graph); node >= 0) {
+    from_m = loaded->graph.node(node).position_m;
+    has_from = true;
+  }
+  // A target the start cannot reach (a product seen across a gap the graph
+  // does not bridge) gives way to the next hit of the same class for the
+  // same thing that it can.
+  if (has_from) {
+    for (semantic::SearchTarget& t : answer->targets) {
+      if (t.kind != semantic::TargetKind::kProduct) continue;
+      auto reachable = [&](const Eigen::Vector2d& p) {
+        auto r = routing::Route(
+            loaded->graph, loaded->grid, from_m, p, loaded->params.route);
+        return r && r->ok();
+      };
+      if (reachable(t.position_m)) continue;
+      const semantic::SearchHit& was = answer->hits[t.hit];
+      for (size_t i = 0; i < answer->hits.size(); ++i) {
+        const semantic::SearchHit& h = answer->hits[i];
+        if (static_cast<int>(i) == t.hit || h.hit_class != was.hit_class ||
+            h.ingredient != was.ingredient || !reachable(h.position_m))
+          continue;
+        t.hit = static_cast<int>(i);
+        t.position_m = h.position_m;
+        t.reason =
+            h.reason + " (the best hit, " + was.name + ", cannot be reached)";
+        break;
+      }
+    }
+  }
+  std::vector<Eigen::Vector2d> points;
+  std::vector<int> point_target;
+  for (size_t i = 0; i < answer->targets.size(); ++i) {
+    if (answer->targets[i].kind == semantic::TargetKind::kNone) continue;
+    points.push_back(answer->targets[i].position_m);
+    point_target.push_back(static_cast<int>(i));
+  }
+  std::optional<routing::MultiStopResult> plan;
+  if (has_from && !points.empty()) {
+    routing::MultiStopOptions mo;
+    mo.route = loaded->params.route;
+    auto p =
+        routing::PlanMultiStop(loaded->graph, loaded->grid, from_m, points, mo);
+    if (!p) return fail(p.error());
+    plan = std::move(*p);
+  }
+  const int code =
+      answer->status == semantic::SearchStatus::kNotFound ? kExitNoRoute : 0;
+
+  if (args.json) {
+    nlohmann::json j = semantic::ToJson(*answer);
+    j["from_m"] = {from_m.x(), from_m.y()};
+    if (plan) {
+      nlohmann::json r = routing::ToJson(*plan);
+      // Order as target indices of the answer.
+      nlohmann::json order = nlohmann::json::array();
+      for (int k : plan->order) order.push_back(point_target[k]);
+      r["target_order"] = order;
+      j["route"] = r;
+    }
+    std::cout << j.dump(1) << "\n";
+    return code;
+  }
+
+  const semantic::SearchAnswer& a = *answer;
+  std::string intent(semantic::SearchIntentName(a.intent));
+  if (!a.dish.empty()) intent += " " + a.dish;
+  if (!a.attributes.empty()) {
+    intent += ":";
+    for (const auto& at : a.attributes) intent += " " + at;
+  }
+  std::cout << "query: \"" << a.query << "\" (" << intent;
+  if (!a.zone_name.empty()) std::cout << "; zone " << a.zone_name;
+  std::cout << ")\n";
+  for (const auto& n : a.notes) std::cout << "note: " << n << "\n";
+  std::cout << StrFormat(
+      "status: %s — %s\n",
+      std::string(semantic::SearchStatusName(a.status)).c_str(),
+      a.message.c_str());
+  if (!a.hits.empty()) std::cout << "results:\n";
+  for (size_t i = 0; i < a.hits.size(); ++i) {
+    const semantic::SearchHit& h = a.hits[i];
+    std::cout << StrFormat(
+        "  %2zu. %-11s %-34s at %s  %.2f  %s%s\n",
+        i + 1,
+        std::string(semantic::HitClassName(h.hit_class)).c_str(),
+        h.name.c_str(),
+        Xy(h.position_m).c_str(),
+        h.score,
+        h.reason.c_str(),
+        h.ingredient.empty() ? "" : (" [for " + h.ingredient + "]").c_str());
+  }
+  std::cout << "targets:\n";
+  for (const semantic::SearchTarget& t : a.targets) {
+    std::string what =
+        t.kind == semantic::TargetKind::kProduct ? a.hits[t.hit].name
+        : t.kind == semantic::TargetKind::kZone  ? "zone " + t.zone_name
+                                                 : "none";
+    std::cout << StrFormat("  - %s → %s%s: %s\n",
+                           t.label.c_str(),
+                           what.c_str(),
+                           t.kind == semantic::TargetKind::kNone
+                               ? ""
+                               : (" at " + Xy(t.position_m)).c_str(),
+                           t.reason.c_str());
+  }
+  if (!has_from) {
+    std::cout << "route: none (the map has no graph)\n";
+  } else if (!plan) {
+    std::cout << "route: none (nothing to walk to)\n";
+  } else if (plan->legs.size() == 1 && plan->unreachable.empty()) {
+    std::cout << "route from " << Xy(from_m) << ":\n"
+              << routing::FormatRoute(plan->legs[0]);
+  } else {
+    std::cout << "route from " << Xy(from_m) << ": " << plan->message << "\n";
+    for (size_t k = 0; k < plan->order.size(); ++k) {
+      const semantic::SearchTarget& t = a.targets[point_target[plan->order[k]]];
+      std::cout << StrFormat("  %zu. %-22s %6.1f m, %d turns\n",
+                             k + 1,
+                             t.label.c_str(),
+                             plan->legs[k].length_m,
+                             plan->legs[k].turn_count);
+    }
+    for (int u : plan->unreachable)
+      std::cout << "  unreachable: " << a.targets[point_target[u]].label
+                << "\n";
+  }
+  return code;
+}
+
+}  // namespace
+
+void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
+  auto args = std::make_shared<SearchArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "search",
+      "Intent-aware product search on a map bundle: ranked results, targets "
+      "and a walking route (multi-stop for dishes). Exit code 3 when nothing "
+      "is found, not even the product's zone");
+  cmd->add_option("map_dir", args->map_dir, "Folder written by `gist map`")
+      ->required();
+  cmd->add_option(
+         "query", args->query, "What to look for, e.g. \"vegan protein\"")
+      ->required();
+  cmd->add_option("--from",
+                  args->from,
+                  "Start X,Y in metres (default: the first node of the graph's "
+                  "largest component)")
+      ->delimiter(',')
+      ->expected(2);
+  cmd->add_flag("--json", args->json, "Print the answer and route as JSON");
+  cmd->add_option(
+      "--ontology", args->ontology, "Ontology file (default: the shipped one)");
+  cmd->add_option("--top", args->top, "Results to list (1..1000, default 10)");
+  cmd->callback(
+      [args, &ctx, exit_code] { *exit_code = RunSearch(*args, ctx); });
+}
+
+}  // namespace gist::harness
