@@ -241,7 +241,7 @@ TEST(KeyframesCalibration, DISABLED_KeepShareOnCapture) {
   std::atomic<int> next{0};
   auto run = [&] {
     for (int i = next++; i < cap->size(); i = next++) {
-      auto rgb = cap->LoadRgb(i);
+      auto rgb = cap->LoadRgb(i, KeyframeOptions{}.decode_reduction);
       if (!rgb) continue;  // a missing last frame
       e[static_cast<size_t>(i)] = *embedder->Embed(*rgb);
     }

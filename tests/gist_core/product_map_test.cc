@@ -212,8 +212,10 @@ TEST(LocateProducts, DropsCellsWithoutProductOrDepth) {
 TEST(LocateProducts, WithoutDepthTheRayIsWalkedOnTheGrid) {
   const fs::path dir = TempDir("grid_ray");
   auto capture = MakeCapture(dir / "cap", {{0, 0}}, 0);  // beyond range
+  ProductMapOptions on;
+  on.grid_ray_without_depth = true;
   auto map = LocateProducts(
-      capture, MakeGrid(3.0, 3.5), 0.0, {CentreCrop(0)}, {Label("A", "B")}, {});
+      capture, MakeGrid(3.0, 3.5), 0.0, {CentreCrop(0)}, {Label("A", "B")}, on);
   ASSERT_TRUE(map.has_value());
   ASSERT_EQ(map->products.size(), 1u);
   EXPECT_TRUE(map->observations[0].from_grid);

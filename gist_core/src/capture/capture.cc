@@ -26,6 +26,7 @@
 #include <fstream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <span>
 #include <string_view>
 #include <system_error>
@@ -525,10 +526,10 @@ std::string DescribeType(const cv::Mat& m) {
 
 // Loads one image, checking that it exists, decodes and has `width`×`height`
 // (checked from the header first, so absurd sizes are never allocated).
-Result<cv::Mat> LoadImage(const fs::path& path,
-                          int width,
-                          int height,
-                          int flags) {
+// `reduce` (1, 2, 4 or 8) decodes a JPEG at 1/reduce of its size in the DCT
+// domain (much faster); other formats decode in full and are resized.
+Result<cv::Mat> LoadImage(
+    const fs::path& path, int width, int height, int flags, int reduce = 1) {
   const std::string name = path.string();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return NotFound(name + ": missing");
@@ -544,6 +545,12 @@ Result<cv::Mat> LoadImage(const fs::path& path,
                       SizeText(width, height));
   }
   cv::Mat image;
+  const bool jpeg = path.extension() == ".jpg" || path.extension() == ".jpeg";
+  if (reduce > 1 && flags == cv::IMREAD_COLOR && jpeg) {
+    flags = reduce == 2   ? cv::IMREAD_REDUCED_COLOR_2
+            : reduce == 4 ? cv::IMREAD_REDUCED_COLOR_4
+                          : cv::IMREAD_REDUCED_COLOR_8;
+  }
   try {
     image = cv::imread(path.string(), flags);
   } catch (const cv::Exception& e) {
@@ -551,6 +558,20 @@ Result<cv::Mat> LoadImage(const fs::path& path,
   }
   if (image.empty()) {
     return ParseError(name + ": cannot decode (corrupt or truncated)");
+  }
+  if (reduce > 1) {
+    const cv::Size want((width + reduce - 1) / reduce,
+                        (height + reduce - 1) / reduce);
+    if (image.size() != want) {
+      if (image.cols != width || image.rows != height) {
+        return ParseError(name + ": size " + SizeText(image.cols, image.rows) +
+                          ", expected " + SizeText(width, height));
+      }
+      cv::Mat small;
+      cv::resize(image, small, want, 0, 0, cv::INTER_AREA);
+      image = small;
+    }
+    return image;
   }
   if (image.cols != width || image.rows != height) {
     return ParseError(name + ": size " + SizeText(image.cols, image.rows) +
@@ -878,8 +899,14 @@ Result<cv::Mat> Capture::LoadConfidence(int i) const {
   return confidence;
 }
 
-Result<cv::Mat> Capture::LoadRgb(int i) const {
+Result<cv::Mat> Capture::LoadRgb(int i) const { return LoadRgb(i, 1); }
+
+Result<cv::Mat> Capture::LoadRgb(int i, int reduce) const {
   GIST_RETURN_IF_ERROR(CheckIndex(i, size()));
+  if (reduce != 1 && reduce != 2 && reduce != 4 && reduce != 8) {
+    return InvalidArgument("LoadRgb: reduce = " + std::to_string(reduce) +
+                           ": must be 1, 2, 4 or 8");
+  }
   if (!has_rgb_) {
     return FailedPrecondition(
         dir_.string() + ": capture has no RGB (neither rgb/ nor rgb.mp4)");
@@ -889,6 +916,18 @@ Result<cv::Mat> Capture::LoadRgb(int i) const {
   if (has_rgb_video_) {
     name = (dir_ / "rgb.mp4").string() + ": frame " + std::to_string(i);
     GIST_ASSIGN_OR_RETURN(rgb, DecodeVideoFrame(dir_ / "rgb.mp4", i, size()));
+    if (reduce > 1 && rgb.cols == rgb_intrinsics_.width &&
+        rgb.rows == rgb_intrinsics_.height) {
+      cv::Mat small;
+      cv::resize(rgb,
+                 small,
+                 cv::Size((rgb.cols + reduce - 1) / reduce,
+                          (rgb.rows + reduce - 1) / reduce),
+                 0,
+                 0,
+                 cv::INTER_AREA);
+      rgb = small;
+    }
   } else {
     const fs::path path = RgbFramePath(dir_, frames_[i].id);
     name = path.string();
@@ -902,13 +941,16 @@ Result<cv::Mat> Capture::LoadRgb(int i) const {
                           LoadImage(path,
                                     rgb_intrinsics_.width,
                                     rgb_intrinsics_.height,
-                                    cv::IMREAD_COLOR));
+                                    cv::IMREAD_COLOR,
+                                    reduce));
   }
   if (rgb.type() != CV_8UC3) {
     return ParseError(name + ": expected 8-bit 3-channel, got " +
                       DescribeType(rgb));
   }
-  if (rgb.cols != rgb_intrinsics_.width || rgb.rows != rgb_intrinsics_.height) {
+  const int want_w = (rgb_intrinsics_.width + reduce - 1) / reduce;
+  const int want_h = (rgb_intrinsics_.height + reduce - 1) / reduce;
+  if (rgb.cols != want_w || rgb.rows != want_h) {
     return ParseError(name + ": size " + SizeText(rgb.cols, rgb.rows) +
                       ", expected " +
                       SizeText(rgb_intrinsics_.width, rgb_intrinsics_.height));

@@ -12,12 +12,13 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 
-// Calibration of the default KeyframeOptions::similarity_threshold (0.778)
-// for the classical descriptor with its default options, as keyframes.h
+// Calibration of the default KeyframeOptions::similarity_threshold (0.781)
+// for the classical descriptor with its default options (frames decoded at
+// decode_reduction 4), as keyframes.h
 // records: the simulated paper-grocery capture (seed as `gist generate
 // paper-grocery` writes it, rendered by `gist render`, 8,700 frames) was
 // embedded once and FilterSequential swept over thresholds 0.300 … 0.999;
-// 0.778 keeps 662 frames (7.61 %), the paper's 660 / 8,668 (7.61 %). To
+// 0.781 keeps 661 frames (7.60 %), the paper's 660 / 8,668 (7.61 %). To
 // redo it (e.g. after changing the descriptor):
 //   GIST_CALIBRATION_CAPTURE=<capture dir> gist_core_tests
 //       --gtest_also_run_disabled_tests --gtest_filter='*KeepShareOnCapture'
@@ -42,6 +43,12 @@ Status ValidateFields(std::string_view p, const KeyframeOptions& o) {
     return InvalidArgument(StrFormat("%s = %d: must be in [1, 1000]",
                                      Field(p, "frame_stride").c_str(),
                                      o.frame_stride));
+  }
+  if (o.decode_reduction != 1 && o.decode_reduction != 2 &&
+      o.decode_reduction != 4 && o.decode_reduction != 8) {
+    return InvalidArgument(StrFormat("%s = %d: must be 1, 2, 4 or 8",
+                                     Field(p, "decode_reduction").c_str(),
+                                     o.decode_reduction));
   }
   if (o.threads < 0 || o.threads > 256) {
     return InvalidArgument(StrFormat("%s = %d: must be in [0, 256]",
@@ -69,6 +76,7 @@ nlohmann::json ToJson(const KeyframeOptions& o) {
   return nlohmann::json{
       {"similarity_threshold", o.similarity_threshold},
       {"frame_stride", o.frame_stride},
+      {"decode_reduction", o.decode_reduction},
       {"threads", o.threads},
   };
 }
@@ -82,6 +90,7 @@ Result<KeyframeOptions> KeyframeOptionsFromJson(const nlohmann::json& j,
   JsonReader r(j, std::string(source));
   r.Optional("similarity_threshold", o.similarity_threshold);
   OptionalInt(r, "frame_stride", o.frame_stride, 1, 1000);
+  OptionalInt(r, "decode_reduction", o.decode_reduction, 1, 8);
   OptionalInt(r, "threads", o.threads, 0, 256);
   GIST_RETURN_IF_ERROR(r.Finish());
   GIST_RETURN_IF_ERROR(ValidateFields(source, o));
@@ -146,7 +155,9 @@ Result<KeyframeSelection> SelectKeyframes(const capture::Capture& capture,
       if (k >= n) return;
       Result<Embedding> e = [&]() -> Result<Embedding> {
         GIST_ASSIGN_OR_RETURN(
-            cv::Mat bgr, capture.LoadRgb(considered[static_cast<size_t>(k)]));
+            cv::Mat bgr,
+            capture.LoadRgb(considered[static_cast<size_t>(k)],
+                            options.decode_reduction));
         Result<Embedding> out = embedder.Embed(bgr);
         if (!out) {
           return std::unexpected(out.error().WithContext(

@@ -87,6 +87,10 @@ class Capture {
   Result<cv::Mat> LoadConfidence(int i) const;
   // CV_8UC3 BGR at RGB resolution. Fails when the capture has no RGB.
   Result<cv::Mat> LoadRgb(int i) const;
+  // The same frame at 1/reduce of its size (reduce 1, 2, 4 or 8; sizes round
+  // up): JPEG frames decode directly at that scale (libjpeg's DCT scaling,
+  // several times faster than a full decode), video frames are resized.
+  Result<cv::Mat> LoadRgb(int i, int reduce) const;
 
  private:
   std::filesystem::path dir_;

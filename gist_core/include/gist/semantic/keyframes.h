@@ -19,23 +19,27 @@ struct KeyframeOptions {
   //
   // The paper uses 0.85 with DINOv3 and keeps 660 of 8,668 frames (7.6 %,
   // a 92.4 % reduction). This default is for the classical descriptor
-  // (ClassicalEmbedderOptions defaults), whose similarities between views of
-  // a shop sit lower than DINOv3's: calibrated to the paper's share on the
-  // simulated paper-grocery walk (`gist generate paper-grocery`, then
-  // `gist render`: 8,700 frames of 960×720 JPEG at 10 fps). Every frame was
-  // embedded once and FilterSequential run for thresholds 0.300 … 0.999 in
-  // steps of 0.001 (the disabled test
-  // KeyframesCalibration.DISABLED_KeepShareOnCapture); 0.778 keeps 662 of
-  // 8,700 frames (7.61 %). Neighbours: 0.700 → 3.47 %, 0.750 → 5.94 %,
-  // 0.770 → 7.07 %, 0.775 → 7.38 %, 0.780 → 7.55 %, 0.785 → 7.68 %,
-  // 0.790 → 7.93 %, 0.800 → 8.63 %, 0.850 → 12.69 %, 0.900 → 19.08 %
-  // (the count is not monotone at the 0.001 scale: a different keyframe
-  // early changes the later comparisons). The simulator's odometry drift
-  // does not change the RGB, so the drift-free render gives the same counts.
-  // With an ONNX DINO embedder set 0.85, the paper's value.
-  double similarity_threshold = 0.778;
+  // (ClassicalEmbedderOptions defaults, frames decoded at decode_reduction
+  // 4), whose similarities between views of a shop sit lower than DINOv3's:
+  // calibrated to the paper's share on the simulated paper-grocery walk
+  // (`gist generate paper-grocery`, then `gist render`: 8,700 frames of
+  // 960×720 JPEG at 10 fps). Every frame was embedded once and
+  // FilterSequential run for thresholds 0.300 … 0.999 in steps of 0.001 (the
+  // disabled test KeyframesCalibration.DISABLED_KeepShareOnCapture); 0.781
+  // keeps 661 of 8,700 frames (7.60 %). Neighbours: 0.700 → 3.89 %, 0.750 →
+  // 5.97 %, 0.770 → 7.18 %, 0.775 → 7.53 %, 0.778 → 7.43 %, 0.785 → 7.85 %,
+  // 0.790 → 7.98 %, 0.800 → 8.55 %, 0.850 → 12.80 %, 0.900 → 19.46 % (the
+  // count is not monotone at the 0.001 scale: a different keyframe early
+  // changes the later comparisons). The simulator's odometry drift does not
+  // change the RGB, so the drift-free render gives the same counts. With an
+  // ONNX DINO embedder set 0.85, the paper's value.
+  double similarity_threshold = 0.781;
   // Consider every frame_stride-th frame only (1 = all). Range [1, 1000].
   int frame_stride = 1;
+  // Frames are decoded at 1/decode_reduction of their size (JPEG: in the DCT
+  // domain, about 4× faster at 4 than a full decode; the descriptor works on
+  // 128×96 anyway). 1, 2, 4 or 8.
+  int decode_reduction = 4;
   // Worker threads for embedding (0 = hardware concurrency). Range [0, 256].
   int threads = 0;
 

@@ -56,8 +56,12 @@ struct ProductMapOptions {
   double snap_tolerance_m = 0.0;
   // A box without depth (beyond the LiDAR's range, dropouts) is placed where
   // its centre ray, walked on the grid from the camera, first enters an
-  // occupied cell within grid_ray_max_m; false drops it. Metres, (0, 50].
-  bool grid_ray_without_depth = true;
+  // occupied cell within grid_ray_max_m; false (the paper: no depth, no
+  // position) drops it. Off by default: on paper-grocery it adds 269
+  // observations (+2.5 points of placement recall) but their errors are
+  // large (the ray meets the first obstacle, often not the product's shelf;
+  // position error p90 0.26 → 0.79 m). Metres, (0, 50].
+  bool grid_ray_without_depth = false;
   double grid_ray_max_m = 8.0;
   // Observations whose labels normalise to the same key (name and brand, or
   // brand and category for partial answers) and lie within this distance of
