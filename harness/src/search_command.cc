@@ -36,35 +36,6 @@ struct SearchArgs {
   int top = 10;
 };
 
-// The fallback targets of map.json's "zones" section, when the bundle has
-// one. Read leniently for now (the section's writer is new): an array of
-// zones, or an object holding one under "zones"; each {id, fallback_m [x, y]
-// (optional), has_fallback (optional)}; anything else means no zones.
-std::optional<semantic::ZoneMap> ReadBundleZones(const std::string& map_dir) {
-  auto j = ReadJsonFile(map_dir + "/map.json");
-  if (!j || !j->is_object() || !j->contains("zones")) return std::nullopt;
-  const nlohmann::json* list = &(*j)["zones"];
-  if (list->is_object() && list->contains("zones")) list = &(*list)["zones"];
-  if (!list->is_array()) return std::nullopt;
-  semantic::ZoneMap zones;
-  for (const auto& z : *list) {
-    if (!z.is_object() || !z.contains("id") || !z["id"].is_string()) continue;
-    semantic::ZoneSummary s;
-    s.id = z["id"].get<std::string>();
-    const auto f = z.find("fallback_m");
-    if (f != z.end() && f->is_array() && f->size() == 2 &&
-        (*f)[0].is_number() && (*f)[1].is_number()) {
-      s.fallback_m = {(*f)[0].get<double>(), (*f)[1].get<double>()};
-      s.has_fallback = true;
-    }
-    if (auto h = z.find("has_fallback"); h != z.end() && h->is_boolean())
-      s.has_fallback = s.has_fallback && h->get<bool>();
-    zones.zone_ids.push_back(s.id);
-    zones.zones.push_back(std::move(s));
-  }
-  return zones;
-}
-
 // The lowest-id node of the graph's largest connected component (by edge
 // length): scans leave small islands (a corner seen once) that nothing can
 // be routed to from, and node 0 may be on one. −1 for a graph without edges.
@@ -115,7 +86,15 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
   options.max_results = args.top;
   if (auto s = options.Validate(); !s) return fail(s.error());
 
-  const std::optional<semantic::ZoneMap> zones = ReadBundleZones(args.map_dir);
+  // ReadMapBundle reads map.json's "zones" (and zones_index.png) when the
+  // bundle has them; without, fallbacks use the mapped products.
+  const semantic::ZoneMap* zones = loaded->has_zones ? &loaded->zones : nullptr;
+  semantic::ProductSearch search(*ontology, loaded->products, zones);
+  auto answer = search.Search(args.query, options);
+  if (!answer) return fail(answer.error());
+  if (answer->status == semantic::SearchStatus::kInvalidQuery)
+    return fail(
+        Error{ErrorCode::kInvalidArgument, "query: " + answer->message});
   if (!loaded->has_products)
     ctx.Info(
         "the map has no products (geometry only): answers are zone estimates "
@@ -123,13 +102,6 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
   if (!zones)
     ctx.Info(
         "the map has no zones section: zone fallbacks use the mapped products");
-  semantic::ProductSearch search(
-      *ontology, loaded->products, zones ? &*zones : nullptr);
-  auto answer = search.Search(args.query, options);
-  if (!answer) return fail(answer.error());
-  if (answer->status == semantic::SearchStatus::kInvalidQuery)
-    return fail(
-        Error{ErrorCode::kInvalidArgument, "query: " + answer->message});
 
   // Route from the start through every target with a position.
   Eigen::Vector2d from_m = Eigen::Vector2d::Zero();

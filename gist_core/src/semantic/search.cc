@@ -241,6 +241,8 @@ ProductSearch::ProductSearch(const Ontology& ontology,
     entries_.push_back(std::move(e));
   }
   vocabulary_.assign(vocab.begin(), vocab.end());
+  for (const auto& v : vocabulary_)
+    vocabulary_phonetic_.push_back(ontology_.PhoneticKey(v));
   brands_.assign(brands.begin(), brands.end());
   // Longest brands first, so "india gate" is found before "india".
   std::stable_sort(
@@ -564,11 +566,12 @@ Result<SearchAnswer> ProductSearch::Search(std::string_view query,
       const std::string& qw = q.type_words[w];
       const std::string qp = ontology_.PhoneticKey(qw);
       const int max_edits = MaxEditsFor(qw.size());
-      for (const std::string& v : vocabulary_) {
+      for (size_t k = 0; k < vocabulary_.size(); ++k) {
+        const std::string& v = vocabulary_[k];
         WordHit h;
         if (v == qw) {
           h = {1.0, 0};
-        } else if (qw.size() >= 4 && ontology_.PhoneticKey(v) == qp) {
+        } else if (qw.size() >= 4 && vocabulary_phonetic_[k] == qp) {
           // (Short words collide too easily: "gud" and "good".)
           h = {0.95, 1};
         } else if (max_edits > 0 &&

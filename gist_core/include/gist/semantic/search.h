@@ -198,6 +198,7 @@ class ProductSearch {
   std::vector<Entry> entries_;
   std::vector<std::vector<std::string>> brands_;  // canonical words, unique
   std::vector<std::string> vocabulary_;  // canonical product words, sorted
+  std::vector<std::string> vocabulary_phonetic_;  // their phonetic keys
 };
 
 }  // namespace gist::semantic
