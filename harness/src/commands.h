@@ -13,6 +13,7 @@ void AddGenerateCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddRenderCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 
 // Exit code of a command whose answer is a named "no" (gist route: no route).
 inline constexpr int kExitNoRoute = 3;

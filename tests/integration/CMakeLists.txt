@@ -15,5 +15,8 @@ set_tests_properties(cli.render PROPERTIES LABELS integration TIMEOUT 600)
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/map_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.map PROPERTIES LABELS integration TIMEOUT 900)
 
+add_test(NAME cli.bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_SOURCE_DIR}/bench_ci_small_bounds.json)
+set_tests_properties(cli.bench PROPERTIES LABELS integration TIMEOUT 900)
+
 add_test(NAME cli.search COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/search_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.search PROPERTIES LABELS integration TIMEOUT 900)

@@ -1,0 +1,532 @@
+#include "bench/bench_results.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <system_error>
+#include <thread>
+
+#include "gist/common/json_reader.h"
+#include "gist/common/strings.h"
+
+namespace gist::harness::bench {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string ReadSmallFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return {};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Trim(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r' ||
+                        s.back() == ' ' || s.back() == '\t'))
+    s.pop_back();
+  size_t i = 0;
+  while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+  return s.substr(i);
+}
+
+// The git folder of the repository `start` lies in ("" when none): a .git
+// folder, or a .git file "gitdir: PATH" (worktrees, submodules).
+fs::path FindGitDir(fs::path start) {
+  std::error_code ec;
+  start = fs::weakly_canonical(start, ec);
+  for (fs::path p = start; !p.empty(); p = p.parent_path()) {
+    const fs::path g = p / ".git";
+    if (fs::is_directory(g, ec)) return g;
+    if (fs::is_regular_file(g, ec)) {
+      const std::string text = Trim(ReadSmallFile(g));
+      if (text.starts_with("gitdir:")) {
+        fs::path dir = Trim(text.substr(7));
+        return dir.is_absolute() ? dir : p / dir;
+      }
+    }
+    if (p == p.parent_path()) break;
+  }
+  return {};
+}
+
+bool IsHexSha(const std::string& s) {
+  return s.size() == 40 &&
+         std::all_of(s.begin(), s.end(), [](char c) { return std::isxdigit(c); });
+}
+
+// HEAD → the commit: a detached sha, or "ref: refs/heads/x" resolved through
+// the ref file or packed-refs (of the common dir for worktrees).
+std::string CommitOf(const fs::path& git_dir) {
+  if (git_dir.empty()) return "unknown";
+  const std::string head = Trim(ReadSmallFile(git_dir / "HEAD"));
+  if (IsHexSha(head)) return head;
+  if (!head.starts_with("ref:")) return "unknown";
+  const std::string ref = Trim(head.substr(4));
+  std::vector<fs::path> dirs = {git_dir};
+  const std::string common = Trim(ReadSmallFile(git_dir / "commondir"));
+  if (!common.empty()) dirs.push_back(git_dir / common);
+  for (const fs::path& d : dirs) {
+    const std::string sha = Trim(ReadSmallFile(d / ref));
+    if (IsHexSha(sha)) return sha;
+    std::istringstream packed(ReadSmallFile(d / "packed-refs"));
+    std::string line;
+    while (std::getline(packed, line)) {
+      if (line.size() > 41 && line[40] == ' ' && line.substr(41) == ref &&
+          IsHexSha(line.substr(0, 40)))
+        return line.substr(0, 40);
+    }
+  }
+  return "unknown";
+}
+
+std::string CommandLine() {
+  std::string raw = ReadSmallFile("/proc/self/cmdline");
+  std::string out;
+  size_t start = 0;
+  while (start < raw.size()) {
+    size_t end = raw.find('\0', start);
+    if (end == std::string::npos) end = raw.size();
+    std::string arg = raw.substr(start, end - start);
+    if (!out.empty()) out += ' ';
+    if (arg.empty() || arg.find_first_of(" \t\"'$\\") != std::string::npos) {
+      std::string q = "'";
+      for (char c : arg) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      out += q + "'";
+    } else {
+      out += arg;
+    }
+    start = end + 1;
+  }
+  return out;
+}
+
+std::string CpuModel() {
+  std::istringstream in(ReadSmallFile("/proc/cpuinfo"));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.starts_with("model name")) {
+      const size_t colon = line.find(':');
+      if (colon != std::string::npos) return Trim(line.substr(colon + 1));
+    }
+  }
+  return "unknown";
+}
+
+double MemTotalGb() {
+  std::istringstream in(ReadSmallFile("/proc/meminfo"));
+  std::string key;
+  long long kb = 0;
+  while (in >> key >> kb) {
+    if (key == "MemTotal:") return kb / (1024.0 * 1024.0);
+    in.ignore(1 << 20, '\n');
+  }
+  return 0.0;
+}
+
+std::string DateUtc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// The value at a dotted path ("a.b.c"), or null.
+json At(const json& j, std::string_view dotted) {
+  const json* cur = &j;
+  size_t start = 0;
+  while (start <= dotted.size()) {
+    size_t dot = dotted.find('.', start);
+    if (dot == std::string_view::npos) dot = dotted.size();
+    const std::string key(dotted.substr(start, dot - start));
+    if (!cur->is_object() || !cur->contains(key)) return nullptr;
+    cur = &(*cur)[key];
+    start = dot + 1;
+  }
+  return *cur;
+}
+
+json Median(std::vector<double> v) {
+  if (v.empty()) return nullptr;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+json Mean(const std::vector<double>& v) {
+  if (v.empty()) return nullptr;
+  double s = 0;
+  for (double x : v) s += x;
+  return s / v.size();
+}
+
+json Max(const std::vector<double>& v) {
+  if (v.empty()) return nullptr;
+  return *std::max_element(v.begin(), v.end());
+}
+
+json Ratio(const json& num, const json& den) {
+  if (!num.is_number() || !den.is_number() || den.get<double>() <= 0)
+    return nullptr;
+  return num.get<double>() / den.get<double>();
+}
+
+// Relative tolerance of the paper's scenario distances (as the generator's
+// scenario set and metrics::ScenarioSummary::distance_within_15pct).
+constexpr double kScenarioDistanceTolerance = 0.15;
+
+// The capabilities not built yet and their keys.
+const std::vector<std::string>& PendingCandidates() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k = {"zones.pixel_accuracy",
+                                  "search.success_rate",
+                                  "localization.top1_m",
+                                  "localization.top3_m",
+                                  "localization.top5_m",
+                                  "localization.zone_accuracy"};
+    for (const char* method : {"gist", "navcomposer", "naive"}) {
+      for (const char* c : {"ego",
+                            "landmark",
+                            "cognitive",
+                            "safety",
+                            "universal",
+                            "avg",
+                            "follower_success"})
+        k.push_back(StrFormat("instructions.%s.%s", method, c));
+    }
+    return k;
+  }();
+  return keys;
+}
+
+void SetDotted(json& j, std::string_view dotted, json value) {
+  json* cur = &j;
+  size_t start = 0;
+  while (true) {
+    size_t dot = dotted.find('.', start);
+    const std::string key(dotted.substr(
+        start, dot == std::string_view::npos ? std::string_view::npos
+                                             : dot - start));
+    if (dot == std::string_view::npos) {
+      (*cur)[key] = std::move(value);
+      return;
+    }
+    if (!cur->contains(key) || !(*cur)[key].is_object())
+      (*cur)[key] = json::object();
+    cur = &(*cur)[key];
+    start = dot + 1;
+  }
+}
+
+void Flatten(const json& j,
+             const std::string& prefix,
+             std::vector<std::pair<std::string, double>>& out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      Flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(),
+              out);
+  } else if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i)
+      Flatten(j[i], prefix + "[" + std::to_string(i) + "]", out);
+  } else if (j.is_number()) {
+    out.emplace_back(prefix, j.get<double>());
+  } else if (j.is_boolean()) {
+    out.emplace_back(prefix, j.get<bool>() ? 1.0 : 0.0);
+  }
+}
+
+}  // namespace
+
+nlohmann::json Provenance(const std::string& gist_version) {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+  std::error_code ec;
+  fs::path git = FindGitDir(fs::read_symlink("/proc/self/exe", ec).parent_path());
+  if (git.empty()) git = FindGitDir(fs::current_path(ec));
+  return {{"command", CommandLine()},
+          {"gist_version", gist_version},
+          {"commit", CommitOf(git)},
+          {"machine",
+           {{"hostname", host[0] ? host : "unknown"},
+            {"nproc", static_cast<int>(std::thread::hardware_concurrency())},
+            {"cpu_model", CpuModel()},
+            {"memory_gb", std::round(MemTotalGb() * 10) / 10}}},
+          {"date_utc", DateUtc()}};
+}
+
+Status CollectResults(const CollectInput& in, nlohmann::json& r) {
+  const fs::path metrics_path = in.map_dir / "metrics.json";
+  const fs::path map_path = in.map_dir / "map.json";
+  GIST_ASSIGN_OR_RETURN(json metrics, ReadJsonFile(metrics_path.string()));
+  GIST_ASSIGN_OR_RETURN(json map, ReadJsonFile(map_path.string()));
+  GIST_ASSIGN_OR_RETURN(json scene,
+                        ReadJsonFile((in.store_dir / "scene.json").string()));
+  auto require = [&](const json& doc, const fs::path& file,
+                     std::string_view key) -> Result<json> {
+    json v = At(doc, key);
+    if (v.is_null())
+      return ParseError(file.string() + ": no " + std::string(key));
+    return v;
+  };
+
+  // Store.
+  {
+    json fixtures = At(scene, "fixtures");
+    json placements = At(scene, "placements");
+    r["store"] = {
+        {"preset", At(scene, "preset")},
+        {"fixtures", fixtures.is_array() ? json(fixtures.size()) : json()},
+        {"placements",
+         placements.is_array() ? json(placements.size()) : json()}};
+  }
+
+  // Occupancy and topology.
+  GIST_ASSIGN_OR_RETURN(json occ, require(metrics, metrics_path, "occupancy"));
+  r["occupancy"] = {
+      {"iou_occupied", At(occ, "occupied.iou")},
+      {"precision_occupied", At(occ, "occupied.precision")},
+      {"recall_occupied", At(occ, "occupied.recall")},
+      {"iou_free", At(occ, "free.iou")},
+      {"precision_free", At(occ, "free.precision")},
+      {"recall_free", At(occ, "free.recall")},
+      {"f1_occupied_within_tolerance", At(occ, "occupied_within_tolerance.f1")},
+      {"coverage", At(occ, "coverage")},
+      {"resolution_m", At(occ, "resolution_m")},
+      {"frames_used", At(map, "occupancy.build.frames_used")},
+  };
+  GIST_ASSIGN_OR_RETURN(json topo, require(metrics, metrics_path, "topology"));
+  r["topology"] = {
+      {"gt_aisle_coverage", At(topo, "coverage")},
+      {"graph_nodes", At(topo, "graph_nodes")},
+      {"graph_edges", At(topo, "graph_edges")},
+      {"graph_length_m", At(topo, "graph_length_m")},
+      {"spurious_edges", At(topo, "spurious_edges")},
+      {"spurious_length_m", At(topo, "spurious_length_m")},
+      {"edges_through_obstacles", At(topo, "edges_through_obstacles")},
+      {"coverage_tolerance_m", At(topo, "coverage_tolerance_m")},
+  };
+
+  // Scenarios and reach: our routes on the built map against the paper's
+  // distance and turns, and the generated store's ground-truth routes.
+  json rows = At(metrics, "scenarios.rows");
+  if (!rows.is_array()) return ParseError(metrics_path.string() + ": no scenarios.rows");
+  json scene_scenarios = At(scene, "scenarios");
+  int within = 0, truth_within = 0, routed = 0;
+  std::vector<double> reach, reach_nv;
+  json out_rows = json::array();
+  for (const json& row : rows) {
+    const bool ok = row.value("status", "") == "ok";
+    const double paper_d = row.value("paper_distance_m", 0.0);
+    const double d = row.value("distance_m", 0.0);
+    const bool in_tol = ok && row.value("turns", -1) == row.value("paper_turns", -2) &&
+                        paper_d > 0 &&
+                        std::abs(d - paper_d) <= kScenarioDistanceTolerance * paper_d;
+    within += in_tol;
+    routed += ok;
+    if (ok) reach.push_back(row.value("reach_m", 0.0));
+    if (row.value("status_no_virtual", "") == "ok")
+      reach_nv.push_back(row.value("reach_no_virtual_m", 0.0));
+    json o = {{"id", row.value("id", "")},
+              {"target", row.value("target", "")},
+              {"paper_distance_m", paper_d},
+              {"paper_turns", row.value("paper_turns", 0)},
+              {"truth_distance_m", row.value("truth_distance_m", 0.0)},
+              {"truth_turns", row.value("truth_turns", 0)},
+              {"status", row.value("status", "")},
+              {"distance_m", ok ? json(d) : json()},
+              {"turns", ok ? json(row.value("turns", 0)) : json()},
+              {"within_tolerance", in_tol},
+              {"reach_m", ok ? json(row.value("reach_m", 0.0)) : json()},
+              {"status_no_virtual", row.value("status_no_virtual", "")},
+              {"reach_no_virtual_m",
+               row.value("status_no_virtual", "") == "ok"
+                   ? json(row.value("reach_no_virtual_m", 0.0))
+                   : json()},
+              {"side_correct", row.value("side_correct", false)}};
+    out_rows.push_back(std::move(o));
+  }
+  if (scene_scenarios.is_array()) {
+    for (const json& s : scene_scenarios) truth_within += s.value("within_tolerance", false);
+  }
+  r["scenarios"] = {
+      {"count", rows.size()},
+      {"within_tolerance", within},
+      {"routed", routed},
+      {"turns_match_paper", At(metrics, "scenarios.summary.turns_match_paper")},
+      {"distance_within_15pct",
+       At(metrics, "scenarios.summary.distance_within_15pct")},
+      {"mean_abs_distance_error_m",
+       rows.empty() ? json()
+                    : At(metrics, "scenarios.summary.mean_abs_distance_error_m")},
+      {"side_correct", At(metrics, "scenarios.summary.side_correct")},
+      {"truth_within_tolerance", truth_within},
+      {"tolerance",
+       StrFormat("turns equal and distance within %.0f %% of the paper's",
+                 100 * kScenarioDistanceTolerance)},
+      {"rows", std::move(out_rows)}};
+  r["reach"] = {{"virtual_median_m", Median(reach)},
+                {"no_virtual_median_m", Median(reach_nv)},
+                {"virtual_mean_m", Mean(reach)},
+                {"no_virtual_mean_m", Mean(reach_nv)},
+                {"virtual_max_m", Max(reach)},
+                {"no_virtual_max_m", Max(reach_nv)},
+                {"within_0_5_m", At(metrics, "scenarios.summary.reach_within_0_5_m")}};
+
+  // Keyframes, crops, mosaics (map.json semantic.stats).
+  json stats = At(map, "semantic.stats");
+  r["keyframes"] = {
+      {"frames", At(stats, "frames_considered")},
+      {"keyframes", At(stats, "keyframes")},
+      {"reduction", At(stats, "keyframe_reduction")},
+      {"detections_shelf", At(stats, "detections_shelf")},
+      {"detections_produce", At(stats, "detections_produce")},
+      {"crops", At(stats, "crops")},
+      {"mosaics", At(stats, "mosaics")},
+      {"labeler_calls", At(stats, "labeler_calls")},
+  };
+
+  // The product map.
+  json p = At(metrics, "products");
+  json levels = json::array();
+  for (const json& l : At(p, "recall_by_level").is_array()
+                           ? At(p, "recall_by_level")
+                           : json::array())
+    levels.push_back(l);
+  json sensitivity = json::array();
+  json sens = At(p, "labeler_sensitivity");
+  if (sens.is_array()) {
+    for (const json& s : sens) {
+      sensitivity.push_back(
+          {{"labeler_accuracy", At(s, "labeler_accuracy")},
+           {"label_exact_share", At(s, "labels.exact_share")},
+           {"sku_recall", Ratio(At(s, "distinct_skus_found"), At(s, "skus_stocked"))},
+           {"placement_recall", At(s, "placement_recall")},
+           {"products", At(s, "products")},
+           {"position_error_median_m", At(s, "position_error_snapped.median_m")}});
+    }
+  }
+  r["semantic_map"] = {
+      {"sku_recall", Ratio(At(p, "distinct_skus_found"), At(p, "skus_stocked"))},
+      {"skus_stocked", At(p, "skus_stocked")},
+      {"distinct_skus_found", At(p, "distinct_skus_found")},
+      {"placement_recall", At(p, "placement_recall")},
+      {"products", At(p, "products")},
+      {"products_true", At(p, "products_true")},
+      {"products_background", At(p, "products_background")},
+      {"position_error_median_m", At(p, "position_error_snapped.median_m")},
+      {"position_error_p90_m", At(p, "position_error_snapped.p90_m")},
+      {"position_error_mean_m", At(p, "position_error_snapped.mean_m")},
+      {"position_error_raw_median_m", At(p, "position_error_raw.median_m")},
+      {"position_error_raw_p90_m", At(p, "position_error_raw.p90_m")},
+      {"position_error_raw_mean_m", At(p, "position_error_raw.mean_m")},
+      {"position_error_n", At(p, "position_error_snapped.n")},
+      {"labels", At(p, "labels")},
+      {"side_accuracy", At(p, "side.accuracy")},
+      {"edge_near_truth_share", At(p, "edge_near_truth.share")},
+      {"recall_by_level", std::move(levels)},
+      {"labeler_sensitivity", std::move(sensitivity)}};
+  return Ok();
+}
+
+void MarkPending(nlohmann::json& results) {
+  json pending = json::array();
+  for (const std::string& key : PendingCandidates()) {
+    if (At(results, key).is_null()) {
+      SetDotted(results, key, nullptr);
+      pending.push_back(key);
+    }
+  }
+  results["pending"] = std::move(pending);
+}
+
+const std::vector<std::string>& RequiredKeys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k = {"format_version",
+                                  "preset",
+                                  "seed",
+                                  "config",
+                                  "provenance.command",
+                                  "provenance.commit",
+                                  "provenance.machine",
+                                  "provenance.date_utc",
+                                  "timings_s.generate",
+                                  "timings_s.render",
+                                  "timings_s.map",
+                                  "timings_s.evaluate",
+                                  "timings_s.total",
+                                  "scenarios.count",
+                                  "scenarios.within_tolerance",
+                                  "keyframes.frames",
+                                  "keyframes.keyframes",
+                                  "keyframes.reduction",
+                                  "occupancy.iou_occupied",
+                                  "topology.gt_aisle_coverage",
+                                  "reach.virtual_median_m",
+                                  "reach.no_virtual_median_m",
+                                  "semantic_map.sku_recall",
+                                  "semantic_map.position_error_median_m"};
+    for (const std::string& p : PendingCandidates()) k.push_back(p);
+    return k;
+  }();
+  return keys;
+}
+
+std::vector<std::pair<std::string, double>> NumericLeaves(
+    const nlohmann::json& j) {
+  std::vector<std::pair<std::string, double>> out;
+  Flatten(j, "", out);
+  return out;
+}
+
+std::string CompareResultsTable(const nlohmann::json& a,
+                                const nlohmann::json& b,
+                                const std::string& a_name,
+                                const std::string& b_name) {
+  std::vector<std::pair<std::string, double>> la = NumericLeaves(a);
+  std::vector<std::pair<std::string, double>> lb = NumericLeaves(b);
+  std::vector<std::string> order;
+  std::map<std::string, double> ma, mb;
+  for (const auto& [k, v] : la) {
+    if (!ma.count(k)) order.push_back(k);
+    ma[k] = v;
+  }
+  for (const auto& [k, v] : lb) {
+    if (!ma.count(k) && !mb.count(k)) order.push_back(k);
+    mb[k] = v;
+  }
+  size_t width = 3;
+  for (const auto& k : order) width = std::max(width, k.size());
+  std::string out = StrFormat("# A: %s\n# B: %s\n", a_name.c_str(), b_name.c_str());
+  out += StrFormat("%-*s %14s %14s %14s %10s\n",
+                   static_cast<int>(width), "key", "A", "B", "B-A", "rel");
+  auto num = [](double v) { return StrFormat("%.6g", v); };
+  for (const auto& k : order) {
+    const bool ha = ma.count(k), hb = mb.count(k);
+    std::string sa = ha ? num(ma[k]) : "-", sb = hb ? num(mb[k]) : "-";
+    std::string d = "-", rel = "-";
+    if (ha && hb) {
+      const double diff = mb[k] - ma[k];
+      d = num(diff);
+      if (ma[k] != 0) {
+        rel = StrFormat("%+.2f%%", 100.0 * diff / std::abs(ma[k]));
+      } else {
+        rel = diff == 0 ? "0" : "-";
+      }
+    }
+    out += StrFormat("%-*s %14s %14s %14s %10s\n",
+                     static_cast<int>(width), k.c_str(), sa.c_str(), sb.c_str(),
+                     d.c_str(), rel.c_str());
+  }
+  return out;
+}
+
+}  // namespace gist::harness::bench

@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# `gist bench` end to end on ci-small (every 60th pose): results.json keys, the
+# figures against committed lower bounds (a regression gate, not a timed
+# test), the report files, stage caching (a changed map parameter re-maps
+# without re-rendering), --compare, and bad input that exits 1 with one line
+# and leaves no results.json.
+set -uo pipefail
+gist=$1
+bounds=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+"$gist" bench --help | grep -q -- '--compare' || fail "bench --help"
+
+"$gist" bench --preset ci-small --seed 1 --every 60 --out "$work/b" 2>"$work/log1.txt" ||
+  fail "bench: $(cat "$work/log1.txt")"
+for f in results.json report.md report.html tables/headline.csv tables/map_quality.csv \
+         tables/keyframes.csv tables/timings.csv figures/occupancy.png figures/topology.png \
+         figures/products.png figures/store.png; do
+  [ -s "$work/b/$f" ] || fail "missing $f"
+done
+grep -q '<html lang="en">' "$work/b/report.html" || fail "report.html lang"
+grep -q 'src="data:image/png;base64,' "$work/b/report.html" || fail "report.html embeds no image"
+grep -q '<th scope="col">' "$work/b/report.html" || fail "report.html table headers"
+grep -q 'render: [0-9]* frames' "$work/log1.txt" || fail "first run did not render: $(cat "$work/log1.txt")"
+
+# Keys, pending capabilities as null, and the committed lower bounds.
+python3 - "$work/b/results.json" "$bounds" <<'PY' || fail "results.json keys or bounds"
+import json, sys
+r = json.load(open(sys.argv[1]))
+b = json.load(open(sys.argv[2]))
+bad = []
+def at(key):
+    cur = r
+    for part in key.split("."):
+        if not isinstance(cur, dict) or part not in cur:
+            raise KeyError(key)
+        cur = cur[part]
+    return cur
+for key in b["required_keys"]:
+    try:
+        at(key)
+    except KeyError:
+        bad.append("missing key " + key)
+for key in b["pending"]:
+    try:
+        if at(key) is not None:
+            bad.append(key + " should be null while pending")
+    except KeyError:
+        bad.append("missing pending key " + key)
+    if key not in r.get("pending", []):
+        bad.append(key + " not listed in pending")
+if r.get("format_version") != 1:
+    bad.append("format_version")
+for key, bound in b["bounds"].items():
+    v = at(key)
+    if not isinstance(v, (int, float)):
+        bad.append(f"{key} = {v!r}: not a number")
+        continue
+    if "min" in bound and v < bound["min"]:
+        bad.append(f"{key} = {v} < lower bound {bound['min']} ({bound.get('note', '')})")
+    if "max" in bound and v > bound["max"]:
+        bad.append(f"{key} = {v} > upper bound {bound['max']} ({bound.get('note', '')})")
+for line in bad:
+    print("  " + line)
+sys.exit(1 if bad else 0)
+PY
+
+# A changed mapping parameter: store and capture come from the cache.
+"$gist" bench --preset ci-small --seed 1 --every 60 --out "$work/b" \
+  --set topology.merge_radius_m=0.8 2>"$work/log2.txt" || fail "bench rerun: $(cat "$work/log2.txt")"
+grep -q 'generate: cached' "$work/log2.txt" || fail "rerun regenerated: $(cat "$work/log2.txt")"
+grep -q 'render: cached' "$work/log2.txt" || fail "rerun re-rendered: $(cat "$work/log2.txt")"
+grep -q 'map: cached' "$work/log2.txt" && fail "rerun did not re-map after a map parameter changed"
+grep -q '"merge_radius_m": 0.8' "$work/b/results.json" || fail "effective config not in results.json"
+[ "$(ls -d "$work/b/cache/render-"* | wc -l)" -eq 1 ] || fail "more than one render in the cache"
+ls "$work/b/cache" | grep -q partial && fail "staging folders left in the cache"
+
+# --compare: a table of the numeric keys, exit 0.
+cp "$work/b/results.json" "$work/b2.json"
+"$gist" bench --compare "$work/b2.json" "$work/b/results.json" >"$work/cmp.txt" || fail "compare exit code"
+grep -q '^occupancy.iou_occupied ' "$work/cmp.txt" || fail "compare: no occupancy.iou_occupied row"
+grep -q '^config.map.topology.merge_radius_m ' "$work/cmp.txt" || fail "compare: no config row"
+
+expect_error() {  # name, pattern, command...
+  local name=$1 pattern=$2
+  shift 2
+  "$gist" "$@" >/dev/null 2>"$work/err.txt"
+  [ $? -eq 1 ] || fail "$name: exit code not 1"
+  [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "$name: not one line: $(cat "$work/err.txt")"
+  grep -q -- "$pattern" "$work/err.txt" || fail "$name: no '$pattern' in: $(cat "$work/err.txt")"
+}
+expect_error unknown-preset "no-such-store" bench --preset no-such-store --out "$work/e1"
+[ ! -e "$work/e1/results.json" ] || fail "results.json after an unknown preset"
+expect_error bad-set "topology.merge_radius" bench --preset ci-small --out "$work/e2" \
+  --set topology.merge_radius=1
+[ ! -e "$work/e2/results.json" ] || fail "results.json after a bad --set"
+expect_error unknown-section "nonsense" bench --preset ci-small --out "$work/e3" --set nonsense.x=1
+[ ! -e "$work/e3/results.json" ] || fail "results.json after an unknown --set key"
+expect_error bad-value "simulated_labeler.accuracy" bench --preset ci-small --out "$work/e4" \
+  --set simulated_labeler.accuracy=1.5
+[ ! -e "$work/e4" ] || fail "output folder after a bad value"
+
+if [ "$failures" -gt 0 ]; then
+  echo "$failures failure(s)"
+  exit 1
+fi
+echo "bench CLI: all checks passed"
