@@ -64,6 +64,25 @@ TEST(KdTree2d, KnnEqualsBruteForceOnRandomPoints) {
   }
 }
 
+TEST(KdTree2d, RadiusEqualsBruteForce) {
+  Rng rng(9);
+  std::vector<Vector2d> pts;
+  for (int i = 0; i < 500; ++i)
+    pts.emplace_back(rng.Uniform(0.0, 10.0), rng.Uniform(0.0, 10.0));
+  const KdTree2d tree(pts, 6);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Vector2d q(rng.Uniform(-1.0, 11.0), rng.Uniform(-1.0, 11.0));
+    const double r_sq = rng.Uniform(0.0, 9.0);
+    std::vector<int> want;
+    for (int i = 0; i < 500; ++i)
+      if ((pts[i] - q).squaredNorm() <= r_sq) want.push_back(i);
+    std::vector<int> got = {-7};  // appended after what is there
+    EXPECT_EQ(tree.Radius(q, r_sq, &got), static_cast<int>(want.size()));
+    want.insert(want.begin(), -7);
+    EXPECT_EQ(got, want);
+  }
+}
+
 TEST(KdTree2d, TiesGoToTheLowerIndex) {
   // Points on a lattice with duplicates: many exactly equal distances.
   std::vector<Vector2d> pts;

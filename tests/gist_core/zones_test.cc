@@ -201,6 +201,64 @@ TEST(BuildZoneMap, DeterministicAndIndependentOfTheThreadCount) {
   }
 }
 
+// The definition, cell by cell: brute-force k nearest within max_distance_m
+// by (distance², index), weights summed in that order, ties to the lower
+// zone. BuildZoneMap (tiles, candidate sets, threads) must equal it exactly.
+cv::Mat ReferenceLabels(const OccupancyGrid& grid,
+                        int num_zones,
+                        const std::vector<ZoneVoter>& voters,
+                        const ZoneOptions& o) {
+  cv::Mat labels(grid.height(), grid.width(), CV_16SC1, cv::Scalar(-1));
+  for (int r = 0; r < grid.height(); ++r) {
+    for (int c = 0; c < grid.width(); ++c) {
+      if (grid.at(c, r) != Cell::kFree) continue;
+      const Vector2d q = grid.CenterOf(c, r);
+      std::vector<std::pair<double, int>> all;
+      for (size_t i = 0; i < voters.size(); ++i) {
+        const double dx = voters[i].p_m.x() - q.x(),
+                     dy = voters[i].p_m.y() - q.y();
+        const double d = dx * dx + dy * dy;
+        if (d <= o.max_distance_m * o.max_distance_m)
+          all.push_back({d, static_cast<int>(i)});
+      }
+      if (all.empty()) continue;
+      std::sort(all.begin(), all.end());
+      all.resize(std::min<size_t>(all.size(), static_cast<size_t>(o.k)));
+      std::vector<double> w(static_cast<size_t>(num_zones), 0.0);
+      for (const auto& [d, i] : all) {
+        const double d_sq = std::max(d, o.min_distance_m * o.min_distance_m);
+        w[voters[i].zone] +=
+            o.power == 2.0 ? 1.0 / d_sq : std::pow(d_sq, -0.5 * o.power);
+      }
+      int best = 0;
+      for (int z = 1; z < num_zones; ++z)
+        if (w[z] > w[best]) best = z;
+      labels.at<int16_t>(r, c) = static_cast<int16_t>(best);
+    }
+  }
+  return labels;
+}
+
+TEST(BuildZoneMap, EqualsTheBruteForceDefinition) {
+  for (uint64_t seed : {1, 2, 3}) {
+    const Store s = RandomStore(seed);
+    for (int k : {1, 5, 9}) {
+      for (double max_d : {0.4, 1.5, 8.0}) {
+        ZoneOptions o;
+        o.k = k;
+        o.max_distance_m = max_d;
+        o.power = k == 9 ? 1.0 : 2.0;
+        o.threads = 2;
+        auto zones = BuildZoneMap(s.grid, s.ids, s.voters, o);
+        ASSERT_TRUE(zones.has_value());
+        const cv::Mat want = ReferenceLabels(s.grid, 5, s.voters, o);
+        EXPECT_EQ(cv::countNonZero(zones->labels != want), 0)
+            << "seed " << seed << " k " << k << " max " << max_d;
+      }
+    }
+  }
+}
+
 TEST(BuildZoneMap, FallbackLiesOnAFreeCellOfTheLargestCluster) {
   const Store s = RandomStore(11);
   auto zones = BuildZoneMap(s.grid, s.ids, s.voters, SingleThread());

@@ -145,6 +145,32 @@ int KdTree2d::Knn(const Eigen::Vector2d& query,
   return heap.n;
 }
 
+void KdTree2d::Collect(
+    int id, double qx, double qy, double r_sq, std::vector<int>* out) const {
+  const Node& node = nodes_[id];
+  if (BoxDistanceSq(node.lo_x, node.lo_y, node.hi_x, node.hi_y, qx, qy) > r_sq)
+    return;
+  if (node.left < 0) {
+    for (int i = node.begin; i < node.end; ++i) {
+      const double dx = xs_[i] - qx, dy = ys_[i] - qy;
+      if (dx * dx + dy * dy <= r_sq) out->push_back(index_[i]);
+    }
+    return;
+  }
+  Collect(node.left, qx, qy, r_sq, out);
+  Collect(node.right, qx, qy, r_sq, out);
+}
+
+int KdTree2d::Radius(const Eigen::Vector2d& query,
+                     double radius_sq,
+                     std::vector<int>* out) const {
+  const size_t before = out->size();
+  if (!nodes_.empty() && radius_sq >= 0)
+    Collect(0, query.x(), query.y(), radius_sq, out);
+  std::sort(out->begin() + static_cast<std::ptrdiff_t>(before), out->end());
+  return static_cast<int>(out->size() - before);
+}
+
 std::vector<KdTree2d::Neighbor> KdTree2d::Knn(const Eigen::Vector2d& query,
                                               int k,
                                               double max_distance_sq) const {

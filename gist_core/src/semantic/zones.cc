@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -57,162 +58,289 @@ double SecondsSince(std::chrono::steady_clock::time_point t0) {
       .count();
 }
 
-// Votes rows [row0, row1) of the grid into `labels`.
-void VoteRows(const map::OccupancyGrid& grid,
-              const KdTree2d& tree,
-              const std::vector<ZoneVoter>& voters,
-              int num_zones,
-              const ZoneOptions& o,
-              int row0,
-              int row1,
-              cv::Mat& labels) {
+// Cells are voted tile by tile: the tree is asked once per tile for a
+// candidate set that provably holds every cell's k nearest, and the cells
+// scan only those (neighbouring cells share their neighbours, so this is
+// several times cheaper than one tree query per cell).
+constexpr int kTileCells = 16;
+
+// The k best so far for one cell, sorted by (distance², voter index): the
+// same order as KdTree2d::Knn, so the result equals a tree query.
+struct CellHeap {
+  int k = 0;
+  int n = 0;
+  double bound_sq = 0;
+  // Plain storage: a default-initialised Neighbor array would be cleared
+  // for every cell.
+  struct Item {
+    int index;
+    double distance_sq;
+  };
+  Item items[KdTree2d::kMaxK];
+
+  // True when the bound tightened.
+  bool Offer(double d, int index) {
+    if (d > bound_sq) return false;
+    auto better = [&](const Item& than) {
+      return d < than.distance_sq ||
+             (d == than.distance_sq && index < than.index);
+    };
+    if (n == k && !better(items[n - 1])) return false;
+    int i = n == k ? n - 1 : n++;
+    while (i > 0 && better(items[i - 1])) {
+      items[i] = items[i - 1];
+      --i;
+    }
+    items[i] = {index, d};
+    if (n < k) return false;
+    bound_sq = items[n - 1].distance_sq;
+    return true;
+  }
+};
+
+// Votes the tile rows [tile_row0, tile_row1) of the grid into `labels`.
+void VoteTileRows(const map::OccupancyGrid& grid,
+                  const KdTree2d& tree,
+                  const std::vector<ZoneVoter>& voters,
+                  int num_zones,
+                  const ZoneOptions& o,
+                  int tile_row0,
+                  int tile_row1,
+                  cv::Mat& labels) {
   const double max_sq = o.max_distance_m * o.max_distance_m;
   const double min_sq = o.min_distance_m * o.min_distance_m;
   const bool inverse_square = o.power == 2.0;
   const double half_power = 0.5 * o.power;
   std::vector<double> weight(static_cast<size_t>(num_zones), 0.0);
-  KdTree2d::Neighbor nn[KdTree2d::kMaxK];
   int touched[KdTree2d::kMaxK];
+  KdTree2d::Neighbor nn[KdTree2d::kMaxK];
+  std::vector<int> ids;
+  struct Cand {
+    double dc;  // distance from the tile centre
+    double x, y;
+    int index;
+  };
+  std::vector<Cand> cands;
+  CellHeap heap;
+  heap.k = o.k;
   const Vector2d origin = grid.origin_m();
   const double res = grid.resolution_m();
-  for (int row = row0; row < row1; ++row) {
-    int16_t* out = labels.ptr<int16_t>(row);
-    const double y = origin.y() + (row + 0.5) * res;
-    for (int col = 0; col < grid.width(); ++col) {
-      if (grid.at(col, row) != map::Cell::kFree) continue;
-      const Vector2d q(origin.x() + (col + 0.5) * res, y);
-      const int n = tree.Knn(q, o.k, max_sq, nn);
-      if (n == 0) continue;
-      int m = 0;
-      for (int i = 0; i < n; ++i) {
-        const int z = voters[nn[i].index].zone;
-        const double d_sq = std::max(nn[i].distance_sq, min_sq);
-        const double w =
-            inverse_square ? 1.0 / d_sq : std::pow(d_sq, -half_power);
-        if (weight[z] == 0.0) touched[m++] = z;
-        weight[z] += w;
+  const int width = grid.width(), height = grid.height();
+  for (int tr = tile_row0; tr < tile_row1; ++tr) {
+    const int r0 = tr * kTileCells, r1 = std::min(r0 + kTileCells, height);
+    for (int c0 = 0; c0 < width; c0 += kTileCells) {
+      const int c1 = std::min(c0 + kTileCells, width);
+      bool any_free = false;
+      for (int r = r0; r < r1 && !any_free; ++r)
+        for (int c = c0; c < c1 && !any_free; ++c)
+          any_free = grid.at(c, r) == map::Cell::kFree;
+      if (!any_free) continue;
+      // Every cell centre q of the tile is within `half` of `centre`. With
+      // d_k the centre's k-th nearest distance, q's k nearest lie within
+      // d_k + half of q, hence within d_k + 2·half of the centre; voters
+      // beyond max_distance_m + half of the centre are out of every cell's
+      // range. The slack covers rounding.
+      const Vector2d centre =
+          origin + res * Vector2d(0.5 * (c0 + c1), 0.5 * (r0 + r1));
+      const double half = 0.5 * res * std::hypot(c1 - c0 - 1.0, r1 - r0 - 1.0);
+      const int n = tree.Knn(centre, o.k, nn);
+      double radius = o.max_distance_m + half;
+      if (n == o.k)
+        radius = std::min(radius, std::sqrt(nn[n - 1].distance_sq) + 2 * half);
+      radius = radius * (1 + 1e-9) + 1e-9;
+      ids.clear();
+      tree.Radius(centre, radius * radius, &ids);
+      if (ids.empty()) continue;
+      // Candidates by distance from the tile centre: a cell q stops scanning
+      // once |p − centre| − |q − centre| (a lower bound of |p − q|) exceeds
+      // its current k-th distance.
+      cands.resize(ids.size());
+      for (size_t i = 0; i < ids.size(); ++i) {
+        const Vector2d& p = voters[ids[i]].p_m;
+        cands[i] = {(p - centre).norm(), p.x(), p.y(), ids[i]};
       }
-      int best = touched[0];
-      for (int i = 1; i < m; ++i) {
-        const int z = touched[i];
-        if (weight[z] > weight[best] || (weight[z] == weight[best] && z < best))
-          best = z;
+      std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) {
+        return a.dc < b.dc || (a.dc == b.dc && a.index < b.index);
+      });
+      const double max_d = o.max_distance_m;
+      for (int row = r0; row < r1; ++row) {
+        int16_t* out = labels.ptr<int16_t>(row);
+        const double qy = origin.y() + (row + 0.5) * res;
+        for (int col = c0; col < c1; ++col) {
+          if (grid.at(col, row) != map::Cell::kFree) continue;
+          const double qx = origin.x() + (col + 0.5) * res;
+          const double ex = qx - centre.x(), ey = qy - centre.y();
+          const double e = std::sqrt(ex * ex + ey * ey) * (1 + 1e-12) + 1e-9;
+          heap.n = 0;
+          heap.bound_sq = max_sq;
+          double reach = e + max_d * (1 + 1e-12) + 1e-9;
+          for (const Cand& cand : cands) {
+            if (cand.dc > reach) break;
+            const double dx = cand.x - qx, dy = cand.y - qy;
+            if (heap.Offer(dx * dx + dy * dy, cand.index))
+              reach = e + std::sqrt(heap.bound_sq) * (1 + 1e-12) + 1e-9;
+          }
+          if (heap.n == 0) continue;
+          int m = 0;
+          for (int i = 0; i < heap.n; ++i) {
+            const int z = voters[heap.items[i].index].zone;
+            const double d_sq = std::max(heap.items[i].distance_sq, min_sq);
+            const double w =
+                inverse_square ? 1.0 / d_sq : std::pow(d_sq, -half_power);
+            if (weight[z] == 0.0) touched[m++] = z;
+            weight[z] += w;
+          }
+          int best = touched[0];
+          for (int i = 1; i < m; ++i) {
+            const int z = touched[i];
+            if (weight[z] > weight[best] ||
+                (weight[z] == weight[best] && z < best))
+              best = z;
+          }
+          for (int i = 0; i < m; ++i) weight[touched[i]] = 0.0;
+          out[col] = static_cast<int16_t>(best);
+        }
       }
-      for (int i = 0; i < m; ++i) weight[touched[i]] = 0.0;
-      out[col] = static_cast<int16_t>(best);
     }
   }
 }
 
-// Lower median of a histogram over [0, bins).
-int HistogramMedian(const std::vector<int>& histogram, int total) {
-  const int wanted = (total - 1) / 2;  // 0-based rank of the lower median
-  int seen = 0;
-  for (size_t i = 0; i < histogram.size(); ++i) {
-    seen += histogram[i];
-    if (seen > wanted) return static_cast<int>(i);
+// Union-find over provisional labels, with path halving.
+int Find(std::vector<int>& parent, int a) {
+  while (parent[a] != a) {
+    parent[a] = parent[parent[a]];
+    a = parent[a];
   }
-  return static_cast<int>(histogram.size()) - 1;
+  return a;
 }
 
-// Clusters of every zone, into `zones` (cells, areas, clusters, fallbacks).
+// Clusters of every zone, into `zones` (cells, areas, clusters, fallbacks):
+// one two-pass 8-connected labelling of all zones at once, then the cells of
+// each cluster in raster order.
 void Summarise(const cv::Mat& labels,
                const Vector2d& origin_m,
                double res,
                std::vector<ZoneSummary>& zones) {
-  const int nz = static_cast<int>(zones.size());
+  const int rows = labels.rows, cols = labels.cols;
   const double cell_area = res * res;
-  std::vector<cv::Rect> box(nz);
-  std::vector<int> lo_c(nz, labels.cols), lo_r(nz, labels.rows), hi_c(nz, -1),
-      hi_r(nz, -1);
-  for (int r = 0; r < labels.rows; ++r) {
-    const int16_t* in = labels.ptr<int16_t>(r);
-    for (int c = 0; c < labels.cols; ++c) {
-      const int z = in[c];
-      if (z < 0) continue;
-      ++zones[z].cells;
-      lo_c[z] = std::min(lo_c[z], c);
-      hi_c[z] = std::max(hi_c[z], c);
-      lo_r[z] = std::min(lo_r[z], r);
-      hi_r[z] = std::max(hi_r[z], r);
-    }
-  }
-  for (int z = 0; z < nz; ++z) {
-    ZoneSummary& s = zones[z];
-    s.area_m2 = s.cells * cell_area;
+  for (ZoneSummary& s : zones) {
+    s.cells = 0;
     s.clusters.clear();
     s.has_fallback = false;
     s.fallback_m = Vector2d::Zero();
-    if (s.cells == 0) continue;
-    const cv::Rect roi(
-        lo_c[z], lo_r[z], hi_c[z] - lo_c[z] + 1, hi_r[z] - lo_r[z] + 1);
-    const cv::Mat mask = labels(roi) == z;
-    cv::Mat component, stats, centroids;
-    const int n = cv::connectedComponentsWithStats(
-        mask, component, stats, centroids, 8, CV_32S);
-    // Per component: column and row histograms (ROI-relative) for the median.
-    struct Acc {
-      int cells = 0;
-      std::vector<int> cols, rows;
-    };
-    std::vector<Acc> acc(static_cast<size_t>(n));
-    for (int i = 1; i < n; ++i) {
-      acc[i].cells = stats.at<int>(i, cv::CC_STAT_AREA);
-      acc[i].cols.assign(static_cast<size_t>(roi.width), 0);
-      acc[i].rows.assign(static_cast<size_t>(roi.height), 0);
-    }
-    for (int r = 0; r < roi.height; ++r) {
-      const int* lab = component.ptr<int>(r);
-      for (int c = 0; c < roi.width; ++c) {
-        if (lab[c] == 0) continue;
-        ++acc[lab[c]].cols[c];
-        ++acc[lab[c]].rows[r];
-      }
-    }
-    // Components are numbered in raster order of their first cell, so a
-    // stable sort by size keeps ties deterministic.
-    std::vector<int> order;
-    for (int i = 1; i < n; ++i) order.push_back(i);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-      return acc[a].cells > acc[b].cells;
-    });
-    std::vector<Eigen::Vector2i> median_cell(static_cast<size_t>(n));
-    std::vector<double> best_d(static_cast<size_t>(n),
-                               std::numeric_limits<double>::infinity());
-    std::vector<Eigen::Vector2i> target_cell(static_cast<size_t>(n));
-    for (int i = 1; i < n; ++i) {
-      median_cell[i] = {HistogramMedian(acc[i].cols, acc[i].cells),
-                        HistogramMedian(acc[i].rows, acc[i].cells)};
-    }
-    // Nearest cell of each component to its median; raster order (row, then
-    // column) with a strict comparison resolves ties to the lower row/column.
-    for (int r = 0; r < roi.height; ++r) {
-      const int* lab = component.ptr<int>(r);
-      for (int c = 0; c < roi.width; ++c) {
-        const int i = lab[c];
-        if (i == 0) continue;
-        const double dc = c - median_cell[i].x(), dr = r - median_cell[i].y();
-        const double d = dc * dc + dr * dr;
-        if (d < best_d[i]) {
-          best_d[i] = d;
-          target_cell[i] = {c, r};
+  }
+  // Pass 1: provisional labels, merged with the already-visited neighbours
+  // (W, NW, N, NE in scan order) of the same zone.
+  std::vector<int> provisional(static_cast<size_t>(rows) * cols, -1);
+  std::vector<int> parent;
+  for (int r = 0; r < rows; ++r) {
+    const int16_t* in = labels.ptr<int16_t>(r);
+    const int16_t* above = r > 0 ? labels.ptr<int16_t>(r - 1) : nullptr;
+    int* p = provisional.data() + static_cast<size_t>(r) * cols;
+    const int* pa = r > 0 ? p - cols : nullptr;
+    for (int c = 0; c < cols; ++c) {
+      const int z = in[c];
+      if (z < 0) continue;
+      ++zones[z].cells;
+      int label = -1;
+      auto join = [&](int other) {
+        if (label < 0) {
+          label = other;
+          return;
         }
+        const int a = Find(parent, label), b = Find(parent, other);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+      };
+      if (c > 0 && in[c - 1] == z) join(p[c - 1]);
+      if (above) {
+        if (c > 0 && above[c - 1] == z) join(pa[c - 1]);
+        if (above[c] == z) join(pa[c]);
+        if (c + 1 < cols && above[c + 1] == z) join(pa[c + 1]);
+      }
+      if (label < 0) {
+        label = static_cast<int>(parent.size());
+        parent.push_back(label);
+      }
+      p[c] = label;
+    }
+  }
+  // Pass 2: final cluster ids in raster order of each cluster's first cell.
+  std::vector<int> cluster_of_root(parent.size(), -1);
+  std::vector<int> cluster_zone, cluster_cells;
+  std::vector<int> cell_cluster(provisional.size(), -1);
+  for (size_t i = 0; i < provisional.size(); ++i) {
+    if (provisional[i] < 0) continue;
+    const int root = Find(parent, provisional[i]);
+    if (cluster_of_root[root] < 0) {
+      cluster_of_root[root] = static_cast<int>(cluster_zone.size());
+      cluster_zone.push_back(labels.at<int16_t>(static_cast<int>(i) / cols,
+                                                static_cast<int>(i) % cols));
+      cluster_cells.push_back(0);
+    }
+    cell_cluster[i] = cluster_of_root[root];
+    ++cluster_cells[cell_cluster[i]];
+  }
+  const int n = static_cast<int>(cluster_zone.size());
+  // The cells of each cluster, contiguous and in raster order.
+  std::vector<int> offset(static_cast<size_t>(n) + 1, 0);
+  for (int k = 0; k < n; ++k) offset[k + 1] = offset[k] + cluster_cells[k];
+  std::vector<int> cells(static_cast<size_t>(offset[n]));
+  {
+    std::vector<int> fill(offset.begin(), offset.end() - 1);
+    for (size_t i = 0; i < cell_cluster.size(); ++i)
+      if (cell_cluster[i] >= 0)
+        cells[fill[cell_cluster[i]]++] = static_cast<int>(i);
+  }
+  std::vector<int> xs, ys;
+  std::vector<std::vector<int>> of_zone(zones.size());
+  std::vector<ZoneCluster> clusters(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const int count = cluster_cells[k];
+    xs.resize(count);
+    ys.resize(count);
+    for (int i = 0; i < count; ++i) {
+      xs[i] = cells[offset[k] + i] % cols;
+      ys[i] = cells[offset[k] + i] / cols;
+    }
+    // The lower median of each coordinate.
+    const int mid = (count - 1) / 2;
+    std::nth_element(xs.begin(), xs.begin() + mid, xs.end());
+    std::nth_element(ys.begin(), ys.begin() + mid, ys.end());
+    const int mc = xs[mid], mr = ys[mid];
+    // The nearest cell to it; a strict comparison in raster order resolves
+    // ties to the lower row, then column.
+    int best = cells[offset[k]];
+    int64_t best_d = std::numeric_limits<int64_t>::max();
+    for (int i = offset[k]; i < offset[k + 1]; ++i) {
+      const int64_t dc = cells[i] % cols - mc, dr = cells[i] / cols - mr;
+      const int64_t d = dc * dc + dr * dr;
+      if (d < best_d) {
+        best_d = d;
+        best = cells[i];
       }
     }
-    auto centre = [&](const Eigen::Vector2i& roi_cell) {
-      return Vector2d(origin_m.x() + (roi.x + roi_cell.x() + 0.5) * res,
-                      origin_m.y() + (roi.y + roi_cell.y() + 0.5) * res);
-    };
-    for (int i : order) {
-      ZoneCluster cl;
-      cl.cells = acc[i].cells;
-      cl.area_m2 = cl.cells * cell_area;
-      cl.median_m = centre(median_cell[i]);
-      cl.target_m = centre(target_cell[i]);
-      s.clusters.push_back(cl);
+    ZoneCluster& cl = clusters[k];
+    cl.cells = count;
+    cl.area_m2 = count * cell_area;
+    cl.median_m = origin_m + res * Vector2d(mc + 0.5, mr + 0.5);
+    cl.target_m =
+        origin_m + res * Vector2d(best % cols + 0.5, best / cols + 0.5);
+    of_zone[cluster_zone[k]].push_back(k);
+  }
+  for (size_t z = 0; z < zones.size(); ++z) {
+    ZoneSummary& s = zones[z];
+    s.area_m2 = s.cells * cell_area;
+    // Cluster ids follow raster order, so a stable sort by size keeps ties
+    // deterministic.
+    std::vector<int>& ks = of_zone[z];
+    std::stable_sort(ks.begin(), ks.end(), [&](int a, int b) {
+      return cluster_cells[a] > cluster_cells[b];
+    });
+    for (int k : ks) s.clusters.push_back(clusters[k]);
+    if (!s.clusters.empty()) {
+      s.has_fallback = true;
+      s.fallback_m = s.clusters.front().target_m;
     }
-    s.has_fallback = true;
-    s.fallback_m = s.clusters.front().target_m;
   }
 }
 
@@ -317,17 +445,17 @@ Result<ZoneMap> BuildZoneMap(const map::OccupancyGrid& grid,
   out.labels = cv::Mat(grid.height(), grid.width(), CV_16SC1, cv::Scalar(-1));
   if (grid.width() > 0 && grid.height() > 0 && !points.empty()) {
     const KdTree2d tree(points);
-    const int threads = std::min(ThreadCount(options.threads), grid.height());
+    const int tile_rows = (grid.height() + kTileCells - 1) / kTileCells;
+    const int threads = std::min(ThreadCount(options.threads), tile_rows);
     if (threads <= 1) {
-      VoteRows(grid, tree, voters, nz, options, 0, grid.height(), out.labels);
+      VoteTileRows(grid, tree, voters, nz, options, 0, tile_rows, out.labels);
     } else {
       std::vector<std::thread> pool;
       for (int t = 0; t < threads; ++t) {
-        const int r0 = static_cast<int>(int64_t{grid.height()} * t / threads);
-        const int r1 =
-            static_cast<int>(int64_t{grid.height()} * (t + 1) / threads);
+        const int r0 = tile_rows * t / threads;
+        const int r1 = tile_rows * (t + 1) / threads;
         pool.emplace_back([&, r0, r1] {
-          VoteRows(grid, tree, voters, nz, options, r0, r1, out.labels);
+          VoteTileRows(grid, tree, voters, nz, options, r0, r1, out.labels);
         });
       }
       for (std::thread& t : pool) t.join();

@@ -53,6 +53,12 @@ class KdTree2d {
       int k,
       double max_distance_sq = std::numeric_limits<double>::infinity()) const;
 
+  // Appends to `out` the indices of all points with squared distance <=
+  // radius_sq, in ascending index order; returns how many were appended.
+  int Radius(const Eigen::Vector2d& query,
+             double radius_sq,
+             std::vector<int>* out) const;
+
  private:
   struct Node {
     double lo_x, lo_y, hi_x, hi_y;  // bounding box of the node's points
@@ -63,6 +69,8 @@ class KdTree2d {
 
   int Build(int begin, int end, int leaf_size);
   void Search(int node, double qx, double qy, Heap& heap) const;
+  void Collect(
+      int node, double qx, double qy, double r_sq, std::vector<int>* out) const;
 
   std::vector<Node> nodes_;
   // Points in tree order (structure of arrays) and their original indices.

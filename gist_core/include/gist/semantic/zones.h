@@ -28,9 +28,14 @@
 // then lower column), which is free and in the zone by construction. A zone's
 // fallback is the target of its largest cluster.
 //
-// Complexity: O(n log n) for the tree over n voters, O(F (log n + k)) for the
-// F free cells, split into row strips over `threads` workers; clustering is
-// O(cells) plus one pass per zone over its bounding box.
+// Complexity: O(n log n) for the tree over n voters. Cells are voted in
+// 16×16-cell tiles: one tree query per tile returns a candidate set that
+// provably holds each of its cells' k nearest (triangle inequality from the
+// tile centre's k-th distance), and each free cell scans those candidates;
+// the result is the same as a tree query per cell. Tile rows are split into
+// strips over `threads` workers. Clustering is O(cells) plus one pass per
+// zone over its bounding box. Paper-size map (380×340 cells, 600 voters):
+// see benchmarks/gist_core/zones_benchmark.cc.
 #pragma once
 
 #include <Eigen/Core>
