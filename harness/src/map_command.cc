@@ -22,6 +22,7 @@
 #include "gist/io/atomic_file.h"
 #include "gist/map/occupancy_builder.h"
 #include "gist/reports/map_figures.h"
+#include "gist/reports/zone_figure.h"
 #include "gist/routing/route.h"
 #include "gist/semantic/semantic_map.h"
 #include "gist/topology/graph_io.h"
@@ -44,6 +45,7 @@ struct MapArgs {
   std::string detector = "auto";
   std::string produce_detector;
   std::string labeler = "auto";
+  std::string ontology;
   uint64_t sensor_seed = 1;
 };
 
@@ -56,6 +58,9 @@ struct Backends {
   std::unique_ptr<semantic::FrameEmbedder> embedder;
   std::unique_ptr<semantic::Detector> detector;
   std::unique_ptr<semantic::Labeler> labeler;
+  std::unique_ptr<semantic::Ontology> ontology;
+  std::unique_ptr<semantic::ZoneAssigner> zone_assigner;
+  std::vector<std::string> zone_ids, zone_names;
   std::string why_none;  // set when the semantic stages cannot run
 };
 
@@ -138,6 +143,17 @@ Result<Backends> MakeBackends(const MapArgs& args,
     return InvalidArgument("--labeler " + args.labeler +
                            ": must be auto, simulated or none");
   }
+  const fs::path ontology_path = args.ontology.empty()
+                                     ? semantic::Ontology::DefaultPath()
+                                     : fs::path(args.ontology);
+  GIST_ASSIGN_OR_RETURN(semantic::Ontology ontology,
+                        semantic::Ontology::Load(ontology_path));
+  b.ontology = std::make_unique<semantic::Ontology>(std::move(ontology));
+  b.zone_assigner = semantic::MakeOntologyZoneAssigner(*b.ontology);
+  for (const auto& z : b.ontology->zones()) {
+    b.zone_ids.push_back(z.id);
+    b.zone_names.push_back(z.name);
+  }
   if (!capture.has_rgb()) {
     b.why_none = "the capture has no RGB";
   } else if (!b.detector) {
@@ -205,7 +221,9 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                                             params->semantic,
                                             {backends->embedder.get(),
                                              backends->detector.get(),
-                                             backends->labeler.get()},
+                                             backends->labeler.get(),
+                                             backends->zone_assigner.get(),
+                                             backends->zone_ids},
                                             ctx.progress());
     if (!built) return fail(built.error());
     semantic = *std::move(built);
@@ -214,14 +232,15 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
       ctx.Info(StrFormat(
           "semantic stages: keyframes %.2f s (%d frames, %.0f frames/s), "
           "detect + crops %.2f s, mosaics %.2f s, label %.2f s, locate + bind "
-          "%.2f s",
+          "%.2f s, zones %.3f s",
           semantic->keyframe_seconds,
           semantic->keyframes.frames_considered,
           semantic->keyframes.frames_per_second(),
           semantic->crop_seconds,
           semantic->mosaic_seconds,
           semantic->label_seconds,
-          semantic->locate_seconds));
+          semantic->locate_seconds,
+          semantic->zone_seconds));
     }
   } else {
     ctx.Info("product map skipped: " + backends->why_none +
@@ -282,6 +301,26 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                 topology->graph,
                 dots,
                 StrFormat("semantic topology of %s", name.c_str())));
+        !s) {
+      return fail(s.error());
+    }
+    std::vector<Eigen::Vector2d> voters;
+    for (size_t i = 0; i < semantic->products.products.size(); ++i) {
+      const auto& p = semantic->products.products[i];
+      if (p.sharp && !semantic->product_zones[i].empty())
+        voters.push_back(p.position_m);
+    }
+    if (auto s = io::WriteImageAtomic(
+            stage->path() / "zones.png",
+            reports::DrawZoneFigure(
+                occupancy->grid,
+                semantic->zones,
+                backends->zone_names,
+                {},
+                voters,
+                StrFormat("zones of %s (k = %d nearest products)",
+                          name.c_str(),
+                          params->semantic.zones.k)));
         !s) {
       return fail(s.error());
     }
@@ -374,6 +413,10 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   args->labeler,
                   "Labeller: auto (simulated for a rendered capture, else "
                   "none), simulated or none");
+  cmd->add_option("--ontology",
+                  args->ontology,
+                  "Ontology JSON (categories → zones, synonyms, attributes, "
+                  "dishes); default: the one shipped in gist_core/data");
   cmd->add_option("--sensor-seed",
                   args->sensor_seed,
                   "Seed of the simulated detector and labeller (default 1)");

@@ -7,6 +7,7 @@
 #include "gist/metrics/occupancy_metrics.h"
 #include "gist/metrics/product_metrics.h"
 #include "gist/metrics/topology_metrics.h"
+#include "gist/metrics/zone_metrics.h"
 #include "gist/reports/map_figures.h"
 #include "gist/scenes/scene.h"
 
@@ -56,7 +57,7 @@ Result<std::string> ScoreMapAgainstTruth(
        {{"summary", metrics::ToJson(summary)},
         {"rows", std::move(scenario_rows)}}},
   };
-  std::string product_summary;
+  std::string product_summary, zone_summary;
   if (semantic != nullptr) {
     GIST_ASSIGN_OR_RETURN(
         scenes::Catalogue catalogue,
@@ -104,6 +105,20 @@ Result<std::string> ScoreMapAgainstTruth(
       products["labeler_sensitivity"] = std::move(rows_p);
     }
     doc["products"] = std::move(products);
+    if (!semantic->zones.zone_ids.empty()) {
+      std::vector<std::string> truth_ids;
+      for (const auto& z : scene.zones) truth_ids.push_back(z.id);
+      GIST_ASSIGN_OR_RETURN(metrics::ZoneScore zs,
+                            metrics::ScoreZones(semantic->zones,
+                                                built,
+                                                store.occupancy,
+                                                store.zone_raster,
+                                                truth_ids));
+      doc["zones"] = metrics::ToJson(zs);
+      zone_summary = StrFormat(", zones: pixel accuracy %.1f %%, macro-F1 %.2f",
+                               100.0 * zs.accuracy,
+                               zs.macro_f1);
+    }
     product_summary = StrFormat(
         ", products: %d entries, %d/%d placements found, labels exact %.0f "
         "%%, position error median %.2f m (raw %.2f m), side %.0f %%",
@@ -115,6 +130,7 @@ Result<std::string> ScoreMapAgainstTruth(
         score.error_raw.median_m,
         100.0 * score.side_correct / std::max(1, score.side_checked));
   }
+  product_summary += zone_summary;
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "metrics.json", doc.dump(1) + "\n"));
 

@@ -88,6 +88,16 @@ Status WriteMapBundle(const fs::path& dir,
                        {"mosaics", std::move(mosaics)},
                        {"stats", semantic::StatsToJson(b)}};
     doc["products"] = semantic::ProductsToJson(b.products);
+    if (b.product_zones.size() == b.products.products.size()) {
+      for (size_t i = 0; i < b.product_zones.size(); ++i)
+        doc["products"][i]["zone"] = b.product_zones[i];
+    }
+    if (!b.zones.zone_ids.empty()) {
+      doc["zones"] = semantic::ToJson(b.zones);
+      doc["zones"]["raster"] = "zones_index.png";
+      GIST_RETURN_IF_ERROR(
+          semantic::WriteZoneIndexPng(b.zones, dir / "zones_index.png"));
+    }
   }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "map.json", doc.dump(1) + "\n"));
@@ -130,9 +140,23 @@ Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
   GIST_ASSIGN_OR_RETURN(out.grid, map::ReadRosMap(dir / "occupancy.yaml"));
   if (doc.contains("products")) {
     out.has_products = true;
+    std::vector<nlohmann::json> entries(doc["products"].begin(),
+                                        doc["products"].end());
+    for (auto& e : entries) {
+      if (e.is_object() && e.contains("zone")) {
+        out.product_zones.push_back(e.value("zone", ""));
+      } else {
+        out.product_zones.push_back("");
+      }
+    }
+    nlohmann::json stripped = nlohmann::json::array();
+    for (auto& e : entries) {
+      if (e.is_object()) e.erase("zone");
+      stripped.push_back(e);
+    }
     GIST_ASSIGN_OR_RETURN(
         out.products,
-        semantic::ProductsFromJson(doc["products"], source + ": products"));
+        semantic::ProductsFromJson(stripped, source + ": products"));
     for (const auto& p : out.products) {
       if (p.binding && p.binding->edge_id >= out.graph.num_edges()) {
         return ParseError(
@@ -144,6 +168,21 @@ Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
                       out.graph.num_edges()));
       }
     }
+  }
+  if (doc.contains("zones")) {
+    const nlohmann::json& z = doc["zones"];
+    if (!z.is_object() || !z.contains("zones") || !z["zones"].is_array())
+      return ParseError(source + ": zones: needs a \"zones\" list");
+    const std::string raster = z.value("raster", "zones_index.png");
+    GIST_ASSIGN_OR_RETURN(
+        cv::Mat labels,
+        semantic::ReadZoneIndexPng(dir / raster,
+                                   static_cast<int>(z["zones"].size())));
+    nlohmann::json body = z;
+    body.erase("raster");
+    GIST_ASSIGN_OR_RETURN(
+        out.zones, semantic::ZoneMapFromJson(body, labels, source + ": zones"));
+    out.has_zones = true;
   }
   return out;
 }

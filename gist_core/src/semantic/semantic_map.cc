@@ -30,7 +30,8 @@ nlohmann::json ToJson(const SemanticOptions& o) {
           {"keyframes", ToJson(o.keyframes)},
           {"crops", ToJson(o.crops)},
           {"mosaics", ToJson(o.mosaics)},
-          {"products", ToJson(o.products)}};
+          {"products", ToJson(o.products)},
+          {"zones", ToJson(o.zones)}};
 }
 
 Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
@@ -43,6 +44,7 @@ Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
   const nlohmann::json& crops = r.Object("crops");
   const nlohmann::json& mosaics = r.Object("mosaics");
   const nlohmann::json& products = r.Object("products");
+  const nlohmann::json& zones = r.Object("zones");
   GIST_RETURN_IF_ERROR(r.Finish());
   GIST_ASSIGN_OR_RETURN(
       o.embedder,
@@ -54,6 +56,7 @@ Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
                         MosaicOptionsFromJson(mosaics, prefix + "mosaics"));
   GIST_ASSIGN_OR_RETURN(
       o.products, ProductMapOptionsFromJson(products, prefix + "products"));
+  GIST_ASSIGN_OR_RETURN(o.zones, ZoneOptionsFromJson(zones, prefix + "zones"));
   return o;
 }
 
@@ -161,6 +164,29 @@ Result<std::vector<ProductLabel>> LabelMosaics(
   return labels;
 }
 
+Status AssignZones(const map::OccupancyGrid& grid,
+                   const ZoneAssigner& assigner,
+                   const std::vector<std::string>& zone_ids,
+                   const ZoneOptions& options,
+                   SemanticBuild* build) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<ZoneVoter> voters;
+  build->product_zones.clear();
+  for (const Product& p : build->products.products) {
+    std::string zone = assigner.ZoneOf(p.label);
+    const auto it = std::find(zone_ids.begin(), zone_ids.end(), zone);
+    if (it == zone_ids.end()) zone.clear();
+    if (!zone.empty() && p.sharp) {
+      voters.push_back({p.position_m, static_cast<int>(it - zone_ids.begin())});
+    }
+    build->product_zones.push_back(std::move(zone));
+  }
+  GIST_ASSIGN_OR_RETURN(build->zones,
+                        BuildZoneMap(grid, zone_ids, voters, options));
+  build->zone_seconds = SecondsSince(start);
+  return Ok();
+}
+
 Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
                                        const map::OccupancyGrid& grid,
                                        double floor_height_m,
@@ -217,6 +243,11 @@ Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
                                        options.products));
   BindProducts(graph, grid, &b.products);
   b.locate_seconds = SecondsSince(start);
+
+  if (backends.zone_assigner != nullptr) {
+    GIST_RETURN_IF_ERROR(AssignZones(
+        grid, *backends.zone_assigner, backends.zone_ids, options.zones, &b));
+  }
   return b;
 }
 

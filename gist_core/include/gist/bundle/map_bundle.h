@@ -9,6 +9,8 @@
 //   MAP/graph.graphml     the same graph for networkx / Gephi / yEd
 //   MAP/mosaics/          the labeller's 5×5 mosaics (mosaic_000.jpg, ...)
 //                         when the semantic stages ran
+//   MAP/zones_index.png   the zone raster (uint16 zone index + 1, 0 none;
+//                         top row first like the PGM), map.json "zones"
 //
 // map.json format 2 adds "semantic" (back ends, statistics) and "products"
 // (the product map); format 1 bundles (geometry only) still load. Later
@@ -79,6 +81,9 @@ struct LoadedMap {
   topology::Graph graph;
   bool has_products = false;  // the semantic stages ran
   std::vector<semantic::Product> products;
+  std::vector<std::string> product_zones;  // parallel to products; "" none
+  bool has_zones = false;
+  semantic::ZoneMap zones;
 };
 Result<LoadedMap> ReadMapBundle(const std::filesystem::path& dir);
 

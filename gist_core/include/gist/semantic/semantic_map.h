@@ -7,6 +7,7 @@
 //   mosaics    5 × 5 tiles of the crops
 //   label      one Labeler call per mosaic
 //   locate     median-depth unprojection, Bresenham snap, merge, bind
+//   zones      each sharp product's zone (ZoneAssigner), the k-NN zone raster
 //
 // The model-backed steps are the interfaces in `backends`; the stages are
 // also callable one by one (the harness reruns label + locate to measure how
@@ -27,7 +28,9 @@
 #include "gist/semantic/keyframes.h"
 #include "gist/semantic/labeler.h"
 #include "gist/semantic/mosaic.h"
+#include "gist/semantic/ontology.h"
 #include "gist/semantic/product_map.h"
+#include "gist/semantic/zones.h"
 #include "gist/topology/graph.h"
 
 namespace gist::semantic {
@@ -39,10 +42,11 @@ struct SemanticOptions {
   CropOptions crops;
   MosaicOptions mosaics;
   ProductMapOptions products;
+  ZoneOptions zones;
 };
 nlohmann::json ToJson(const SemanticOptions& o);
 // {"embedder": {...}, "keyframes": {...}, "crops": {...}, "mosaics": {...},
-// "products": {...}}; strict, absent groups keep defaults.
+// "products": {...}, "zones": {...}}; strict, absent groups keep defaults.
 Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
                                                 std::string_view source);
 
@@ -50,6 +54,9 @@ struct SemanticBackends {
   const FrameEmbedder* embedder = nullptr;
   const Detector* detector = nullptr;
   Labeler* labeler = nullptr;
+  // Zone of a product label, and the zone vocabulary (the ontology's zones).
+  const ZoneAssigner* zone_assigner = nullptr;
+  std::vector<std::string> zone_ids;
 };
 
 // What the detect + crop stage made.
@@ -67,9 +74,13 @@ struct SemanticBuild {
   std::vector<ProductLabel> labels;  // parallel to crops.crops
   int labeler_calls = 0;
   ProductMap products;
+  // Zone id per product ("" when the assigner knows none), and the raster
+  // voted by the sharp products with a zone.
+  std::vector<std::string> product_zones;
+  ZoneMap zones;
   // Wall time by stage (not in JSON).
   double keyframe_seconds = 0, crop_seconds = 0, mosaic_seconds = 0,
-         label_seconds = 0, locate_seconds = 0;
+         label_seconds = 0, locate_seconds = 0, zone_seconds = 0;
 };
 
 // Detects on every keyframe and selects its crops, `threads` frames at a time
@@ -90,6 +101,14 @@ Result<std::vector<ProductLabel>> LabelMosaics(
     const std::vector<Crop>& crops,
     Labeler& labeler,
     Progress& progress);
+
+// Zones of the products and the zone raster (only sharp products vote, paper
+// §3.3).
+Status AssignZones(const map::OccupancyGrid& grid,
+                   const ZoneAssigner& assigner,
+                   const std::vector<std::string>& zone_ids,
+                   const ZoneOptions& options,
+                   SemanticBuild* build);
 
 // All stages. `floor_height_m` is the occupancy build's floor (world y).
 Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
