@@ -99,7 +99,7 @@ expect_error bad-set "topology.merge_radius" bench --preset ci-small --out "$wor
 [ ! -e "$work/e2/results.json" ] || fail "results.json after a bad --set"
 expect_error unknown-section "nonsense" bench --preset ci-small --out "$work/e3" --set nonsense.x=1
 [ ! -e "$work/e3/results.json" ] || fail "results.json after an unknown --set key"
-expect_error bad-value "simulated_labeler.accuracy" bench --preset ci-small --out "$work/e4" \
+expect_error bad-value "accuracy = 1.5" bench --preset ci-small --out "$work/e4" \
   --set simulated_labeler.accuracy=1.5
 [ ! -e "$work/e4" ] || fail "output folder after a bad value"
 
