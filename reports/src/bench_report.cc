@@ -384,11 +384,12 @@ std::string Title(const json& r) {
                    Num(At(r, "seed")).c_str());
 }
 
-std::string ProvenanceLine(const json& r) {
+std::string ProvenanceLine(const json& r, bool markdown) {
   const json p = At(r, "provenance");
   std::string commit = Num(At(p, "commit"));
   if (commit.size() > 12) commit = commit.substr(0, 12);
-  return StrFormat("%s UTC · commit %s · %s (%s cores, %s) · `%s`",
+  return StrFormat(markdown ? "%s · commit %s · %s (%s cores, %s) · `%s`"
+                            : "%s · commit %s · %s (%s cores, %s) · %s",
                    Num(At(p, "date_utc")).c_str(), commit.c_str(),
                    Num(At(p, "machine.hostname")).c_str(),
                    Num(At(p, "machine.nproc")).c_str(),
@@ -463,7 +464,7 @@ std::string TableCsv(const ReportTable& t) {
 std::string BenchReportMarkdown(const nlohmann::json& r,
                                 const std::vector<ReportTable>& tables,
                                 const std::vector<ReportFigure>& figures) {
-  std::string o = "# " + Title(r) + "\n\n" + ProvenanceLine(r) + "\n\n";
+  std::string o = "# " + Title(r) + "\n\n" + ProvenanceLine(r, true) + "\n\n";
   o += "Every table is also a CSV in `tables/`; every number is in "
        "`results.json`, whose `config` is the effective configuration.\n";
   for (const Section& s : Sections()) {
@@ -501,7 +502,8 @@ Result<std::string> BenchReportHtml(const nlohmann::json& r,
       "h1{font-size:1.7rem;margin-bottom:.3rem}h2{font-size:1.35rem;"
       "border-bottom:2px solid #1f4e79;padding-bottom:.2rem;margin-top:2.2rem}\n"
       "p.meta{color:#3b3b3b;font-size:.9rem}code{font-size:.85rem}\n"
-      "table{border-collapse:collapse;margin:1.2rem 0 .3rem;font-size:.92rem}\n"
+      "table{border-collapse:collapse;margin:1.2rem 0 .3rem;font-size:.92rem;"
+      "min-width:32rem}\n"
       "caption{text-align:left;font-weight:600;font-size:1.05rem;"
       "padding-bottom:.35rem;color:#1a1a1a}\n"
       "th,td{border:1px solid #9aa5b1;padding:.3rem .6rem;vertical-align:top}\n"
@@ -514,7 +516,7 @@ Result<std::string> BenchReportHtml(const nlohmann::json& r,
       "border:1px solid #c9d1d9}\nfigcaption{font-size:.9rem;color:#333}\n"
       "a{color:#0b4f9c}\n</style>\n</head>\n<body>\n<main>\n"
       "<h1>" + EscapeHtml(title) + "</h1>\n<p class=\"meta\">" +
-      EscapeHtml(ProvenanceLine(r)) + "</p>\n"
+      EscapeHtml(ProvenanceLine(r, false)) + "</p>\n"
       "<p>Every table is also a CSV in <code>tables/</code>; every number is "
       "in <code>results.json</code>, whose <code>config</code> is the "
       "effective configuration.</p>\n";
