@@ -346,7 +346,9 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
     return fail(s.error());
   bench::MarkPending(results);
   timings["evaluate"] = map.record.value("metrics_seconds", 0.0) + Since(t_eval);
-  ctx.Info(StrFormat("evaluate: %.1f s", timings["evaluate"].get<double>()));
+  ctx.Info(StrFormat("evaluate: %.1f s (scoring in the map stage%s + collecting)",
+                     timings["evaluate"].get<double>(),
+                     map_hit ? ", cached" : ""));
 
   // report
   const auto t_report = std::chrono::steady_clock::now();

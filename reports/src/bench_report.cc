@@ -1,6 +1,7 @@
 #include "gist/reports/bench_report.h"
 
 #include <cmath>
+#include <cctype>
 #include <cstdint>
 #include <fstream>
 #include <optional>
@@ -129,8 +130,8 @@ std::optional<ReportTable> Scenarios(const json& r) {
                 "Paper: the distance and turns of the paper's scenario table. "
                 "Store: the ground-truth route on the generated store's aisle "
                 "graph. Ours: the route A* finds on the map built from the "
-                "capture, from the entrance. " +
-                    At(r, "scenarios.tolerance").get<std::string>() + ".",
+                "capture, from the entrance. Within tolerance: " +
+                    Num(At(r, "scenarios.tolerance")) + ".",
                 {"Scenario", "Target", "Paper distance (m)", "Paper turns",
                  "Store distance (m)", "Store turns", "Our distance (m)",
                  "Our turns", "Within tolerance"},
@@ -349,7 +350,12 @@ std::string HtmlTable(const ReportTable& t) {
       if (i == 0) {
         o += "<th scope=\"row\">" + EscapeHtml(row[i]) + "</th>";
       } else {
-        o += "<td>" + EscapeHtml(row[i]) + "</td>";
+        // Numbers right-aligned (tabular), text left-aligned.
+        const char c = row[i].empty() ? ' ' : row[i][0];
+        const bool numeric = std::isdigit(static_cast<unsigned char>(c)) ||
+                             c == '-' || c == '+' || row[i] == kNone;
+        o += numeric ? "<td>" : "<td class=\"text\">";
+        o += EscapeHtml(row[i]) + "</td>";
       }
     }
     o += "</tr>\n";
@@ -509,7 +515,7 @@ Result<std::string> BenchReportHtml(const nlohmann::json& r,
       "th,td{border:1px solid #9aa5b1;padding:.3rem .6rem;vertical-align:top}\n"
       "thead th{background:#1f4e79;color:#fff;text-align:left}\n"
       "tbody th{text-align:left;font-weight:500;background:#f2f5f8}\n"
-      "td{text-align:right;font-variant-numeric:tabular-nums}\n"
+      "td{text-align:right;font-variant-numeric:tabular-nums}td.text{text-align:left}\n"
       "tbody tr:nth-child(even) td{background:#f7f9fb}\n"
       "p.note{font-size:.88rem;color:#333;margin-top:.2rem;max-width:60rem}\n"
       "figure{margin:1.5rem 0}img{max-width:100%;height:auto;"
