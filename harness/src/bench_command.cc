@@ -15,8 +15,8 @@
 
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <cstring>
+#include <filesystem>
 #include <system_error>
 
 #include "bench/bench_results.h"
@@ -102,8 +102,9 @@ Result<Config> MakeConfig(const BenchArgs& args) {
       return InvalidArgument(args.config + ": must be a JSON object");
     for (auto it = file.begin(); it != file.end(); ++it) {
       if (!c.doc.contains(it.key()))
-        return InvalidArgument(args.config + ": " + it.key() +
-                               ": unknown key (expected generate, render, map)");
+        return InvalidArgument(
+            args.config + ": " + it.key() +
+            ": unknown key (expected generate, render, map)");
       if (!it.value().is_object())
         return InvalidArgument(args.config + ": " + it.key() +
                                ": must be an object");
@@ -123,8 +124,7 @@ Result<Config> MakeConfig(const BenchArgs& args) {
       rest = o;
     }
     if (auto s = ApplyOverride(c.doc[section], rest); !s)
-      return std::unexpected(
-          s.error().WithContext("--set " + o));
+      return std::unexpected(s.error().WithContext("--set " + o));
   }
   if (args.frames > 0) c.doc["render"]["max_frames"] = args.frames;
   if (args.every > 0) c.doc["render"]["trajectory"]["frame_every"] = args.every;
@@ -135,7 +135,8 @@ Result<Config> MakeConfig(const BenchArgs& args) {
   }
   const std::string src = args.config.empty() ? "bench config" : args.config;
   GIST_ASSIGN_OR_RETURN(
-      c.spec, generators::StoreSpecFromJson(c.doc["generate"], src + ": generate"));
+      c.spec,
+      generators::StoreSpecFromJson(c.doc["generate"], src + ": generate"));
   GIST_ASSIGN_OR_RETURN(
       c.render, generators::RenderOptionsFromJson(c.doc["render"], "render"));
   json core = c.doc["map"];
@@ -204,9 +205,10 @@ int RunCompare(const BenchArgs& args, CliContext& ctx) {
   if (!a) return ctx.Fail("bench", a.error());
   auto b = ReadJsonFile(args.compare[1]);
   if (!b) return ctx.Fail("bench", b.error());
-  std::fputs(bench::CompareResultsTable(*a, *b, args.compare[0], args.compare[1])
-                 .c_str(),
-             stdout);
+  std::fputs(
+      bench::CompareResultsTable(*a, *b, args.compare[0], args.compare[1])
+          .c_str(),
+      stdout);
   return 0;
 }
 
@@ -227,7 +229,8 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   fs::remove(out / "results.json", ec);
   const bench::StageCache cache(out / "cache");
   const std::string name =
-      StrFormat("%s-seed%llu", config->spec.name.c_str(),
+      StrFormat("%s-seed%llu",
+                config->spec.name.c_str(),
                 static_cast<unsigned long long>(args.seed));
   json timings = json::object();
 
@@ -244,15 +247,16 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
     ctx.Info(StrFormat("generate: cached (%s)", Shorten(gen.dir).c_str()));
   } else {
     const auto t0 = std::chrono::steady_clock::now();
-    auto store = generators::GenerateStore(config->spec, args.seed, ctx.progress());
+    auto store =
+        generators::GenerateStore(config->spec, args.seed, ctx.progress());
     if (!store) return fail(store.error());
     if (auto s = generators::WriteStore(*store, store_dir); !s)
       return fail(s.error());
     const double seconds = Since(t0);
     if (auto s = cache.Commit(gen, gen_key, {{"seconds", seconds}}); !s)
       return fail(s.error());
-    ctx.Info(StrFormat("generate: %.1f s → %s", seconds,
-                       Shorten(store_dir).c_str()));
+    ctx.Info(StrFormat(
+        "generate: %.1f s → %s", seconds, Shorten(store_dir).c_str()));
   }
   timings["generate"] = gen.record.value("seconds", 0.0);
 
@@ -284,10 +288,12 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
                          {"walk_duration_s", summary->walk_duration_s}};
     if (auto s = cache.Commit(render, render_key, record); !s)
       return fail(s.error());
-    ctx.Info(StrFormat("render: %d frames in %.1f s (%.1f frames/s) → %s",
-                       summary->frames, summary->seconds_total,
-                       summary->frames / std::max(1e-9, summary->seconds_rendering),
-                       Shorten(capture_dir).c_str()));
+    ctx.Info(
+        StrFormat("render: %d frames in %.1f s (%.1f frames/s) → %s",
+                  summary->frames,
+                  summary->seconds_total,
+                  summary->frames / std::max(1e-9, summary->seconds_rendering),
+                  Shorten(capture_dir).c_str()));
   }
   timings["render"] = render.record.value("seconds", 0.0);
 
@@ -304,11 +310,14 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   if (map.hit) {
     ctx.Info(StrFormat("map: cached (%s)", Shorten(map.dir).c_str()));
   } else {
-    const fs::path config_file = cache.root() / ("map-" + map.hash + ".config.json");
-    if (auto s = io::WriteFileAtomic(config_file, config->doc["map"].dump(1)); !s)
+    const fs::path config_file =
+        cache.root() / ("map-" + map.hash + ".config.json");
+    if (auto s = io::WriteFileAtomic(config_file, config->doc["map"].dump(1));
+        !s)
       return fail(s.error());
     const auto t0 = std::chrono::steady_clock::now();
-    auto stages = RunMapCommand(capture_dir, map_dir, config_file, args.seed, ctx);
+    auto stages =
+        RunMapCommand(capture_dir, map_dir, config_file, args.seed, ctx);
     fs::remove(config_file, ec);
     if (!stages) {
       if (stages.error().message.empty()) return 1;
@@ -328,8 +337,10 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
                          {"metrics_seconds", metrics_s},
                          {"stages", parts}};
     if (auto s = cache.Commit(map, map_key, record); !s) return fail(s.error());
-    ctx.Info(StrFormat("map: %.1f s (+ %.1f s scoring) → %s", seconds - metrics_s,
-                       metrics_s, Shorten(map_dir).c_str()));
+    ctx.Info(StrFormat("map: %.1f s (+ %.1f s scoring) → %s",
+                       seconds - metrics_s,
+                       metrics_s,
+                       Shorten(map_dir).c_str()));
   }
   timings["map"] = map.record.value("seconds", 0.0);
   timings["map_stages"] = map.record.value("stages", json::object());
@@ -345,10 +356,12 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   if (auto s = bench::CollectResults({store_dir, map_dir}, results); !s)
     return fail(s.error());
   bench::MarkPending(results);
-  timings["evaluate"] = map.record.value("metrics_seconds", 0.0) + Since(t_eval);
-  ctx.Info(StrFormat("evaluate: %.1f s (scoring in the map stage%s + collecting)",
-                     timings["evaluate"].get<double>(),
-                     map_hit ? ", cached" : ""));
+  timings["evaluate"] =
+      map.record.value("metrics_seconds", 0.0) + Since(t_eval);
+  ctx.Info(
+      StrFormat("evaluate: %.1f s (scoring in the map stage%s + collecting)",
+                timings["evaluate"].get<double>(),
+                map_hit ? ", cached" : ""));
 
   // report
   const auto t_report = std::chrono::steady_clock::now();
@@ -358,25 +371,30 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
     std::string title, alt;
   };
   const std::vector<FigureSource> sources = {
-      {"store", store_dir / "store.png",
+      {"store",
+       store_dir / "store.png",
        "The generated store: fixtures, products coloured by zone, entrance, "
        "scenario targets and the aisle graph",
        "Top-down plan of the generated store with its fixtures, products "
        "coloured by zone, the entrance, the scenario targets and the aisle "
        "graph"},
-      {"routes", map_dir / "routes.png",
+      {"routes",
+       map_dir / "routes.png",
        "The scenarios routed on our map from the entrance",
        "The built occupancy map with the navigation graph and each "
        "scenario's route from the entrance to its product"},
-      {"occupancy", map_dir / "occupancy.png",
+      {"occupancy",
+       map_dir / "occupancy.png",
        "Occupancy grid built from the capture's depth and poses",
        "Occupancy grid built from the capture: free, occupied and unknown "
        "cells"},
-      {"topology", map_dir / "topology.png",
+      {"topology",
+       map_dir / "topology.png",
        "Skeleton of the free space and the navigation graph",
        "The free space's skeleton and the navigation graph's nodes and "
        "edges over the occupancy grid"},
-      {"products", map_dir / "products.png",
+      {"products",
+       map_dir / "products.png",
        "Semantic topology: the product map over the graph",
        "The navigation graph with every product of the product map as a "
        "dot; sharp and blurred entries distinguished"},
@@ -391,9 +409,13 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
     const fs::path dst = figures_stage->path() / (std::string(f.id) + ".png");
     fs::copy_file(f.png, dst, fs::copy_options::overwrite_existing, ec);
     if (ec)
-      return fail(Error{ErrorCode::kIo,
-                        dst.string() + ": cannot copy the figure: " + ec.message()});
-    figures.push_back({f.id, f.title, f.alt, out / "figures" / (std::string(f.id) + ".png"),
+      return fail(
+          Error{ErrorCode::kIo,
+                dst.string() + ": cannot copy the figure: " + ec.message()});
+    figures.push_back({f.id,
+                       f.title,
+                       f.alt,
+                       out / "figures" / (std::string(f.id) + ".png"),
                        "figures/" + std::string(f.id) + ".png"});
   }
   if (auto s = figures_stage->Commit(); !s) return fail(s.error());
@@ -403,10 +425,9 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
       {"generate", gen_hit}, {"render", render_hit}, {"map", map_hit}};
   results["run"] = {{"cached", cached}};
   timings["report"] = 0.0;
-  timings["total"] = timings["generate"].get<double>() +
-                     timings["render"].get<double>() +
-                     timings["map"].get<double>() +
-                     timings["evaluate"].get<double>();
+  timings["total"] =
+      timings["generate"].get<double>() + timings["render"].get<double>() +
+      timings["map"].get<double>() + timings["evaluate"].get<double>();
   results["timings_s"] = timings;
   if (render.record.contains("seconds_rendering")) {
     results["run"]["render_frames_per_s"] =
@@ -425,7 +446,8 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
     }
     GIST_RETURN_IF_ERROR(tables_stage.Commit());
     GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
-        out / "report.md", reports::BenchReportMarkdown(results, tables, figures)));
+        out / "report.md",
+        reports::BenchReportMarkdown(results, tables, figures)));
     GIST_ASSIGN_OR_RETURN(std::string html,
                           reports::BenchReportHtml(results, tables, figures));
     return io::WriteFileAtomic(out / "report.html", html);
@@ -435,22 +457,25 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   results["timings_s"]["report"] = Since(t_report);
-  results["timings_s"]["total"] =
-      results["timings_s"]["total"].get<double>() +
-      results["timings_s"]["report"].get<double>();
+  results["timings_s"]["total"] = results["timings_s"]["total"].get<double>() +
+                                  results["timings_s"]["report"].get<double>();
   results["run"]["wall_s"] = Since(t_start);
   results["run"]["peak_rss_mb"] = usage.ru_maxrss / 1024.0;
   if (auto s = write_report(); !s) return fail(s.error());
-  if (auto s = io::WriteFileAtomic(out / "results.json", results.dump(1) + "\n");
+  if (auto s =
+          io::WriteFileAtomic(out / "results.json", results.dump(1) + "\n");
       !s)
     return fail(s.error());
   auto number = [](const json& v, const char* format) {
-    return v.is_number() ? StrFormat(format, v.get<double>()) : std::string("—");
+    return v.is_number() ? StrFormat(format, v.get<double>())
+                         : std::string("—");
   };
   ctx.Info(StrFormat(
-      "%s seed %llu: occupied IoU %s, aisle coverage %s, scenarios %d/%d within "
+      "%s seed %llu: occupied IoU %s, aisle coverage %s, scenarios %d/%d "
+      "within "
       "tolerance, %s keyframes of %s frames, SKU recall %s; %.1f s → %s",
-      config->spec.name.c_str(), static_cast<unsigned long long>(args.seed),
+      config->spec.name.c_str(),
+      static_cast<unsigned long long>(args.seed),
       number(results["occupancy"]["iou_occupied"], "%.3f").c_str(),
       number(results["topology"]["gt_aisle_coverage"], "%.3f").c_str(),
       results["scenarios"]["within_tolerance"].get<int>(),
@@ -458,7 +483,8 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
       number(results["keyframes"]["keyframes"], "%.0f").c_str(),
       number(results["keyframes"]["frames"], "%.0f").c_str(),
       number(results["semantic_map"]["sku_recall"], "%.3f").c_str(),
-      Since(t_start), Shorten(out / "report.html").c_str()));
+      Since(t_start),
+      Shorten(out / "report.html").c_str()));
   return 0;
 }
 
@@ -470,29 +496,42 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       "bench",
       "Generate → render → map → evaluate → report: the paper's tables and "
       "figures from one command (stages cached by their parameters)");
-  cmd->add_option("--preset", args->preset, "Store preset (gist generate --list-presets)")
+  cmd->add_option("--preset",
+                  args->preset,
+                  "Store preset (gist generate --list-presets)")
       ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "Seed of the store, the walk and the sensors")
+  cmd->add_option(
+         "--seed", args->seed, "Seed of the store, the walk and the sensors")
       ->capture_default_str();
-  cmd->add_option("--out", args->out,
+  cmd->add_option("--out",
+                  args->out,
                   "Output folder (default out/bench-<preset>-seed<N>); stage "
                   "caches go to OUT/cache/");
-  cmd->add_option("--config", args->config,
+  cmd->add_option("--config",
+                  args->config,
                   "JSON file {\"generate\": {spec fields}, \"render\": {...}, "
                   "\"map\": {...}} merged over the defaults (see results.json "
                   "→ config)");
-  cmd->add_option("--set", args->overrides,
-                  "Override a parameter, e.g. --set topology.turn_threshold_deg=45, "
-                  "render.lidar.max_range_m=4, generate.aisles.width_min_m=1.2 "
-                  "(repeatable; unprefixed keys are looked up in map, render, "
-                  "generate)");
-  cmd->add_option("--frames", args->frames, "Render only the first N frames (default: all)");
-  cmd->add_option("--every", args->every,
-                  "Render a frame every K poses (default 6: 10 fps; CI uses 60)");
-  cmd->add_option("--threads", args->threads,
+  cmd->add_option(
+      "--set",
+      args->overrides,
+      "Override a parameter, e.g. --set topology.turn_threshold_deg=45, "
+      "render.lidar.max_range_m=4, generate.aisles.width_min_m=1.2 "
+      "(repeatable; unprefixed keys are looked up in map, render, "
+      "generate)");
+  cmd->add_option("--frames",
+                  args->frames,
+                  "Render only the first N frames (default: all)");
+  cmd->add_option(
+      "--every",
+      args->every,
+      "Render a frame every K poses (default 6: 10 fps; CI uses 60)");
+  cmd->add_option("--threads",
+                  args->threads,
                   "Worker threads for render and map (default: every core for "
                   "render, 2 for map)");
-  cmd->add_option("--compare", args->compare,
+  cmd->add_option("--compare",
+                  args->compare,
                   "Compare two results.json files: each numeric key, A, B, "
                   "difference, relative difference")
       ->expected(2);

@@ -1,7 +1,7 @@
 #include "gist/reports/bench_report.h"
 
-#include <cmath>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <optional>
@@ -66,11 +66,20 @@ std::string EscapeHtml(std::string_view s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -79,9 +88,12 @@ std::string EscapeHtml(std::string_view s) {
 std::string EscapeMd(std::string_view s) {
   std::string o;
   for (char c : s) {
-    if (c == '|') o += "\\|";
-    else if (c == '\n') o += ' ';
-    else o += c;
+    if (c == '|')
+      o += "\\|";
+    else if (c == '\n')
+      o += ' ';
+    else
+      o += c;
   }
   return o;
 }
@@ -92,32 +104,46 @@ const json& ArrayOr(const json& v) {
 }
 
 ReportTable Headline(const json& r, const PaperFigures& paper) {
-  ReportTable t{"headline", "Headline figures",
+  ReportTable t{"headline",
+                "Headline figures",
                 "Paper values from the GIST paper where it states one; "
                 "“—” where it does not or where we have no value.",
-                {"Figure", "Ours", "Paper"}, {}};
+                {"Figure", "Ours", "Paper"},
+                {}};
   const json sc = At(r, "scenarios");
-  t.rows.push_back({"Scenarios within tolerance (turns equal, distance ±15 %)",
-                    StrFormat("%s of %s", Num(At(sc, "within_tolerance")).c_str(),
-                              Num(At(sc, "count")).c_str()),
-                    At(sc, "count").is_number() &&
-                            At(sc, "count").get<int>() > 0
-                        ? "15 scenarios"
-                        : kNone});
-  t.rows.push_back({"Occupancy IoU (occupied)", Num(At(r, "occupancy.iou_occupied")), kNone});
-  t.rows.push_back({"Ground-truth aisle coverage", Pct(At(r, "topology.gt_aisle_coverage")), kNone});
-  t.rows.push_back({"Reach, median, virtual nodes (m)", Num(At(r, "reach.virtual_median_m"), 2),
+  t.rows.push_back(
+      {"Scenarios within tolerance (turns equal, distance ±15 %)",
+       StrFormat("%s of %s",
+                 Num(At(sc, "within_tolerance")).c_str(),
+                 Num(At(sc, "count")).c_str()),
+       At(sc, "count").is_number() && At(sc, "count").get<int>() > 0
+           ? "15 scenarios"
+           : kNone});
+  t.rows.push_back({"Occupancy IoU (occupied)",
+                    Num(At(r, "occupancy.iou_occupied")),
+                    kNone});
+  t.rows.push_back({"Ground-truth aisle coverage",
+                    Pct(At(r, "topology.gt_aisle_coverage")),
+                    kNone});
+  t.rows.push_back({"Reach, median, virtual nodes (m)",
+                    Num(At(r, "reach.virtual_median_m"), 2),
                     "0.1–0.5"});
   t.rows.push_back({"Reach, median, graph nodes only (m)",
-                    Num(At(r, "reach.no_virtual_median_m"), 2), kNone});
-  t.rows.push_back({"SKU recall of the product map", Pct(At(r, "semantic_map.sku_recall")), kNone});
+                    Num(At(r, "reach.no_virtual_median_m"), 2),
+                    kNone});
+  t.rows.push_back({"SKU recall of the product map",
+                    Pct(At(r, "semantic_map.sku_recall")),
+                    kNone});
   t.rows.push_back({"Product position error, median (m)",
-                    Num(At(r, "semantic_map.position_error_median_m"), 2), kNone});
-  t.rows.push_back({"Frames → keyframes",
-                    Count(At(r, "keyframes.frames")) + " → " +
-                        Count(At(r, "keyframes.keyframes")),
-                    Thousands(paper.frames) + " → " + Thousands(paper.keyframes)});
-  t.rows.push_back({"Mosaics", Count(At(r, "keyframes.mosaics")),
+                    Num(At(r, "semantic_map.position_error_median_m"), 2),
+                    kNone});
+  t.rows.push_back(
+      {"Frames → keyframes",
+       Count(At(r, "keyframes.frames")) + " → " +
+           Count(At(r, "keyframes.keyframes")),
+       Thousands(paper.frames) + " → " + Thousands(paper.keyframes)});
+  t.rows.push_back({"Mosaics",
+                    Count(At(r, "keyframes.mosaics")),
                     std::to_string(paper.mosaics)});
   return t;
 }
@@ -132,31 +158,47 @@ std::optional<ReportTable> Scenarios(const json& r) {
                 "graph. Ours: the route A* finds on the map built from the "
                 "capture, from the entrance. Within tolerance: " +
                     Num(At(r, "scenarios.tolerance")) + ".",
-                {"Scenario", "Target", "Paper distance (m)", "Paper turns",
-                 "Store distance (m)", "Store turns", "Our distance (m)",
-                 "Our turns", "Within tolerance"},
+                {"Scenario",
+                 "Target",
+                 "Paper distance (m)",
+                 "Paper turns",
+                 "Store distance (m)",
+                 "Store turns",
+                 "Our distance (m)",
+                 "Our turns",
+                 "Within tolerance"},
                 {}};
   for (const json& s : rows) {
-    t.rows.push_back({Num(s["id"]), Num(s["target"]), Num(s["paper_distance_m"], 1),
-                      Num(s["paper_turns"]), Num(s["truth_distance_m"], 1),
-                      Num(s["truth_turns"]),
-                      s["distance_m"].is_null() ? Num(s["status"]) : Num(s["distance_m"], 1),
-                      Num(s["turns"]), Num(s["within_tolerance"])});
+    t.rows.push_back(
+        {Num(s["id"]),
+         Num(s["target"]),
+         Num(s["paper_distance_m"], 1),
+         Num(s["paper_turns"]),
+         Num(s["truth_distance_m"], 1),
+         Num(s["truth_turns"]),
+         s["distance_m"].is_null() ? Num(s["status"]) : Num(s["distance_m"], 1),
+         Num(s["turns"]),
+         Num(s["within_tolerance"])});
   }
   return t;
 }
 
 ReportTable MapQuality(const json& r) {
-  ReportTable t{"map_quality", "Occupancy and topology against ground truth",
+  ReportTable t{"map_quality",
+                "Occupancy and topology against ground truth",
                 "Occupancy scored cell by cell against the generator's raster "
                 "(0.05 m/px); coverage is the share of the ground-truth aisle "
                 "graph within the coverage tolerance of our graph.",
-                {"Measure", "Value"}, {}};
-  auto add = [&](const char* name, std::string v) { t.rows.push_back({name, std::move(v)}); };
+                {"Measure", "Value"},
+                {}};
+  auto add = [&](const char* name, std::string v) {
+    t.rows.push_back({name, std::move(v)});
+  };
   add("Occupied IoU", Num(At(r, "occupancy.iou_occupied")));
   add("Occupied precision", Num(At(r, "occupancy.precision_occupied")));
   add("Occupied recall", Num(At(r, "occupancy.recall_occupied")));
-  add("Occupied F1 within tolerance", Num(At(r, "occupancy.f1_occupied_within_tolerance")));
+  add("Occupied F1 within tolerance",
+      Num(At(r, "occupancy.f1_occupied_within_tolerance")));
   add("Free IoU", Num(At(r, "occupancy.iou_free")));
   add("Free precision", Num(At(r, "occupancy.precision_free")));
   add("Free recall", Num(At(r, "occupancy.recall_free")));
@@ -168,26 +210,33 @@ ReportTable MapQuality(const json& r) {
   add("Graph edges", Count(At(r, "topology.graph_edges")));
   add("Graph length (m)", Num(At(r, "topology.graph_length_m"), 1));
   add("Spurious edges", Count(At(r, "topology.spurious_edges")));
-  add("Edges through obstacles", Count(At(r, "topology.edges_through_obstacles")));
+  add("Edges through obstacles",
+      Count(At(r, "topology.edges_through_obstacles")));
   return t;
 }
 
 std::optional<ReportTable> Reach(const json& r) {
   const json rows = ArrayOr(At(r, "scenarios.rows"));
   if (rows.empty()) return std::nullopt;
-  ReportTable t{"reach", "Reach: how close the route ends to the product",
+  ReportTable t{"reach",
+                "Reach: how close the route ends to the product",
                 "With virtual nodes the start and goal are bound to their "
                 "nearest edge (paper §4.4); without, the route ends at the "
                 "graph node nearest the product.",
-                {"Scenario", "With virtual nodes (m)", "Graph nodes only (m)"}, {}};
+                {"Scenario", "With virtual nodes (m)", "Graph nodes only (m)"},
+                {}};
   for (const json& s : rows)
-    t.rows.push_back({Num(s["id"]) + " " + Num(s["target"]), Num(s["reach_m"], 2),
+    t.rows.push_back({Num(s["id"]) + " " + Num(s["target"]),
+                      Num(s["reach_m"], 2),
                       Num(s["reach_no_virtual_m"], 2)});
-  t.rows.push_back({"Median", Num(At(r, "reach.virtual_median_m"), 2),
+  t.rows.push_back({"Median",
+                    Num(At(r, "reach.virtual_median_m"), 2),
                     Num(At(r, "reach.no_virtual_median_m"), 2)});
-  t.rows.push_back({"Mean", Num(At(r, "reach.virtual_mean_m"), 2),
+  t.rows.push_back({"Mean",
+                    Num(At(r, "reach.virtual_mean_m"), 2),
                     Num(At(r, "reach.no_virtual_mean_m"), 2)});
-  t.rows.push_back({"Max", Num(At(r, "reach.virtual_max_m"), 2),
+  t.rows.push_back({"Max",
+                    Num(At(r, "reach.virtual_max_m"), 2),
                     Num(At(r, "reach.no_virtual_max_m"), 2)});
   return t;
 }
@@ -195,33 +244,46 @@ std::optional<ReportTable> Reach(const json& r) {
 std::optional<ReportTable> RecallByLevel(const json& r) {
   const json rows = ArrayOr(At(r, "semantic_map.recall_by_level"));
   if (rows.empty()) return std::nullopt;
-  ReportTable t{"recall_by_level", "Product recall by shelf level",
-                "A placement is found when a map entry's observations saw it; "
-                "exact when that entry's label names the product. Level 0 is "
-                "the bottom shelf.",
-                {"Level", "Placements", "Found", "Recall", "Recall, exact label"}, {}};
+  ReportTable t{
+      "recall_by_level",
+      "Product recall by shelf level",
+      "A placement is found when a map entry's observations saw it; "
+      "exact when that entry's label names the product. Level 0 is "
+      "the bottom shelf.",
+      {"Level", "Placements", "Found", "Recall", "Recall, exact label"},
+      {}};
   for (const json& l : rows)
-    t.rows.push_back({Num(l["level"]), Count(l["placements"]), Count(l["found"]),
-                      Pct(l["recall"]), Pct(l["recall_exact"])});
-  t.rows.push_back({"All", Count(At(r, "store.placements")), kNone,
-                    Pct(At(r, "semantic_map.placement_recall")), kNone});
+    t.rows.push_back({Num(l["level"]),
+                      Count(l["placements"]),
+                      Count(l["found"]),
+                      Pct(l["recall"]),
+                      Pct(l["recall_exact"])});
+  t.rows.push_back({"All",
+                    Count(At(r, "store.placements")),
+                    kNone,
+                    Pct(At(r, "semantic_map.placement_recall")),
+                    kNone});
   return t;
 }
 
 std::optional<ReportTable> Labels(const json& r) {
   const json l = At(r, "semantic_map.labels");
   if (!l.is_object()) return std::nullopt;
-  ReportTable t{"labels", "Labels of the product map",
+  ReportTable t{"labels",
+                "Labels of the product map",
                 "Of the map entries with a true placement; free text compared "
                 "after normalisation (exact: the product's name is in the "
                 "label).",
-                {"Label", "Entries", "Share"}, {}};
+                {"Label", "Entries", "Share"},
+                {}};
   for (const auto& [name, key] :
-       std::vector<std::pair<const char*, const char*>>{{"Exact", "exact"},
-                                                        {"Brand only", "brand_only"},
-                                                        {"Category only", "category_only"},
-                                                        {"Wrong", "wrong"}})
-    t.rows.push_back({name, Count(l[key]), Pct(l[std::string(key) + "_share"])});
+       std::vector<std::pair<const char*, const char*>>{
+           {"Exact", "exact"},
+           {"Brand only", "brand_only"},
+           {"Category only", "category_only"},
+           {"Wrong", "wrong"}})
+    t.rows.push_back(
+        {name, Count(l[key]), Pct(l[std::string(key) + "_share"])});
   t.rows.push_back({"SKUs found / stocked",
                     Count(At(r, "semantic_map.distinct_skus_found")) + " / " +
                         Count(At(r, "semantic_map.skus_stocked")),
@@ -230,18 +292,24 @@ std::optional<ReportTable> Labels(const json& r) {
 }
 
 std::optional<ReportTable> PositionError(const json& r) {
-  if (At(r, "semantic_map.position_error_median_m").is_null()) return std::nullopt;
-  ReportTable t{"position_error", "Product position error, before and after the snap",
-                "Distance from a map entry to the true front centre of its "
-                "placement; the snap moves it along the Bresenham ray to the "
-                "shelf face.",
-                {"Position", "Entries", "Median (m)", "90th percentile (m)", "Mean (m)"}, {}};
+  if (At(r, "semantic_map.position_error_median_m").is_null())
+    return std::nullopt;
+  ReportTable t{
+      "position_error",
+      "Product position error, before and after the snap",
+      "Distance from a map entry to the true front centre of its "
+      "placement; the snap moves it along the Bresenham ray to the "
+      "shelf face.",
+      {"Position", "Entries", "Median (m)", "90th percentile (m)", "Mean (m)"},
+      {}};
   const json n = At(r, "semantic_map.position_error_n");
-  t.rows.push_back({"Before snap (unprojected)", Count(n),
+  t.rows.push_back({"Before snap (unprojected)",
+                    Count(n),
                     Num(At(r, "semantic_map.position_error_raw_median_m"), 2),
                     Num(At(r, "semantic_map.position_error_raw_p90_m"), 2),
                     Num(At(r, "semantic_map.position_error_raw_mean_m"), 2)});
-  t.rows.push_back({"After snap", Count(n),
+  t.rows.push_back({"After snap",
+                    Count(n),
                     Num(At(r, "semantic_map.position_error_median_m"), 2),
                     Num(At(r, "semantic_map.position_error_p90_m"), 2),
                     Num(At(r, "semantic_map.position_error_mean_m"), 2)});
@@ -251,44 +319,62 @@ std::optional<ReportTable> PositionError(const json& r) {
 std::optional<ReportTable> Sensitivity(const json& r) {
   const json rows = ArrayOr(At(r, "semantic_map.labeler_sensitivity"));
   if (rows.empty()) return std::nullopt;
-  ReportTable t{"labeler_sensitivity", "Sensitivity to the labeller's accuracy",
+  ReportTable t{"labeler_sensitivity",
+                "Sensitivity to the labeller's accuracy",
                 "The same keyframes, crops and mosaics, labelled again by the "
                 "simulated labeller at each accuracy and placed again: how "
                 "good the VLM must be.",
-                {"Labeller accuracy", "Exact labels", "SKU recall", "Placement recall",
-                 "Map entries", "Position error, median (m)"}, {}};
+                {"Labeller accuracy",
+                 "Exact labels",
+                 "SKU recall",
+                 "Placement recall",
+                 "Map entries",
+                 "Position error, median (m)"},
+                {}};
   for (const json& s : rows)
-    t.rows.push_back({Pct(s["labeler_accuracy"], 0), Pct(s["label_exact_share"]),
-                      Pct(s["sku_recall"]), Pct(s["placement_recall"]),
-                      Count(s["products"]), Num(s["position_error_median_m"], 2)});
+    t.rows.push_back({Pct(s["labeler_accuracy"], 0),
+                      Pct(s["label_exact_share"]),
+                      Pct(s["sku_recall"]),
+                      Pct(s["placement_recall"]),
+                      Count(s["products"]),
+                      Num(s["position_error_median_m"], 2)});
   return t;
 }
 
 ReportTable Keyframes(const json& r, const PaperFigures& paper) {
-  ReportTable t{"keyframes", "Keyframes, crops and mosaics",
+  ReportTable t{"keyframes",
+                "Keyframes, crops and mosaics",
                 "Paper: the store walk of the GIST paper (8,668 frames → 660 "
                 "keyframes, 39 mosaics).",
-                {"Quantity", "Paper", "Ours"}, {}};
+                {"Quantity", "Paper", "Ours"},
+                {}};
   const json k = At(r, "keyframes");
   t.rows.push_back({"Frames", Thousands(paper.frames), Count(At(k, "frames"))});
-  t.rows.push_back({"Keyframes", Thousands(paper.keyframes), Count(At(k, "keyframes"))});
-  t.rows.push_back({"Reduction", Pct(json(1.0 - double(paper.keyframes) / paper.frames)),
+  t.rows.push_back(
+      {"Keyframes", Thousands(paper.keyframes), Count(At(k, "keyframes"))});
+  t.rows.push_back({"Reduction",
+                    Pct(json(1.0 - double(paper.keyframes) / paper.frames)),
                     Pct(At(k, "reduction"))});
-  t.rows.push_back({"Shelf detections", kNone, Count(At(k, "detections_shelf"))});
+  t.rows.push_back(
+      {"Shelf detections", kNone, Count(At(k, "detections_shelf"))});
   t.rows.push_back({"Crops", kNone, Count(At(k, "crops"))});
-  t.rows.push_back({"Mosaics", std::to_string(paper.mosaics), Count(At(k, "mosaics"))});
+  t.rows.push_back(
+      {"Mosaics", std::to_string(paper.mosaics), Count(At(k, "mosaics"))});
   t.rows.push_back({"Labeller calls", kNone, Count(At(k, "labeler_calls"))});
-  t.rows.push_back({"Map entries", kNone, Count(At(r, "semantic_map.products"))});
+  t.rows.push_back(
+      {"Map entries", kNone, Count(At(r, "semantic_map.products"))});
   return t;
 }
 
 ReportTable Timings(const json& r) {
-  ReportTable t{"timings", "Timings",
+  ReportTable t{"timings",
+                "Timings",
                 "Seconds each stage took when it was computed; a cached stage "
                 "shows the time of the run that computed it. Total is the "
                 "sum of the stages (the uncached end-to-end cost); wall is "
                 "this run.",
-                {"Stage", "Seconds", "This run"}, {}};
+                {"Stage", "Seconds", "This run"},
+                {}};
   const json ts = At(r, "timings_s");
   const json cached = At(r, "run.cached");
   auto status = [&](const char* stage) -> std::string {
@@ -305,20 +391,25 @@ ReportTable Timings(const json& r) {
   t.rows.push_back({"Total", Num(At(ts, "total"), 1), kNone});
   t.rows.push_back({"Wall, this run", Num(At(r, "run.wall_s"), 1), kNone});
   if (At(r, "run.render_frames_per_s").is_number())
-    t.rows.push_back({"Render throughput (frames/s)", Num(At(r, "run.render_frames_per_s"), 1),
+    t.rows.push_back({"Render throughput (frames/s)",
+                      Num(At(r, "run.render_frames_per_s"), 1),
                       status("render")});
   if (At(r, "run.peak_rss_mb").is_number())
-    t.rows.push_back({"Peak memory, this run (MB)", Num(At(r, "run.peak_rss_mb"), 0), kNone});
+    t.rows.push_back({"Peak memory, this run (MB)",
+                      Num(At(r, "run.peak_rss_mb"), 0),
+                      kNone});
   return t;
 }
 
 std::optional<ReportTable> Pending(const json& r) {
   const json p = ArrayOr(At(r, "pending"));
   if (p.empty()) return std::nullopt;
-  ReportTable t{"pending", "Pending",
+  ReportTable t{"pending",
+                "Pending",
                 "Capabilities not built yet: their keys are in results.json "
                 "as null.",
-                {"Key", "Status"}, {}};
+                {"Key", "Status"},
+                {}};
   for (const json& k : p) t.rows.push_back({k.get<std::string>(), "pending"});
   return t;
 }
@@ -328,7 +419,8 @@ std::string MdTable(const ReportTable& t) {
   for (const auto& c : t.columns) o += EscapeMd(c) + " | ";
   o.pop_back();
   o += "\n|";
-  for (size_t i = 0; i < t.columns.size(); ++i) o += i == 0 ? " --- |" : " ---: |";
+  for (size_t i = 0; i < t.columns.size(); ++i)
+    o += i == 0 ? " --- |" : " ---: |";
   o += "\n";
   for (const auto& row : t.rows) {
     o += "| ";
@@ -340,9 +432,10 @@ std::string MdTable(const ReportTable& t) {
 }
 
 std::string HtmlTable(const ReportTable& t) {
-  std::string o = "<table id=\"t-" + t.id + "\">\n<caption>" + EscapeHtml(t.title) +
-                  "</caption>\n<thead><tr>";
-  for (const auto& c : t.columns) o += "<th scope=\"col\">" + EscapeHtml(c) + "</th>";
+  std::string o = "<table id=\"t-" + t.id + "\">\n<caption>" +
+                  EscapeHtml(t.title) + "</caption>\n<thead><tr>";
+  for (const auto& c : t.columns)
+    o += "<th scope=\"col\">" + EscapeHtml(c) + "</th>";
   o += "</tr></thead>\n<tbody>\n";
   for (const auto& row : t.rows) {
     o += "<tr>";
@@ -377,8 +470,12 @@ const std::vector<Section>& Sections() {
       {"Geometric map", {"t:map_quality", "f:occupancy", "f:topology"}},
       {"Reach", {"t:reach"}},
       {"Product map",
-       {"f:products", "t:recall_by_level", "t:labels", "t:position_error",
-        "t:labeler_sensitivity", "t:keyframes"}},
+       {"f:products",
+        "t:recall_by_level",
+        "t:labels",
+        "t:position_error",
+        "t:labeler_sensitivity",
+        "t:keyframes"}},
       {"Timings", {"t:timings"}},
       {"Pending", {"t:pending"}},
   };
@@ -386,7 +483,8 @@ const std::vector<Section>& Sections() {
 }
 
 std::string Title(const json& r) {
-  return StrFormat("GIST bench: %s, seed %s", Num(At(r, "preset")).c_str(),
+  return StrFormat("GIST bench: %s, seed %s",
+                   Num(At(r, "preset")).c_str(),
                    Num(At(r, "seed")).c_str());
 }
 
@@ -396,7 +494,8 @@ std::string ProvenanceLine(const json& r, bool markdown) {
   if (commit.size() > 12) commit = commit.substr(0, 12);
   return StrFormat(markdown ? "%s · commit %s · %s (%s cores, %s) · `%s`"
                             : "%s · commit %s · %s (%s cores, %s) · %s",
-                   Num(At(p, "date_utc")).c_str(), commit.c_str(),
+                   Num(At(p, "date_utc")).c_str(),
+                   commit.c_str(),
                    Num(At(p, "machine.hostname")).c_str(),
                    Num(At(p, "machine.nproc")).c_str(),
                    Num(At(p, "machine.cpu_model")).c_str(),
@@ -500,13 +599,17 @@ Result<std::string> BenchReportHtml(const nlohmann::json& r,
   const std::string title = Title(r);
   std::string o =
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
-      "<title>" + EscapeHtml(title) + "</title>\n<style>\n"
+      "<meta name=\"viewport\" content=\"width=device-width, "
+      "initial-scale=1\">\n"
+      "<title>" +
+      EscapeHtml(title) +
+      "</title>\n<style>\n"
       "body{font-family:system-ui,-apple-system,\"Segoe UI\",Roboto,sans-serif;"
       "color:#1a1a1a;background:#fff;max-width:1100px;margin:0 auto;"
       "padding:1.5rem;line-height:1.45}\n"
       "h1{font-size:1.7rem;margin-bottom:.3rem}h2{font-size:1.35rem;"
-      "border-bottom:2px solid #1f4e79;padding-bottom:.2rem;margin-top:2.2rem}\n"
+      "border-bottom:2px solid "
+      "#1f4e79;padding-bottom:.2rem;margin-top:2.2rem}\n"
       "p.meta{color:#3b3b3b;font-size:.9rem}code{font-size:.85rem}\n"
       "table{border-collapse:collapse;margin:1.2rem 0 .3rem;font-size:.92rem;"
       "min-width:32rem}\n"
@@ -515,14 +618,17 @@ Result<std::string> BenchReportHtml(const nlohmann::json& r,
       "th,td{border:1px solid #9aa5b1;padding:.3rem .6rem;vertical-align:top}\n"
       "thead th{background:#1f4e79;color:#fff;text-align:left}\n"
       "tbody th{text-align:left;font-weight:500;background:#f2f5f8}\n"
-      "td{text-align:right;font-variant-numeric:tabular-nums}td.text{text-align:left}\n"
+      "td{text-align:right;font-variant-numeric:tabular-nums}td.text{text-"
+      "align:left}\n"
       "tbody tr:nth-child(even) td{background:#f7f9fb}\n"
       "p.note{font-size:.88rem;color:#333;margin-top:.2rem;max-width:60rem}\n"
       "figure{margin:1.5rem 0}img{max-width:100%;height:auto;"
       "border:1px solid #c9d1d9}\nfigcaption{font-size:.9rem;color:#333}\n"
       "a{color:#0b4f9c}\n</style>\n</head>\n<body>\n<main>\n"
-      "<h1>" + EscapeHtml(title) + "</h1>\n<p class=\"meta\">" +
-      EscapeHtml(ProvenanceLine(r, false)) + "</p>\n"
+      "<h1>" +
+      EscapeHtml(title) + "</h1>\n<p class=\"meta\">" +
+      EscapeHtml(ProvenanceLine(r, false)) +
+      "</p>\n"
       "<p>Every table is also a CSV in <code>tables/</code>; every number is "
       "in <code>results.json</code>, whose <code>config</code> is the "
       "effective configuration.</p>\n";
@@ -564,8 +670,8 @@ std::string Base64(std::string_view bytes) {
   o.reserve((bytes.size() + 2) / 3 * 4);
   size_t i = 0;
   for (; i + 2 < bytes.size(); i += 3) {
-    const uint32_t v = (uint8_t(bytes[i]) << 16) | (uint8_t(bytes[i + 1]) << 8) |
-                       uint8_t(bytes[i + 2]);
+    const uint32_t v = (uint8_t(bytes[i]) << 16) |
+                       (uint8_t(bytes[i + 1]) << 8) | uint8_t(bytes[i + 2]);
     o += kAlphabet[v >> 18];
     o += kAlphabet[(v >> 12) & 63];
     o += kAlphabet[(v >> 6) & 63];

@@ -58,8 +58,9 @@ fs::path FindGitDir(fs::path start) {
 }
 
 bool IsHexSha(const std::string& s) {
-  return s.size() == 40 &&
-         std::all_of(s.begin(), s.end(), [](char c) { return std::isxdigit(c); });
+  return s.size() == 40 && std::all_of(s.begin(), s.end(), [](char c) {
+           return std::isxdigit(c);
+         });
 }
 
 // HEAD → the commit: a detached sha, or "ref: refs/heads/x" resolved through
@@ -98,7 +99,8 @@ std::string CommandLine() {
     if (!out.empty()) out += ' ';
     if (arg.empty() || arg.find_first_of(" \t\"'$\\") != std::string::npos) {
       std::string q = "'";
-      for (char c : arg) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      for (char c : arg)
+        q += c == '\'' ? std::string("'\\''") : std::string(1, c);
       out += q + "'";
     } else {
       out += arg;
@@ -214,8 +216,8 @@ void SetDotted(json& j, std::string_view dotted, json value) {
   while (true) {
     size_t dot = dotted.find('.', start);
     const std::string key(dotted.substr(
-        start, dot == std::string_view::npos ? std::string_view::npos
-                                             : dot - start));
+        start,
+        dot == std::string_view::npos ? std::string_view::npos : dot - start));
     if (dot == std::string_view::npos) {
       (*cur)[key] = std::move(value);
       return;
@@ -232,8 +234,8 @@ void Flatten(const json& j,
              std::vector<std::pair<std::string, double>>& out) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end(); ++it)
-      Flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(),
-              out);
+      Flatten(
+          it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), out);
   } else if (j.is_array()) {
     for (size_t i = 0; i < j.size(); ++i)
       Flatten(j[i], prefix + "[" + std::to_string(i) + "]", out);
@@ -250,7 +252,8 @@ nlohmann::json Provenance(const std::string& gist_version) {
   char host[256] = {};
   if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
   std::error_code ec;
-  fs::path git = FindGitDir(fs::read_symlink("/proc/self/exe", ec).parent_path());
+  fs::path git =
+      FindGitDir(fs::read_symlink("/proc/self/exe", ec).parent_path());
   if (git.empty()) git = FindGitDir(fs::current_path(ec));
   return {{"command", CommandLine()},
           {"gist_version", gist_version},
@@ -270,7 +273,8 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
   GIST_ASSIGN_OR_RETURN(json map, ReadJsonFile(map_path.string()));
   GIST_ASSIGN_OR_RETURN(json scene,
                         ReadJsonFile((in.store_dir / "scene.json").string()));
-  auto require = [&](const json& doc, const fs::path& file,
+  auto require = [&](const json& doc,
+                     const fs::path& file,
                      std::string_view key) -> Result<json> {
     json v = At(doc, key);
     if (v.is_null())
@@ -318,7 +322,8 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
   // Scenarios and reach: our routes on the built map against the paper's
   // distance and turns, and the generated store's ground-truth routes.
   json rows = At(metrics, "scenarios.rows");
-  if (!rows.is_array()) return ParseError(metrics_path.string() + ": no scenarios.rows");
+  if (!rows.is_array())
+    return ParseError(metrics_path.string() + ": no scenarios.rows");
   json scene_scenarios = At(scene, "scenarios");
   int within = 0, truth_within = 0, routed = 0;
   std::vector<double> reach, reach_nv;
@@ -327,9 +332,10 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
     const bool ok = row.value("status", "") == "ok";
     const double paper_d = row.value("paper_distance_m", 0.0);
     const double d = row.value("distance_m", 0.0);
-    const bool in_tol = ok && row.value("turns", -1) == row.value("paper_turns", -2) &&
-                        paper_d > 0 &&
-                        std::abs(d - paper_d) <= kScenarioDistanceTolerance * paper_d;
+    const bool in_tol =
+        ok && row.value("turns", -1) == row.value("paper_turns", -2) &&
+        paper_d > 0 &&
+        std::abs(d - paper_d) <= kScenarioDistanceTolerance * paper_d;
     within += in_tol;
     routed += ok;
     if (ok) reach.push_back(row.value("reach_m", 0.0));
@@ -355,7 +361,8 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
     out_rows.push_back(std::move(o));
   }
   if (scene_scenarios.is_array()) {
-    for (const json& s : scene_scenarios) truth_within += s.value("within_tolerance", false);
+    for (const json& s : scene_scenarios)
+      truth_within += s.value("within_tolerance", false);
   }
   r["scenarios"] = {
       {"count", rows.size()},
@@ -365,21 +372,23 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"distance_within_15pct",
        At(metrics, "scenarios.summary.distance_within_15pct")},
       {"mean_abs_distance_error_m",
-       rows.empty() ? json()
-                    : At(metrics, "scenarios.summary.mean_abs_distance_error_m")},
+       rows.empty()
+           ? json()
+           : At(metrics, "scenarios.summary.mean_abs_distance_error_m")},
       {"side_correct", At(metrics, "scenarios.summary.side_correct")},
       {"truth_within_tolerance", truth_within},
       {"tolerance",
        StrFormat("turns equal and distance within %.0f %% of the paper's",
                  100 * kScenarioDistanceTolerance)},
       {"rows", std::move(out_rows)}};
-  r["reach"] = {{"virtual_median_m", Median(reach)},
-                {"no_virtual_median_m", Median(reach_nv)},
-                {"virtual_mean_m", Mean(reach)},
-                {"no_virtual_mean_m", Mean(reach_nv)},
-                {"virtual_max_m", Max(reach)},
-                {"no_virtual_max_m", Max(reach_nv)},
-                {"within_0_5_m", At(metrics, "scenarios.summary.reach_within_0_5_m")}};
+  r["reach"] = {
+      {"virtual_median_m", Median(reach)},
+      {"no_virtual_median_m", Median(reach_nv)},
+      {"virtual_mean_m", Mean(reach)},
+      {"no_virtual_mean_m", Mean(reach_nv)},
+      {"virtual_max_m", Max(reach)},
+      {"no_virtual_max_m", Max(reach_nv)},
+      {"within_0_5_m", At(metrics, "scenarios.summary.reach_within_0_5_m")}};
 
   // Keyframes, crops, mosaics (map.json semantic.stats).
   json stats = At(map, "semantic.stats");
@@ -408,14 +417,17 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       sensitivity.push_back(
           {{"labeler_accuracy", At(s, "labeler_accuracy")},
            {"label_exact_share", At(s, "labels.exact_share")},
-           {"sku_recall", Ratio(At(s, "distinct_skus_found"), At(s, "skus_stocked"))},
+           {"sku_recall",
+            Ratio(At(s, "distinct_skus_found"), At(s, "skus_stocked"))},
            {"placement_recall", At(s, "placement_recall")},
            {"products", At(s, "products")},
-           {"position_error_median_m", At(s, "position_error_snapped.median_m")}});
+           {"position_error_median_m",
+            At(s, "position_error_snapped.median_m")}});
     }
   }
   r["semantic_map"] = {
-      {"sku_recall", Ratio(At(p, "distinct_skus_found"), At(p, "skus_stocked"))},
+      {"sku_recall",
+       Ratio(At(p, "distinct_skus_found"), At(p, "skus_stocked"))},
       {"skus_stocked", At(p, "skus_stocked")},
       {"distinct_skus_found", At(p, "distinct_skus_found")},
       {"placement_recall", At(p, "placement_recall")},
@@ -505,9 +517,15 @@ std::string CompareResultsTable(const nlohmann::json& a,
   }
   size_t width = 3;
   for (const auto& k : order) width = std::max(width, k.size());
-  std::string out = StrFormat("# A: %s\n# B: %s\n", a_name.c_str(), b_name.c_str());
+  std::string out =
+      StrFormat("# A: %s\n# B: %s\n", a_name.c_str(), b_name.c_str());
   out += StrFormat("%-*s %14s %14s %14s %10s\n",
-                   static_cast<int>(width), "key", "A", "B", "B-A", "rel");
+                   static_cast<int>(width),
+                   "key",
+                   "A",
+                   "B",
+                   "B-A",
+                   "rel");
   auto num = [](double v) { return StrFormat("%.6g", v); };
   for (const auto& k : order) {
     const bool ha = ma.count(k), hb = mb.count(k);
@@ -523,8 +541,12 @@ std::string CompareResultsTable(const nlohmann::json& a,
       }
     }
     out += StrFormat("%-*s %14s %14s %14s %10s\n",
-                     static_cast<int>(width), k.c_str(), sa.c_str(), sb.c_str(),
-                     d.c_str(), rel.c_str());
+                     static_cast<int>(width),
+                     k.c_str(),
+                     sa.c_str(),
+                     sb.c_str(),
+                     d.c_str(),
+                     rel.c_str());
   }
   return out;
 }
