@@ -1,6 +1,7 @@
 # The `gist` command: subcommands, shared CLI plumbing, (later) bench, sweeps, server.
 add_library(gist_harness STATIC src/cli_context.cc src/generate_command.cc src/render_command.cc
-                                src/map_command.cc src/map_scoring.cc src/route_command.cc)
+                                src/map_command.cc src/map_scoring.cc src/route_command.cc
+                                src/search_command.cc)
 # gist bench: the orchestration, its stage cache and results.
 target_sources(gist_harness PRIVATE src/bench_command.cc src/bench/stage_cache.cc src/bench/bench_results.cc)
 set_source_files_properties(src/bench_command.cc PROPERTIES COMPILE_DEFINITIONS GIST_VERSION="${PROJECT_VERSION}")

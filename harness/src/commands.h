@@ -14,6 +14,7 @@ void AddRenderCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 
 // Exit code of a command whose answer is a named "no" (gist route: no route).
 inline constexpr int kExitNoRoute = 3;
