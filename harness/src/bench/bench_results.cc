@@ -446,6 +446,16 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"edge_near_truth_share", At(p, "edge_near_truth.share")},
       {"recall_by_level", std::move(levels)},
       {"labeler_sensitivity", std::move(sensitivity)}};
+
+  // Zones (metrics.json "zones", when the map has a zone raster).
+  json z = At(metrics, "zones");
+  if (z.is_object()) {
+    r["zones"] = {{"pixel_accuracy", At(z, "accuracy")},
+                  {"coverage", At(z, "coverage")},
+                  {"macro_f1", At(z, "macro_f1")},
+                  {"organic_recall", At(z, "focus.truth_predicted_share")},
+                  {"organic_precision", At(z, "focus.predicted_truth_share")}};
+  }
   return Ok();
 }
 
