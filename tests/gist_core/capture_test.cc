@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -412,6 +413,31 @@ TEST(CaptureWriter, RoundTripsThroughTheReaderFromTwoThreads) {
                   .starts_with("timestamp, frame, x, y, z, qx, qy, qz, qw, fx, "
                                "fy, cx, cy, distortion_center_x, "
                                "distortion_center_y\n"));
+  fs::remove_all(dir);
+}
+
+TEST(Capture, ReducedRgbLoadIsTheFrameAtAQuarterOfItsSize) {
+  const fs::path dir = TempDir("reduced");
+  CaptureWriter::Options options;
+  options.jpeg_quality = 95;
+  ASSERT_TRUE(WriteCapture(dir / "a", 2, options).has_value());
+  auto capture = Capture::Open(dir / "a");
+  ASSERT_TRUE(capture.has_value()) << capture.error().message;
+  auto full = capture->LoadRgb(1);
+  auto quarter = capture->LoadRgb(1, 4);
+  ASSERT_TRUE(full.has_value() && quarter.has_value());
+  EXPECT_EQ(quarter->cols, 240);
+  EXPECT_EQ(quarter->rows, 180);
+  // The DCT-domain decode agrees with an area resize of the full decode.
+  cv::Mat resized;
+  cv::resize(*full, resized, quarter->size(), 0, 0, cv::INTER_AREA);
+  EXPECT_LT(cv::norm(resized, *quarter, cv::NORM_L1) / resized.total(), 12.0);
+  auto same = capture->LoadRgb(1, 1);
+  ASSERT_TRUE(same.has_value());
+  EXPECT_EQ(cv::norm(*same, *full, cv::NORM_INF), 0.0);
+  auto bad = capture->LoadRgb(1, 3);
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_NE(bad.error().message.find("reduce = 3"), std::string::npos);
   fs::remove_all(dir);
 }
 
