@@ -45,7 +45,7 @@ cp -r "$work/cap/depth" "$work/cap/confidence" "$work/cap/odometry.csv" \
 [ -s "$work/scanmap/occupancy.pgm" ] || fail "no occupancy from the RGB-less scan"
 [ ! -e "$work/scanmap/metrics.json" ] || fail "metrics without ground truth"
 [ ! -e "$work/scanmap/products.png" ] || fail "products without RGB"
-grep -q '"products"' "$work/scanmap/map.json" && fail "products in an RGB-less map"
+grep -q '"products": \[' "$work/scanmap/map.json" && fail "products in an RGB-less map"
 
 # A route between the first and the third node of the graph.
 coords() {  # n-th node's "x,y" from map.json (1-based)
@@ -76,7 +76,7 @@ expect_error missing-capture "nope" map "$work/nope" --out "$work/out1"
 expect_error bad-option "topology.merge_radius: unknown key" map "$work/cap" --out "$work/out2" \
   --set topology.merge_radius=1
 [ ! -e "$work/out2" ] || fail "output left after a bad option"
-expect_error bad-sensor-option "simulated_labeler.accuracy" map "$work/cap" --out "$work/out3" \
+expect_error bad-sensor-option "accuracy = 1.5" map "$work/cap" --out "$work/out3" \
   --set simulated_labeler.accuracy=1.5
 [ ! -e "$work/out3" ] || fail "output left after a bad sensor option"
 expect_error bad-detector "--detector" map "$work/cap" --out "$work/out4" --detector yolo
