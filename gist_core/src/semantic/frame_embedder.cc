@@ -9,26 +9,13 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "option_checks.h"
 
 namespace gist::semantic {
 namespace {
 
-std::string Field(std::string_view prefix, std::string_view name) {
-  if (prefix.empty()) return std::string(name);
-  return std::string(prefix) + "." + std::string(name);
-}
-
-Status InRange(std::string_view prefix,
-               std::string_view name,
-               double v,
-               double lo,
-               double hi) {
-  if (v >= lo && v <= hi) return Ok();
-  std::ostringstream msg;
-  msg << Field(prefix, name) << " = " << v << ": must be in [" << lo << ", "
-      << hi << "]";
-  return InvalidArgument(msg.str());
-}
+using internal::Field;
+using internal::InRange;
 
 Status ValidateFields(std::string_view p, const ClassicalEmbedderOptions& o) {
   GIST_RETURN_IF_ERROR(InRange(p, "work_width", o.work_width, 16, 1024));

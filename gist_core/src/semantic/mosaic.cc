@@ -6,20 +6,13 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "option_checks.h"
 
 namespace gist::semantic {
 namespace {
 
-std::string Field(std::string_view prefix, std::string_view name) {
-  if (prefix.empty()) return std::string(name);
-  return std::string(prefix) + "." + std::string(name);
-}
-
-Status InRange(std::string_view p, const char* name, int v, int lo, int hi) {
-  if (v >= lo && v <= hi) return Ok();
-  return InvalidArgument(StrFormat(
-      "%s = %d: must be in [%d, %d]", Field(p, name).c_str(), v, lo, hi));
-}
+using internal::Field;
+using internal::InRange;
 
 Status ValidateFields(std::string_view p, const MosaicOptions& o) {
   GIST_RETURN_IF_ERROR(InRange(p, "grid", o.grid, 1, 10));
