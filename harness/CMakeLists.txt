@@ -1,9 +1,9 @@
 # The `gist` command: subcommands, shared CLI plumbing, (later) bench, sweeps, server.
-add_library(gist_harness STATIC src/cli_context.cc src/generate_command.cc src/render_command.cc
-                                src/map_command.cc src/map_scoring.cc src/route_command.cc
-                                src/search_command.cc)
-# gist bench: the orchestration, its stage cache and results.
-target_sources(gist_harness PRIVATE src/bench_command.cc src/bench/stage_cache.cc src/bench/bench_results.cc)
+# Every .cc under src/ but main.cc: one file per subcommand, the bench
+# orchestration (src/bench/) and the ground-truth evaluators (src/scoring/).
+file(GLOB_RECURSE GIST_HARNESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+list(REMOVE_ITEM GIST_HARNESS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cc)
+add_library(gist_harness STATIC ${GIST_HARNESS_SOURCES})
 set_source_files_properties(src/bench_command.cc PROPERTIES COMPILE_DEFINITIONS GIST_VERSION="${PROJECT_VERSION}")
 target_include_directories(gist_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -337,6 +337,7 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                                         occupancy->grid,
                                         *topology,
                                         semantic ? &*semantic : nullptr,
+                                        backends->ontology.get(),
                                         *capture,
                                         occupancy->floor_height_m,
                                         args.capture_dir,

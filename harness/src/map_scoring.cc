@@ -10,6 +10,7 @@
 #include "gist/metrics/zone_metrics.h"
 #include "gist/reports/map_figures.h"
 #include "gist/scenes/scene.h"
+#include "scoring/evaluators.h"
 
 namespace gist::harness {
 
@@ -20,6 +21,7 @@ Result<std::string> ScoreMapAgainstTruth(
     const map::OccupancyGrid& built,
     const topology::Topology& topology,
     const semantic::SemanticBuild* semantic,
+    const semantic::Ontology* ontology,
     const capture::Capture& capture,
     double floor_height_m,
     const std::filesystem::path& capture_dir,
@@ -131,6 +133,31 @@ Result<std::string> ScoreMapAgainstTruth(
         100.0 * score.side_correct / std::max(1, score.side_checked));
   }
   product_summary += zone_summary;
+
+  ScoringContext sctx;
+  sctx.out_dir = dir;
+  sctx.capture_dir = capture_dir;
+  sctx.scene_json = scene_json;
+  sctx.store = &store;
+  sctx.params = &params;
+  sctx.built = &built;
+  sctx.topology = &topology;
+  sctx.semantic = semantic;
+  sctx.ontology = ontology;
+  sctx.capture = &capture;
+  sctx.floor_height_m = floor_height_m;
+  sctx.sensors = sensors;
+  sctx.sensor_seed = sensor_seed;
+  struct Evaluator {
+    const char* key;
+    Result<nlohmann::json> (*run)(const ScoringContext&);
+  };
+  for (const Evaluator& e : {Evaluator{"search", ScoreSearchQueries},
+                             Evaluator{"localization", ScoreLocalization},
+                             Evaluator{"instructions", ScoreInstructions}}) {
+    GIST_ASSIGN_OR_RETURN(nlohmann::json block, e.run(sctx));
+    if (!block.is_null()) doc[e.key] = std::move(block);
+  }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "metrics.json", doc.dump(1) + "\n"));
 

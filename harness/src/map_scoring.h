@@ -10,6 +10,7 @@
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/status.h"
 #include "gist/map/occupancy_grid.h"
+#include "gist/semantic/ontology.h"
 #include "gist/semantic/semantic_map.h"
 #include "gist/topology/topology_builder.h"
 
@@ -20,8 +21,9 @@ namespace gist::harness {
 // writes `dir`/metrics.json and `dir`/routes.png. With a product map
 // (`semantic` non-null) also scores it, and — when the labeller was the
 // simulated one — reruns labelling and placement with the labeller's accuracy
-// at 1.0, 0.9 and 0.7 (the "how good must the VLM be" sensitivity). Returns
-// a one-line summary.
+// at 1.0, 0.9 and 0.7 (the "how good must the VLM be" sensitivity). Then runs
+// the evaluators of scoring/evaluators.h (search, localization,
+// instructions). Returns a one-line summary.
 Result<std::string> ScoreMapAgainstTruth(
     const std::filesystem::path& dir,
     const std::filesystem::path& scene_json,
@@ -29,6 +31,7 @@ Result<std::string> ScoreMapAgainstTruth(
     const map::OccupancyGrid& built,
     const topology::Topology& topology,
     const semantic::SemanticBuild* semantic,
+    const semantic::Ontology* ontology,
     const capture::Capture& capture,
     double floor_height_m,
     const std::filesystem::path& capture_dir,

@@ -1,0 +1,10 @@
+#include "scoring/evaluators.h"
+
+namespace gist::harness {
+
+// Not yet evaluated: metrics.json gets no block.
+Result<nlohmann::json> ScoreInstructions(const ScoringContext& /*ctx*/) {
+  return nlohmann::json();
+}
+
+}  // namespace gist::harness

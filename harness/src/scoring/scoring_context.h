@@ -1,0 +1,41 @@
+// What every ground-truth evaluator of `gist map` sees: the map just built,
+// the capture it came from and the regenerated store (harness side only).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "gist/bundle/map_bundle.h"
+#include "gist/capture/capture.h"
+#include "gist/common/progress.h"
+#include "gist/common/status.h"
+#include "gist/generators/store_generator.h"
+#include "gist/map/occupancy_grid.h"
+#include "gist/semantic/ontology.h"
+#include "gist/semantic/semantic_map.h"
+#include "gist/topology/topology_builder.h"
+
+namespace gist::harness {
+
+struct ScoringContext {
+  std::filesystem::path out_dir;      // the map bundle being written
+  std::filesystem::path capture_dir;  // its capture (with ground_truth/)
+  std::filesystem::path scene_json;   // capture_dir/ground_truth/scene.json
+  const generators::GeneratedStore* store = nullptr;  // regenerated truth
+  const bundle::MapParameters* params = nullptr;
+  const map::OccupancyGrid* built = nullptr;
+  const topology::Topology* topology = nullptr;
+  // Null for a geometry-only map (no detector / labeller).
+  const semantic::SemanticBuild* semantic = nullptr;
+  const semantic::Ontology* ontology = nullptr;
+  const capture::Capture* capture = nullptr;
+  double floor_height_m = 0.0;
+  // Simulated sensor options (`simulated_detector`, `simulated_labeler`) and
+  // their seed, as the map used them.
+  nlohmann::json sensors = nlohmann::json::object();
+  uint64_t sensor_seed = 1;
+  Progress* progress = &NullProgress();
+};
+
+}  // namespace gist::harness
