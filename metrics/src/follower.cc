@@ -265,8 +265,6 @@ void SearchAlongRun(const Graph& g,
   }
 }
 
-double Rounded(double v) { return v; }
-
 }  // namespace
 
 Status FollowerParams::Validate() const {
@@ -651,7 +649,7 @@ FollowOutcome Follow(const FollowTask& task,
   out.success_3m = sum_s3 / n;
   out.spl = sum_spl / n;
   out.ndtw = sum_ndtw / n;
-  out.navigation_error_m = Rounded(sum_ne / n);
+  out.navigation_error_m = sum_ne / n;
   out.no_stop = sum_nostop / n;
   return out;
 }

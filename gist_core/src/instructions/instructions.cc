@@ -161,10 +161,24 @@ Result<std::string> TemplateLanguageModel::Write(const RoutePrompt& p) const {
   const InstructionOptions& o = options_;
   const auto& segs = p.route.segments;
   std::vector<std::string> sentences;
+  std::string start_turn;  // the turn from the start heading, if any
+  if (p.start_heading_deg && !segs.empty()) {
+    double a = segs[0].heading_deg - *p.start_heading_deg;
+    while (a > 180.0) a -= 360.0;
+    while (a <= -180.0) a += 360.0;
+    if (std::abs(a) >= 150.0)
+      start_turn = "turn around";
+    else if (a > p.turn_threshold_deg)
+      start_turn = "turn left";
+    else if (a < -p.turn_threshold_deg)
+      start_turn = "turn right";
+  }
   const int per_seg = o.landmarks ? o.max_landmarks_per_segment : 0;
   if (o.chunking) {
     for (size_t k = 0; k < segs.size(); ++k) {
       std::string s = k == 0 ? "Walk straight ahead" : "Walk";
+      if (k == 0 && !start_turn.empty())
+        s = Capitalised(start_turn) + " and walk";
       if (o.distances) {
         const std::string d = SpokenDistance(segs[k].length_m, o);
         s += d == "a few steps" ? " " + d : " for " + d;
@@ -178,6 +192,8 @@ Result<std::string> TemplateLanguageModel::Write(const RoutePrompt& p) const {
     for (size_t k = 0; k < segs.size(); ++k) {
       if (k > 0)
         sentences.push_back(Capitalised(TurnPhrase(segs[k].turn)) + ".");
+      else if (!start_turn.empty())
+        sentences.push_back(Capitalised(start_turn) + ".");
       std::vector<const Landmark*> marks =
           per_seg > 0 ? SegmentLandmarks(p, static_cast<int>(k), per_seg)
                       : std::vector<const Landmark*>{};
@@ -189,7 +205,7 @@ Result<std::string> TemplateLanguageModel::Write(const RoutePrompt& p) const {
             k == 0 && i == segs[k].first_point ? "Walk straight ahead" : "Walk";
         if (o.distances) {
           const std::string d = SpokenDistance(leg, o);
-          s += d == "a few steps" ? " " + d : " " + d;
+          s += " " + d;
         }
         sentences.push_back(s + ".");
         along += leg;

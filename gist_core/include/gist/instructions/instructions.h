@@ -29,6 +29,7 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -89,6 +90,13 @@ struct RoutePrompt {
   // The target is a zone estimate (search's fallback): the end names the
   // zone, not a shelf position of the product.
   bool zone_estimate = false;
+  // The user's heading at the start (the entrance, or the capture's first
+  // pose), degrees counter-clockwise from +x. When set and the first segment
+  // leaves it by more than the route's turn threshold (30°), the text begins
+  // with that turn ("Turn left and walk ..."); unset, the user is assumed to
+  // face along the first segment.
+  std::optional<double> start_heading_deg;
+  double turn_threshold_deg = 30.0;
 };
 
 // Writes instructions from a prompt. Implementations must be deterministic
