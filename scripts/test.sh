@@ -13,7 +13,10 @@ jobs=$(nproc)
 bash scripts/install-deps.sh
 
 echo "== release build (warnings as errors)"
-cmake -S . -B build/ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DGIST_WERROR=ON >/dev/null
+# One ctest test per GoogleTest suite (cmake/GistTestSuites.cmake): each suite
+# runs in one process, as `./binary` runs them all, so process start-up and
+# the shared fixtures (tests/common/cached_store.h) are paid per suite.
+cmake -S . -B build/ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DGIST_WERROR=ON -DGIST_TEST_PER_SUITE=ON >/dev/null
 cmake --build build/ci -j "$jobs"
 echo "== tests"
 (cd build/ci && ctest -j "$jobs" --output-on-failure --timeout 900)
@@ -23,11 +26,14 @@ echo "== unit tests under ASan + UBSan"
 # faster build than -O2 with full debug info.
 cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
   -DGIST_WERROR=ON \
-  -DGIST_SANITIZE=address,undefined -DGIST_BUILD_BENCHMARKS=OFF >/dev/null
-cmake --build build/asan -j "$jobs"
+  -DGIST_SANITIZE=address,undefined -DGIST_BUILD_BENCHMARKS=OFF \
+  -DGIST_TEST_PER_SUITE=ON -DGIST_GTEST_EXCLUDE='*FramesPerSecond*' >/dev/null
+# Only the unit test binaries (and what they link): the `gist` binary and the
+# integration tests are the Release step's.
+cmake --build build/asan -j "$jobs" --target gist_unit_tests
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
   LSAN_OPTIONS=suppressions=$root/tests/lsan.supp \
-  ctest -j "$jobs" -L unit -E 'FramesPerSecond' --output-on-failure --timeout 900)
+  ctest -j "$jobs" -L unit --output-on-failure --timeout 900)
 
 echo "== formatting"
 bash "$root/scripts/format.sh" --check

@@ -1,4 +1,13 @@
 include(GoogleTest)
+include(GistTestSuites)
+
+# One ctest test per GoogleTest case (the default), or per suite (scripts/test.sh:
+# one process per suite, see cmake/GistTestSuites.cmake).
+option(GIST_TEST_PER_SUITE "Register one ctest test per GoogleTest suite instead of per case" OFF)
+
+# Every unit test binary, so a build can ask for just these (scripts/test.sh's
+# ASan step): `cmake --build <dir> --target gist_unit_tests`.
+add_custom_target(gist_unit_tests)
 
 # One test binary per module folder, mirroring the source tree.
 function(gist_test_binary name folder)
@@ -10,7 +19,12 @@ function(gist_test_binary name folder)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gist_target_options(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  if(GIST_TEST_PER_SUITE)
+    gist_discover_test_suites(${name})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
+  add_dependencies(gist_unit_tests ${name})
 endfunction()
 
 gist_test_binary(gist_core_tests gist_core gist_core opencv_ximgproc)

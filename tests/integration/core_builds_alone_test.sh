@@ -5,7 +5,10 @@ set -euo pipefail
 src=$1
 build=$2
 rm -rf "$build"
-cmake -S "$src/gist_core" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+# Without optimisation or debug info: what is proved (every core source compiles
+# against only the three packages; gist_core/CMakeLists.txt works alone) does not
+# depend on -O, and the main build compiles the same sources at -O3 with -Werror.
+cmake -S "$src/gist_core" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O0 >/dev/null
 cmake --build "$build" -j "$(nproc)" >/dev/null
 echo "core builds alone: ok"
 
