@@ -398,6 +398,12 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
        "Semantic topology: the product map over the graph",
        "The navigation graph with every product of the product map as a "
        "dot; sharp and blurred entries distinguished"},
+      {"zones",
+       map_dir / "zones.png",
+       "Zones voted by the mapped products (k = 5 nearest), with the "
+       "largest zones in the legend",
+       "The free space of the map coloured by predicted zone, the voting "
+       "products as dots and a legend of the zones by area"},
   };
   auto figures_stage = io::StagedDirectory::Create(out / "figures");
   if (!figures_stage) return fail(figures_stage.error());

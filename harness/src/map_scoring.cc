@@ -148,6 +148,8 @@ Result<std::string> ScoreMapAgainstTruth(
   sctx.floor_height_m = floor_height_m;
   sctx.sensors = sensors;
   sctx.sensor_seed = sensor_seed;
+  nlohmann::json timings = nlohmann::json::object();
+  sctx.timings = &timings;
   struct Evaluator {
     const char* key;
     Result<nlohmann::json> (*run)(const ScoringContext&);
@@ -160,6 +162,10 @@ Result<std::string> ScoreMapAgainstTruth(
   }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "metrics.json", doc.dump(1) + "\n"));
+  if (!timings.empty()) {
+    GIST_RETURN_IF_ERROR(
+        io::WriteFileAtomic(dir / "timings.json", timings.dump(1) + "\n"));
+  }
 
   std::vector<reports::LabelledRoute> routes;
   routing::Router router;

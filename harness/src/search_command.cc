@@ -22,6 +22,7 @@
 #include "gist/routing/route.h"
 #include "gist/semantic/ontology.h"
 #include "gist/semantic/search.h"
+#include "gist/semantic/search_route.h"
 #include "gist/semantic/zones.h"
 
 namespace gist::harness {
@@ -35,39 +36,6 @@ struct SearchArgs {
   std::string ontology;
   int top = 10;
 };
-
-// The lowest-id node of the graph's largest connected component (by edge
-// length): scans leave small islands (a corner seen once) that nothing can
-// be routed to from, and node 0 may be on one. −1 for a graph without edges.
-int DefaultStartNode(const topology::Graph& g) {
-  std::vector<int> component(g.num_nodes(), -1);
-  std::vector<double> length;
-  std::vector<int> first;
-  for (int n = 0; n < g.num_nodes(); ++n) {
-    if (component[n] >= 0) continue;
-    const int c = static_cast<int>(length.size());
-    length.push_back(0.0);
-    first.push_back(n);
-    std::vector<int> stack = {n};
-    component[n] = c;
-    while (!stack.empty()) {
-      const int at = stack.back();
-      stack.pop_back();
-      for (const auto& [edge, next] : g.neighbours(at)) {
-        if (at < next) length[c] += g.edge(edge).length_m;
-        if (component[next] < 0) {
-          component[next] = c;
-          stack.push_back(next);
-        }
-      }
-    }
-  }
-  int best = -1;
-  for (size_t c = 0; c < length.size(); ++c)
-    if (length[c] > 0 && (best < 0 || length[c] > length[best]))
-      best = static_cast<int>(c);
-  return best < 0 ? -1 : first[best];
-}
 
 std::string Xy(const Eigen::Vector2d& p) {
   return StrFormat("(%.2f, %.2f)", p.x(), p.y());
@@ -109,51 +77,19 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
   if (args.from.size() == 2) {
     from_m = {args.from[0], args.from[1]};
     has_from = true;
-  } else if (const int node = DefaultStartNode(loaded->graph); node >= 0) {
+  } else if (const int node = semantic::DefaultStartNode(loaded->graph);
+             node >= 0) {
     from_m = loaded->graph.node(node).position_m;
     has_from = true;
   }
-  // A target the start cannot reach (a product seen across a gap the graph
-  // does not bridge) gives way to the next hit of the same class for the
-  // same thing that it can.
-  if (has_from) {
-    for (semantic::SearchTarget& t : answer->targets) {
-      if (t.kind != semantic::TargetKind::kProduct) continue;
-      auto reachable = [&](const Eigen::Vector2d& p) {
-        auto r = routing::Route(
-            loaded->graph, loaded->grid, from_m, p, loaded->params.route);
-        return r && r->ok();
-      };
-      if (reachable(t.position_m)) continue;
-      const semantic::SearchHit& was = answer->hits[t.hit];
-      for (size_t i = 0; i < answer->hits.size(); ++i) {
-        const semantic::SearchHit& h = answer->hits[i];
-        if (static_cast<int>(i) == t.hit || h.hit_class != was.hit_class ||
-            h.ingredient != was.ingredient || !reachable(h.position_m))
-          continue;
-        t.hit = static_cast<int>(i);
-        t.position_m = h.position_m;
-        t.reason =
-            h.reason + " (the best hit, " + was.name + ", cannot be reached)";
-        break;
-      }
-    }
-  }
-  std::vector<Eigen::Vector2d> points;
-  std::vector<int> point_target;
-  for (size_t i = 0; i < answer->targets.size(); ++i) {
-    if (answer->targets[i].kind == semantic::TargetKind::kNone) continue;
-    points.push_back(answer->targets[i].position_m);
-    point_target.push_back(static_cast<int>(i));
-  }
   std::optional<routing::MultiStopResult> plan;
-  if (has_from && !points.empty()) {
-    routing::MultiStopOptions mo;
-    mo.route = loaded->params.route;
-    auto p =
-        routing::PlanMultiStop(loaded->graph, loaded->grid, from_m, points, mo);
-    if (!p) return fail(p.error());
-    plan = std::move(*p);
+  std::vector<int> point_target;
+  if (has_from) {
+    auto routed = semantic::RouteToTargets(
+        &*answer, loaded->graph, loaded->grid, from_m, loaded->params.route);
+    if (!routed) return fail(routed.error());
+    plan = std::move(routed->plan);
+    point_target = std::move(routed->point_target);
   }
   const int code =
       answer->status == semantic::SearchStatus::kNotFound ? kExitNoRoute : 0;

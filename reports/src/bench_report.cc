@@ -341,6 +341,81 @@ std::optional<ReportTable> Sensitivity(const json& r) {
   return t;
 }
 
+std::optional<ReportTable> Zones(const json& r) {
+  const json z = At(r, "zones");
+  if (!z.is_object() || !At(z, "pixel_accuracy").is_number())
+    return std::nullopt;
+  ReportTable t{"zones",
+                "Zones against ground truth",
+                "Every free cell votes its k = 5 nearest sharp products "
+                "(paper §4.1); scored on the ground-truth zone raster's "
+                "cells. Organic: the mixed region of organic products of "
+                "every category.",
+                {"Measure", "Value"},
+                {}};
+  t.rows.push_back({"Pixel accuracy", Pct(At(z, "pixel_accuracy"))});
+  t.rows.push_back({"Coverage", Pct(At(z, "coverage"))});
+  t.rows.push_back({"Macro-F1", Num(At(z, "macro_f1"), 2)});
+  t.rows.push_back({"Organic recall", Num(At(z, "organic_recall"), 2)});
+  t.rows.push_back({"Organic precision", Num(At(z, "organic_precision"), 2)});
+  return t;
+}
+
+std::optional<ReportTable> Search(const json& r) {
+  const json s = At(r, "search");
+  if (!s.is_object() || !At(s, "success_rate").is_number()) return std::nullopt;
+  ReportTable t{"search",
+                "Search by query type",
+                "Success: the target lies within 2 m of a ground-truth "
+                "instance of a correct product (exact hit), or, when the map "
+                "has none, inside a correct ground-truth zone (fallback). A "
+                "dish succeeds when every ingredient does. Unmapped: queries "
+                "some target of which the map lacks.",
+                {"Type",
+                 "Queries",
+                 "Success",
+                 "Exact hit",
+                 "Fallback correct",
+                 "Unmapped",
+                 "Failures"},
+                {}};
+  auto failures = [](const json& f) {
+    std::string o;
+    if (!f.is_object()) return o;
+    for (const auto& [k, v] : f.items()) {
+      if (!o.empty()) o += ", ";
+      o += k + " " + Num(v);
+    }
+    return o;
+  };
+  for (const json& ty : ArrayOr(At(s, "by_type"))) {
+    t.rows.push_back({Num(ty["type"]),
+                      Count(ty["queries"]),
+                      Pct(ty["success_rate"]),
+                      Pct(ty["exact_hit_rate"]),
+                      Pct(ty["fallback_correct_rate"]),
+                      Count(ty["unmapped"]),
+                      failures(ty["failures"])});
+  }
+  t.rows.push_back({"All",
+                    Count(At(s, "queries")),
+                    Pct(At(s, "success_rate")),
+                    Pct(At(s, "exact_hit_rate")),
+                    Pct(At(s, "fallback_correct_rate")),
+                    Count(At(s, "unmapped_queries")),
+                    failures(At(s, "failures"))});
+  t.note += StrFormat(
+      " Targets met (ingredients counted one by one): %s; unmapped queries "
+      "answered: %s; mean route from the entrance: %s m; query latency "
+      "median %s ms, p99 %s ms.",
+      Pct(At(s, "target_success_rate")).c_str(),
+      Pct(At(s, "unmapped_success_rate")).c_str(),
+      Num(At(s, "mean_route_m"), 1).c_str(),
+      Num(At(s, "query_median_ms"), 3).c_str(),
+      Num(At(s, "query_p99_ms"), 3).c_str());
+  return t;
+}
+
 ReportTable Keyframes(const json& r, const PaperFigures& paper) {
   ReportTable t{"keyframes",
                 "Keyframes, crops and mosaics",
@@ -476,6 +551,7 @@ const std::vector<Section>& Sections() {
         "t:position_error",
         "t:labeler_sensitivity",
         "t:keyframes"}},
+      {"Zones and search", {"f:zones", "t:zones", "t:search"}},
       {"Timings", {"t:timings"}},
       {"Pending", {"t:pending"}},
   };
@@ -539,6 +615,8 @@ std::vector<ReportTable> BenchTablesOrThrow(const nlohmann::json& r) {
   if (auto x = PositionError(r)) t.push_back(*std::move(x));
   if (auto x = Sensitivity(r)) t.push_back(*std::move(x));
   t.push_back(Keyframes(r, paper));
+  if (auto x = Zones(r)) t.push_back(*std::move(x));
+  if (auto x = Search(r)) t.push_back(*std::move(x));
   t.push_back(Timings(r));
   if (auto x = Pending(r)) t.push_back(*std::move(x));
   return t;

@@ -456,6 +456,41 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
                   {"organic_recall", At(z, "focus.truth_predicted_share")},
                   {"organic_precision", At(z, "focus.predicted_truth_share")}};
   }
+
+  // Search (metrics.json "search": the query set through the map's search;
+  // latency from timings.json, when the map stage wrote one).
+  json sr = At(metrics, "search");
+  if (sr.is_object()) {
+    json by_type = json::array();
+    if (At(sr, "by_type").is_array()) {
+      for (const json& t : At(sr, "by_type")) {
+        by_type.push_back(
+            {{"type", At(t, "type")},
+             {"queries", At(t, "queries")},
+             {"success_rate", At(t, "success_rate")},
+             {"exact_hit_rate", At(t, "exact_hit_rate")},
+             {"fallback_correct_rate", At(t, "fallback_correct_rate")},
+             {"unmapped", At(t, "unmapped")},
+             {"failures", At(t, "failures")}});
+      }
+    }
+    r["search"] = {{"queries", At(sr, "queries")},
+                   {"success_rate", At(sr, "success_rate")},
+                   {"exact_hit_rate", At(sr, "exact_hit_rate")},
+                   {"fallback_correct_rate", At(sr, "fallback_correct_rate")},
+                   {"target_success_rate", At(sr, "target_success_rate")},
+                   {"unmapped_queries", At(sr, "unmapped_queries")},
+                   {"unmapped_success_rate", At(sr, "unmapped_success_rate")},
+                   {"mean_route_m", At(sr, "mean_route_m")},
+                   {"failures", At(sr, "failures")},
+                   {"by_type", std::move(by_type)}};
+    const fs::path timings_path = in.map_dir / "timings.json";
+    if (fs::exists(timings_path)) {
+      GIST_ASSIGN_OR_RETURN(json timings, ReadJsonFile(timings_path.string()));
+      r["search"]["query_median_ms"] = At(timings, "search.query_median_ms");
+      r["search"]["query_p99_ms"] = At(timings, "search.query_p99_ms");
+    }
+  }
   return Ok();
 }
 

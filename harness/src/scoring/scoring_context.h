@@ -36,6 +36,10 @@ struct ScoringContext {
   nlohmann::json sensors = nlohmann::json::object();
   uint64_t sensor_seed = 1;
   Progress* progress = &NullProgress();
+  // Wall-clock figures an evaluator measured ("search": latency, ...), written
+  // to timings.json beside metrics.json: they differ from run to run, so they
+  // stay out of metrics.json, which is byte-identical for the same inputs.
+  nlohmann::json* timings = nullptr;
 };
 
 }  // namespace gist::harness

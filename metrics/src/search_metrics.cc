@@ -1,0 +1,311 @@
+#include "gist/metrics/search_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+#include "gist/metrics/product_metrics.h"
+
+namespace gist::metrics {
+namespace {
+
+// What a map label must get right for an entry to count as the answer.
+enum class Need { kExact, kBrand, kAny };
+
+Need NeedOf(const scenes::SkuPredicate& p) {
+  if (p.product_type) return Need::kExact;
+  if (p.brand) return Need::kBrand;
+  return Need::kAny;
+}
+
+bool Satisfies(LabelMatch m, Need need) {
+  switch (need) {
+    case Need::kExact:
+      return m == LabelMatch::kExact;
+    case Need::kBrand:
+      return m == LabelMatch::kExact || m == LabelMatch::kBrandOnly;
+    case Need::kAny:
+      return m != LabelMatch::kWrong;
+  }
+  return false;
+}
+
+struct Instance {
+  Eigen::Vector2d p_m;
+  const scenes::Sku* sku;
+  Need need;
+};
+
+// Ground-truth zone id at p (or the nearest zone cell within search_m).
+std::string ZoneAt(const SearchTruth& t, const Eigen::Vector2d& p) {
+  const cv::Mat& raster = *t.zone_raster;
+  const map::OccupancyGrid& grid = *t.grid;
+  auto value = [&](int c, int r) -> int {
+    if (!grid.Contains(c, r) || r >= raster.rows || c >= raster.cols) return 0;
+    return raster.depth() == CV_8U ? raster.at<uint8_t>(r, c)
+                                   : raster.at<uint16_t>(r, c);
+  };
+  const Eigen::Vector2i cell = grid.CellOf(p);
+  const int reach =
+      static_cast<int>(std::ceil(t.zone_search_m / grid.resolution_m()));
+  int best = 0;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int dr = -reach; dr <= reach; ++dr) {
+    for (int dc = -reach; dc <= reach; ++dc) {
+      const double d2 = double(dr) * dr + double(dc) * dc;
+      if (d2 > double(reach) * reach || d2 >= best_d2) continue;
+      const int v = value(cell.x() + dc, cell.y() + dr);
+      if (v == 0) continue;
+      best = v;
+      best_d2 = d2;
+    }
+  }
+  if (best == 0 || best > static_cast<int>(t.scene->zones.size())) return "";
+  return t.scene->zones[best - 1].id;
+}
+
+struct Candidate {
+  semantic::TargetKind kind;
+  Eigen::Vector2d p_m;
+};
+
+TargetScore ScoreTarget(const scenes::QueryTarget& target,
+                        const std::vector<Candidate>& candidates,
+                        const SearchTruth& t,
+                        const std::vector<std::vector<int>>& placements_of) {
+  TargetScore s;
+  s.label = target.label;
+  s.instance_distance_m = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Instance> instances;
+  std::set<std::string> zones(target.zones.begin(), target.zones.end());
+  for (size_t k = 0; k < t.catalogue->skus.size(); ++k) {
+    const scenes::Sku& sku = t.catalogue->skus[k];
+    if (placements_of[k].empty()) continue;
+    std::optional<Need> need;
+    for (const auto& a : target.answers) {
+      if (!a.Matches(sku)) continue;
+      const Need n = NeedOf(a);
+      if (!need || static_cast<int>(n) > static_cast<int>(*need)) need = n;
+    }
+    if (!need) continue;
+    ++s.correct_skus;
+    zones.insert(sku.zone);
+    for (int pi : placements_of[k]) {
+      const auto& pl = t.scene->placements[pi];
+      instances.push_back({pl.position_m.head<2>(), &sku, *need});
+    }
+  }
+  const double r2 = t.radius_m * t.radius_m;
+  for (const auto& p : *t.products) {
+    if (!p.sharp || !p.label.is_product) continue;
+    for (const auto& in : instances) {
+      if ((p.position_m - in.p_m).squaredNorm() > r2) continue;
+      if (Satisfies(MatchLabel(p.label, *in.sku, *t.scene), in.need)) {
+        s.mapped = true;
+        break;
+      }
+    }
+    if (s.mapped) break;
+  }
+  if (candidates.empty()) {
+    s.outcome = "no_target";
+    return s;
+  }
+  // The best candidate: a hit, else a zone-correct one (when unmapped), else
+  // the first.
+  std::string outcome;
+  for (const Candidate& c : candidates) {
+    double d = std::numeric_limits<double>::infinity();
+    for (const auto& in : instances) d = std::min(d, (c.p_m - in.p_m).norm());
+    const std::string zone = ZoneAt(t, c.p_m);
+    const bool zone_ok = !zone.empty() && zones.count(zone) > 0;
+    std::string o;
+    if (c.kind == semantic::TargetKind::kProduct && d <= t.radius_m) {
+      o = "exact_hit";
+    } else if (!s.mapped && zone_ok) {
+      o = "fallback_correct";
+    } else if (c.kind == semantic::TargetKind::kZone) {
+      o = s.mapped ? "missed_mapped" : "wrong_zone";
+    } else {
+      o = "wrong_product";
+    }
+    auto rank = [](const std::string& x) {
+      return x == "exact_hit" ? 0 : x == "fallback_correct" ? 1 : 2;
+    };
+    if (outcome.empty() || rank(o) < rank(outcome)) {
+      outcome = o;
+      s.instance_distance_m =
+          std::isfinite(d) ? d : std::numeric_limits<double>::quiet_NaN();
+      s.target_zone = zone;
+    }
+  }
+  s.outcome = outcome;
+  return s;
+}
+
+bool Met(const std::string& outcome) {
+  return outcome == "exact_hit" || outcome == "fallback_correct";
+}
+
+void Count(std::vector<std::pair<std::string, int>>& v, const std::string& k) {
+  for (auto& [name, n] : v) {
+    if (name == k) {
+      ++n;
+      return;
+    }
+  }
+  v.emplace_back(k, 1);
+}
+
+}  // namespace
+
+SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
+                        const SearchTruth& truth) {
+  SearchScore score;
+  std::map<std::string, int> sku_index;
+  for (size_t k = 0; k < truth.catalogue->skus.size(); ++k)
+    sku_index[truth.catalogue->skus[k].id] = static_cast<int>(k);
+  std::vector<std::vector<int>> placements_of(truth.catalogue->skus.size());
+  for (size_t i = 0; i < truth.scene->placements.size(); ++i) {
+    auto it = sku_index.find(truth.scene->placements[i].sku_id);
+    if (it != sku_index.end())
+      placements_of[it->second].push_back(static_cast<int>(i));
+  }
+  for (const auto& type : scenes::QueryTypes())
+    score.by_type.push_back({.type = type});
+  double route_sum = 0;
+  for (const QueryRun& run : runs) {
+    const scenes::SearchQuery& q = *run.query;
+    QueryScore row;
+    row.id = q.id;
+    row.type = q.type;
+    row.text = q.text;
+    row.status = std::string(semantic::SearchStatusName(run.answer.status));
+    row.route_m = run.route_m;
+    std::vector<Candidate> candidates;
+    const size_t n_candidates =
+        q.type == "dish" ? run.answer.targets.size()
+                         : std::min<size_t>(1, run.answer.targets.size());
+    for (size_t i = 0; i < n_candidates; ++i) {
+      const auto& c = run.answer.targets[i];
+      if (c.kind == semantic::TargetKind::kNone) continue;
+      candidates.push_back({c.kind, c.position_m});
+    }
+    bool any_unmapped = false, all_exact = true;
+    std::string first_failure;
+    for (const auto& target : q.targets) {
+      TargetScore ts = ScoreTarget(target, candidates, truth, placements_of);
+      any_unmapped = any_unmapped || !ts.mapped;
+      ++score.targets;
+      if (Met(ts.outcome)) {
+        ++row.targets_met;
+        ++score.targets_met;
+      } else if (first_failure.empty()) {
+        first_failure = ts.outcome;
+      }
+      all_exact = all_exact && ts.outcome == "exact_hit";
+      row.targets.push_back(std::move(ts));
+    }
+    row.success = row.targets_met == static_cast<int>(q.targets.size());
+    row.outcome = !row.success ? first_failure
+                  : all_exact  ? "exact_hit"
+                               : "fallback_correct";
+    ++score.queries;
+    TypeSummary* ty = nullptr;
+    for (auto& t : score.by_type)
+      if (t.type == q.type) ty = &t;
+    ++ty->queries;
+    if (any_unmapped) {
+      ++score.unmapped;
+      ++ty->unmapped;
+      if (row.success) ++score.unmapped_success;
+    }
+    if (row.success) {
+      ++score.success;
+      ++ty->success;
+      if (row.outcome == "exact_hit") {
+        ++score.exact_hit;
+        ++ty->exact_hit;
+      } else {
+        ++score.fallback_correct;
+        ++ty->fallback_correct;
+      }
+    } else {
+      Count(score.failures, row.outcome);
+      Count(ty->failures, row.outcome);
+    }
+    if (run.route_m) {
+      ++score.routed;
+      route_sum += *run.route_m;
+    }
+    score.rows.push_back(std::move(row));
+  }
+  if (score.routed > 0) score.mean_route_m = route_sum / score.routed;
+  std::erase_if(score.by_type,
+                [](const TypeSummary& t) { return t.queries == 0; });
+  return score;
+}
+
+nlohmann::json ToJson(const SearchScore& s) {
+  auto rate = [](int n, int d) { return d > 0 ? double(n) / d : 0.0; };
+  auto counts = [](const std::vector<std::pair<std::string, int>>& v) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [k, n] : v) j[k] = n;
+    return j;
+  };
+  nlohmann::json by_type = nlohmann::json::array();
+  for (const auto& t : s.by_type) {
+    by_type.push_back(
+        {{"type", t.type},
+         {"queries", t.queries},
+         {"success_rate", rate(t.success, t.queries)},
+         {"exact_hit_rate", rate(t.exact_hit, t.queries)},
+         {"fallback_correct_rate", rate(t.fallback_correct, t.queries)},
+         {"unmapped", t.unmapped},
+         {"failures", counts(t.failures)}});
+  }
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& r : s.rows) {
+    nlohmann::json targets = nlohmann::json::array();
+    for (const auto& t : r.targets) {
+      targets.push_back(
+          {{"label", t.label},
+           {"correct_skus", t.correct_skus},
+           {"mapped", t.mapped},
+           {"outcome", t.outcome},
+           {"instance_distance_m",
+            std::isfinite(t.instance_distance_m)
+                ? nlohmann::json(std::round(t.instance_distance_m * 1000) /
+                                 1000)
+                : nlohmann::json()},
+           {"target_zone", t.target_zone}});
+    }
+    rows.push_back(
+        {{"id", r.id},
+         {"type", r.type},
+         {"text", r.text},
+         {"status", r.status},
+         {"success", r.success},
+         {"outcome", r.outcome},
+         {"targets_met", r.targets_met},
+         {"route_m", r.route_m ? nlohmann::json(*r.route_m) : nlohmann::json()},
+         {"targets", std::move(targets)}});
+  }
+  return {{"queries", s.queries},
+          {"success_rate", rate(s.success, s.queries)},
+          {"exact_hit_rate", rate(s.exact_hit, s.queries)},
+          {"fallback_correct_rate", rate(s.fallback_correct, s.queries)},
+          {"targets", s.targets},
+          {"target_success_rate", rate(s.targets_met, s.targets)},
+          {"unmapped_queries", s.unmapped},
+          {"unmapped_success_rate", rate(s.unmapped_success, s.unmapped)},
+          {"routed", s.routed},
+          {"mean_route_m", s.mean_route_m},
+          {"failures", counts(s.failures)},
+          {"by_type", std::move(by_type)},
+          {"rows", std::move(rows)}};
+}
+
+}  // namespace gist::metrics

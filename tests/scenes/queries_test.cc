@@ -1,0 +1,155 @@
+#include "gist/scenes/queries.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+
+#include "gist/common/json_reader.h"
+#include "gist/scenes/embedded_data.h"
+
+namespace gist::scenes {
+namespace {
+
+TEST(QuerySet, TheGrocerySetCoversEveryTypeWithAtLeast150Queries) {
+  auto set = EmbeddedQuerySet("grocery");
+  ASSERT_TRUE(set.has_value()) << set.error().message;
+  EXPECT_GE(set->queries.size(), 150u);
+  std::map<std::string, int> by_type;
+  for (const auto& q : set->queries) ++by_type[q.type];
+  for (const auto& t : QueryTypes()) EXPECT_GT(by_type[t], 0) << t;
+  // The paper's two examples and its two bottom-shelf probe items are in it.
+  std::set<std::string> texts;
+  for (const auto& q : set->queries) texts.insert(q.text);
+  for (const char* t : {"vegan protein", "biryani ingredients", "Ragi", "Gud"})
+    EXPECT_TRUE(texts.count(t)) << t;
+}
+
+// Every answer names things the catalogue source has: a product type of its
+// category, a brand it lists, a zone of zones.json. A typo in the query set
+// would otherwise make a query unanswerable and count against the search.
+TEST(QuerySet, AnswersNameWhatTheCatalogueSourceHas) {
+  auto set = EmbeddedQuerySet("grocery");
+  ASSERT_TRUE(set.has_value());
+  auto src = ParseJson(*EmbeddedFile("catalogue/grocery.json"), "grocery.json");
+  auto zones = ParseJson(*EmbeddedFile("zones.json"), "zones.json");
+  ASSERT_TRUE(src.has_value() && zones.has_value());
+  std::set<std::string> types, brands, categories, zone_ids, variants;
+  for (const auto& c : (*src)["categories"]) {
+    categories.insert(c["id"].get<std::string>());
+    for (const auto& t : c["types"])
+      types.insert(t.is_string() ? t.get<std::string>()
+                                 : t["name"].get<std::string>());
+    for (const auto& v : c.value("variants", nlohmann::json::array()))
+      variants.insert(v["name"].get<std::string>());
+  }
+  for (const auto& b : (*src)["brands"])
+    brands.insert(b["name"].get<std::string>());
+  // The paper's scenario and probe targets join the catalogue as they are.
+  auto paper = ParseJson(*EmbeddedFile("scenarios/paper.json"), "paper.json");
+  ASSERT_TRUE(paper.has_value());
+  for (const char* list : {"scenarios", "probes"}) {
+    for (const auto& s : (*paper)[list]) {
+      types.insert(s["product_type"].get<std::string>());
+      if (!s["brand"].get<std::string>().empty())
+        brands.insert(s["brand"].get<std::string>());
+    }
+  }
+  for (const auto& z : (*zones)["zones"])
+    zone_ids.insert(z["id"].get<std::string>());
+  int answers = 0;
+  for (const auto& q : set->queries) {
+    ASSERT_FALSE(q.targets.empty()) << q.id;
+    for (const auto& t : q.targets) {
+      for (const auto& z : t.zones)
+        EXPECT_TRUE(zone_ids.count(z)) << q.id << " " << z;
+      for (const auto& a : t.answers) {
+        ++answers;
+        if (a.product_type) {
+          EXPECT_TRUE(types.count(*a.product_type))
+              << q.id << " " << *a.product_type;
+        }
+        if (a.brand) {
+          EXPECT_TRUE(brands.count(*a.brand)) << q.id << " " << *a.brand;
+        }
+        if (a.category) {
+          EXPECT_TRUE(categories.count(*a.category))
+              << q.id << " " << *a.category;
+        }
+        if (a.variant) {
+          EXPECT_TRUE(variants.count(*a.variant)) << q.id << " " << *a.variant;
+        }
+      }
+    }
+  }
+  EXPECT_GT(answers, 200);
+}
+
+TEST(SkuPredicate, EveryFieldSetMustMatch) {
+  Sku sku;
+  sku.brand = "Laxmi";
+  sku.product_type = "Chana Dal";
+  sku.category = "lentils";
+  sku.organic = false;
+  SkuPredicate p;
+  p.product_type = "Chana Dal";
+  EXPECT_TRUE(p.Matches(sku));
+  p.brand = "Laxmi";
+  EXPECT_TRUE(p.Matches(sku));
+  p.organic = true;
+  EXPECT_FALSE(p.Matches(sku));
+  EXPECT_EQ(p.ToString(), "brand=Laxmi product_type=Chana Dal organic=true");
+  SkuPredicate q;
+  q.brand = "Swad";
+  EXPECT_FALSE(q.Matches(sku));
+}
+
+TEST(QuerySet, MalformedSetsAreErrorsNamingTheQuery) {
+  auto parse = [](const char* text) {
+    auto j = ParseJson(text, "q.json");
+    EXPECT_TRUE(j.has_value());
+    return QuerySetFromJson(*j, "q.json");
+  };
+  const char* ok =
+      R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{"brand": "B"}]}]})";
+  EXPECT_TRUE(parse(ok).has_value());
+  struct Case {
+    const char* text;
+    const char* message_part;
+  };
+  for (
+      const Case& c : {
+          Case{R"({"format_version": 2, "queries": []})", "format_version 2"},
+          Case{R"({"format_version": 1, "queries": []})", "non-empty"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "weird", "text": "x", "answers": [{"brand": "B"}]}]})",
+              "(a): unknown type 'weird'"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": []}]})",
+              "(a).answers: must be a non-empty array"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{}]}]})",
+              "at least one field"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{"brnad": "B"}]}]})",
+              "brnad"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{"brand": "B"}]}, {"id": "a", "type": "exact", "text": "y", "answers": [{"brand": "B"}]}]})",
+              "repeated"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "d", "type": "dish", "text": "x", "answers": [{"brand": "B"}]}]})",
+              "a dish has ingredients"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "d", "type": "dish", "text": "x", "ingredients": [{"label": "rice"}]}]})",
+              "answers"},
+      }) {
+    auto s = parse(c.text);
+    ASSERT_FALSE(s.has_value()) << c.text;
+    EXPECT_NE(s.error().message.find(c.message_part), std::string::npos)
+        << s.error().message;
+  }
+  EXPECT_FALSE(EmbeddedQuerySet("no-such-kind").has_value());
+}
+
+}  // namespace
+}  // namespace gist::scenes
