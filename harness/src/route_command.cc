@@ -1,22 +1,122 @@
-// gist route: a walking route on a map bundle between two map points.
+// gist route: a walking route on a map bundle, and route instructions.
+//
+//   gist route MAP --from X,Y --to X,Y            route between two map points
+//   gist route MAP --to "Swad Blackeye Peas" [--from X,Y]
+//                  [--method gist|naive|navcomposer] [--json]
+//
+// With a product name, the target is gist search's first target (the top
+// hit, or its zone's fallback point) and the output is the instruction of
+// the chosen method (paper §4.4, §5.1). The start is --from, else the
+// entrance: the scene's entrance pose when the map's capture has
+// ground_truth/scene.json (simulated captures), else the capture's first
+// pose (a scan starts at the door), else the first node of the graph's
+// largest component. `--method navcomposer` renders first-person frames of
+// the store along the route, so it needs the capture's ground truth
+// (ground_truth/scene.json and catalogue.json); without it the error says so.
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "commands.h"
 #include "gist/bundle/map_bundle.h"
+#include "gist/capture/capture.h"
 #include "gist/common/json_override.h"
+#include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "gist/generators/simulated_navcomposer.h"
+#include "gist/instructions/instructions.h"
+#include "gist/instructions/navcomposer.h"
+#include "gist/instructions/route_instructions.h"
 #include "gist/routing/route.h"
+#include "gist/scenes/catalogue.h"
+#include "gist/scenes/scene.h"
+#include "gist/semantic/ontology.h"
 
 namespace gist::harness {
 namespace {
 
+namespace fs = std::filesystem;
+
 struct RouteArgs {
   std::string map_dir;
   std::vector<double> from;
-  std::vector<double> to;
+  std::string to;
+  std::string method = "gist";
   bool json = false;
+  std::string ontology;
   std::vector<std::string> overrides;
+};
+
+// "X,Y" → two numbers; false for anything else (a product name).
+bool ParsePoint(const std::string& s, Eigen::Vector2d* p) {
+  const size_t comma = s.find(',');
+  if (comma == std::string::npos || s.find(',', comma + 1) != std::string::npos)
+    return false;
+  const std::string a = s.substr(0, comma), b = s.substr(comma + 1);
+  char* end = nullptr;
+  const double x = std::strtod(a.c_str(), &end);
+  if (a.empty() || *end != '\0') return false;
+  const double y = std::strtod(b.c_str(), &end);
+  if (b.empty() || *end != '\0') return false;
+  if (!std::isfinite(x) || !std::isfinite(y)) return false;
+  *p = {x, y};
+  return true;
+}
+
+// The lowest-id node of the graph's largest connected component (by edge
+// length), −1 without edges (as gist search's default start).
+int LargestComponentNode(const topology::Graph& g) {
+  std::vector<int> comp(g.num_nodes(), -1);
+  std::vector<double> length;
+  std::vector<int> first;
+  for (int n = 0; n < g.num_nodes(); ++n) {
+    if (comp[n] >= 0) continue;
+    const int c = static_cast<int>(length.size());
+    length.push_back(0.0);
+    first.push_back(n);
+    std::vector<int> stack = {n};
+    comp[n] = c;
+    while (!stack.empty()) {
+      const int at = stack.back();
+      stack.pop_back();
+      for (const auto& [edge, next] : g.neighbours(at)) {
+        if (at < next) length[c] += g.edge(edge).length_m;
+        if (comp[next] < 0) {
+          comp[next] = c;
+          stack.push_back(next);
+        }
+      }
+    }
+  }
+  int best = -1;
+  for (size_t c = 0; c < length.size(); ++c)
+    if (length[c] > 0 && (best < 0 || length[c] > length[best]))
+      best = static_cast<int>(c);
+  return best < 0 ? -1 : first[best];
+}
+
+// The map's capture folder as map.json records it: absolute, relative to the
+// working directory, or relative to the map's parent folder.
+std::optional<fs::path> CaptureDir(const fs::path& map_dir) {
+  auto j = ReadJsonFile((map_dir / "map.json").string());
+  if (!j || !j->contains("capture") || !(*j)["capture"].contains("path") ||
+      !(*j)["capture"]["path"].is_string())
+    return std::nullopt;
+  const fs::path p = (*j)["capture"]["path"].get<std::string>();
+  std::error_code ec;
+  if (p.is_absolute())
+    return fs::is_directory(p, ec) ? std::optional(p) : std::nullopt;
+  if (fs::is_directory(p, ec)) return p;
+  const fs::path beside = map_dir.parent_path() / p;
+  if (fs::is_directory(beside, ec)) return beside;
+  return std::nullopt;
+}
+
+struct Start {
+  Eigen::Vector2d p_m = Eigen::Vector2d::Zero();
+  std::optional<double> heading_deg;
+  std::string source;
 };
 
 int RunRoute(const RouteArgs& args, CliContext& ctx) {
@@ -24,25 +124,209 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
   auto loaded = bundle::ReadMapBundle(args.map_dir);
   if (!loaded) return fail(loaded.error());
   nlohmann::json options = routing::ToJson(loaded->params.route);
+  nlohmann::json instr_json =
+      instructions::ToJson(instructions::InstructionOptions{});
+  nlohmann::json landmark_json =
+      instructions::ToJson(instructions::LandmarkOptions{});
+  nlohmann::json nav_json =
+      instructions::ToJson(instructions::NavComposerOptions{});
   for (const auto& o : args.overrides) {
+    nlohmann::json* target = &options;
     std::string stripped = o;
-    if (stripped.rfind("route.", 0) == 0) stripped = stripped.substr(6);
-    if (auto s = ApplyOverride(options, stripped); !s) return fail(s.error());
+    for (auto [prefix, j] : {std::pair{"route.", &options},
+                             std::pair{"instructions.", &instr_json},
+                             std::pair{"landmarks.", &landmark_json},
+                             std::pair{"navcomposer.", &nav_json}}) {
+      const std::string p = prefix;
+      if (stripped.rfind(p, 0) == 0) {
+        stripped = stripped.substr(p.size());
+        target = j;
+        break;
+      }
+    }
+    if (auto s = ApplyOverride(*target, stripped); !s) return fail(s.error());
   }
   auto route_options = routing::RouteOptionsFromJson(options, "--set route");
   if (!route_options) return fail(route_options.error());
-  auto route = routing::Route(loaded->graph,
-                              loaded->grid,
-                              {args.from[0], args.from[1]},
-                              {args.to[0], args.to[1]},
-                              *route_options);
-  if (!route) return fail(route.error());
-  if (args.json) {
-    std::cout << routing::ToJson(*route).dump(1) << "\n";
-  } else {
-    std::cout << routing::FormatRoute(*route);
+
+  Eigen::Vector2d to_point;
+  if (ParsePoint(args.to, &to_point)) {
+    // Between two map points: the route itself (the original form).
+    if (args.from.size() != 2)
+      return fail(Error{ErrorCode::kInvalidArgument,
+                        "--to X,Y needs --from X,Y (the start in metres)"});
+    auto route = routing::Route(loaded->graph,
+                                loaded->grid,
+                                {args.from[0], args.from[1]},
+                                to_point,
+                                *route_options);
+    if (!route) return fail(route.error());
+    if (args.json) {
+      std::cout << routing::ToJson(*route).dump(1) << "\n";
+    } else {
+      std::cout << routing::FormatRoute(*route);
+    }
+    return route->ok() ? 0 : kExitNoRoute;
   }
-  return route->ok() ? 0 : kExitNoRoute;
+
+  // A product: instructions.
+  if (args.method != "gist" && args.method != "naive" &&
+      args.method != "navcomposer")
+    return fail(Error{
+        ErrorCode::kInvalidArgument,
+        "--method " + args.method + ": must be gist, naive or navcomposer"});
+  auto instr = instructions::InstructionOptionsFromJson(instr_json,
+                                                        "--set instructions");
+  if (!instr) return fail(instr.error());
+  auto lm =
+      instructions::LandmarkOptionsFromJson(landmark_json, "--set landmarks");
+  if (!lm) return fail(lm.error());
+  auto nav =
+      instructions::NavComposerOptionsFromJson(nav_json, "--set navcomposer");
+  if (!nav) return fail(nav.error());
+  const fs::path onto_path = args.ontology.empty()
+                                 ? semantic::Ontology::DefaultPath()
+                                 : fs::path(args.ontology);
+  auto ontology = semantic::Ontology::Load(onto_path);
+  if (!ontology) return fail(ontology.error());
+  if (!loaded->has_products)
+    ctx.Info(
+        "the map has no products (geometry only): the target can only be a "
+        "zone estimate, and there are no landmarks");
+
+  // The capture's ground truth, when there is one.
+  const std::optional<fs::path> capture_dir = CaptureDir(args.map_dir);
+  const std::optional<fs::path> scene_json =
+      capture_dir && fs::exists(*capture_dir / "ground_truth" / "scene.json")
+          ? std::optional(*capture_dir / "ground_truth" / "scene.json")
+          : std::nullopt;
+  std::optional<scenes::Scene> scene;
+  if (scene_json) {
+    auto s = scenes::ReadScene(*scene_json);
+    if (!s) return fail(s.error());
+    scene = std::move(*s);
+  }
+
+  Start start;
+  if (args.from.size() == 2) {
+    start.p_m = {args.from[0], args.from[1]};
+    start.source = "--from";
+  } else if (scene) {
+    start.p_m = scene->entrance.p_m;
+    start.heading_deg = scene->entrance.yaw_rad * 180.0 / M_PI;
+    start.source = "the entrance (" + scene_json->string() + ")";
+  } else if (capture_dir) {
+    auto cap = capture::Capture::Open(*capture_dir);
+    if (!cap) return fail(cap.error());
+    if (cap->frames().empty())
+      return fail(Error{ErrorCode::kInvalidArgument,
+                        capture_dir->string() + ": the capture has no frames"});
+    const Eigen::Isometry3d& pose = cap->frame(0).world_T_camera;
+    start.p_m = {pose.translation().x(), -pose.translation().z()};
+    const Eigen::Vector3d f = pose.linear().col(2);
+    if (std::hypot(f.x(), f.z()) > 1e-6)
+      start.heading_deg = std::atan2(-f.z(), f.x()) * 180.0 / M_PI;
+    start.source = "the capture's first pose (" + capture_dir->string() + ")";
+  } else if (const int n = LargestComponentNode(loaded->graph); n >= 0) {
+    start.p_m = loaded->graph.node(n).position_m;
+    start.source = "the first node of the graph's largest component";
+  } else {
+    return fail(Error{ErrorCode::kInvalidArgument,
+                      args.map_dir + ": the map's graph has no edges"});
+  }
+
+  instructions::MapView view;
+  view.grid = &loaded->grid;
+  view.graph = &loaded->graph;
+  view.products = &loaded->products;
+  view.product_zones = &loaded->product_zones;
+  view.zones = loaded->has_zones ? &loaded->zones : nullptr;
+  view.ontology = &*ontology;
+  view.route = *route_options;
+  auto target = instructions::FindRouteTarget(view, args.to);
+  if (!target) {
+    if (target.error().code == ErrorCode::kNotFound) {
+      std::cout << "no target: " << target.error().message << "\n";
+      return kExitNoRoute;
+    }
+    return fail(target.error());
+  }
+  auto prep = instructions::PrepareRoute(
+      view, start.p_m, start.heading_deg, *target, *lm);
+  if (!prep) return fail(prep.error());
+  if (!prep->route.ok()) {
+    std::cout << routing::FormatRoute(prep->route);
+    return kExitNoRoute;
+  }
+  std::string text;
+  if (args.method == "gist") {
+    auto t = instructions::TemplateLanguageModel(*instr).Write(prep->prompt);
+    if (!t) return fail(t.error());
+    text = *t;
+  } else if (args.method == "naive") {
+    text = instructions::NaiveInstruction(prep->naive, *instr);
+  } else {
+    if (!scene)
+      return fail(Error{
+          ErrorCode::kFailedPrecondition,
+          "--method navcomposer renders the store along the route and needs "
+          "the capture's ground truth (ground_truth/scene.json beside the "
+          "capture the map was built from" +
+              (capture_dir ? ": " + capture_dir->string() + " has none"
+                           : std::string(": map.json's capture path is not "
+                                         "found")) +
+              "); it is for simulated captures only"});
+    auto catalogue = scenes::ReadCatalogue(scene_json->parent_path() /
+                                           scene->catalogue_file);
+    if (!catalogue) return fail(catalogue.error());
+    auto vlm = generators::SimulatedFrameDescriber::Create(
+        *scene, *catalogue, generators::SimulatedDescriberOptions{});
+    if (!vlm) return fail(vlm.error());
+    const auto frames = instructions::ActionFrames(prep->route, *nav);
+    auto seen = (*vlm)->Describe(frames, target->name);
+    if (!seen) return fail(seen.error());
+    text = instructions::ComposeNavComposer(frames, *seen, target->name, *nav);
+  }
+
+  if (args.json) {
+    nlohmann::json lms = nlohmann::json::array();
+    for (const auto& m : prep->landmarks)
+      lms.push_back(instructions::ToJson(m));
+    nlohmann::json j = {
+        {"method", args.method},
+        {"instruction", text},
+        {"target",
+         {{"name", target->name},
+          {"position_m", {target->position_m.x(), target->position_m.y()}},
+          {"zone_estimate", target->zone_estimate},
+          {"zone", target->zone_name},
+          {"reason", target->reason}}},
+        {"start",
+         {{"position_m", {start.p_m.x(), start.p_m.y()}},
+          {"heading_deg",
+           start.heading_deg ? nlohmann::json(*start.heading_deg)
+                             : nlohmann::json()},
+          {"source", start.source}}},
+        {"landmarks", lms},
+        {"route", routing::ToJson(prep->route)}};
+    std::cout << j.dump(1) << "\n";
+    return 0;
+  }
+  std::cout << StrFormat("target: %s at (%.2f, %.2f) — %s\n",
+                         target->name.c_str(),
+                         target->position_m.x(),
+                         target->position_m.y(),
+                         target->reason.c_str());
+  std::cout << StrFormat("start: (%.2f, %.2f), %s\n",
+                         start.p_m.x(),
+                         start.p_m.y(),
+                         start.source.c_str());
+  std::cout << StrFormat("route: %.1f m, %d turns, %zu landmarks\n",
+                         prep->route.length_m,
+                         prep->route.turn_count,
+                         prep->landmarks.size());
+  std::cout << args.method << ": " << text << "\n";
+  return 0;
 }
 
 }  // namespace
@@ -51,23 +335,34 @@ void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   auto args = std::make_shared<RouteArgs>();
   CLI::App* cmd = app.add_subcommand(
       "route",
-      "Walking route between two points of a map bundle (map frame metres). "
-      "Exit code 3 when there is no route (outside the map, no path, ...)");
+      "Walking route on a map bundle, between two points (map frame metres) "
+      "or from the entrance to a product with route instructions. Exit code "
+      "3 when there is no route (outside the map, no path, no target)");
   cmd->add_option("map_dir", args->map_dir, "Folder written by `gist map`")
       ->required();
-  cmd->add_option("--from", args->from, "Start X,Y in metres")
-      ->required()
+  cmd->add_option("--from",
+                  args->from,
+                  "Start X,Y in metres (default with a product: the entrance)")
       ->delimiter(',')
       ->expected(2);
-  cmd->add_option("--to", args->to, "Goal X,Y in metres (e.g. a product)")
-      ->required()
-      ->delimiter(',')
-      ->expected(2);
+  cmd->add_option("--to",
+                  args->to,
+                  "Goal: X,Y in metres, or a product name (\"Swad Blackeye "
+                  "Peas\") found with gist search")
+      ->required();
+  cmd->add_option("--method",
+                  args->method,
+                  "Instructions for a product: gist (default), naive or "
+                  "navcomposer (simulated captures only)");
+  cmd->add_option(
+      "--ontology", args->ontology, "Ontology file (default: the shipped one)");
   cmd->add_flag("--json", args->json, "Print the route as JSON");
-  cmd->add_option("--set",
-                  args->overrides,
-                  "Override a route option, e.g. --set "
-                  "route.use_virtual_nodes=false (repeatable)");
+  cmd->add_option(
+      "--set",
+      args->overrides,
+      "Override an option, e.g. --set route.use_virtual_nodes=false, "
+      "instructions.landmarks=false, landmarks.radius_m=3 "
+      "(repeatable)");
   cmd->callback([args, &ctx, exit_code] { *exit_code = RunRoute(*args, ctx); });
 }
 
