@@ -404,6 +404,12 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
        "largest zones in the legend",
        "The free space of the map coloured by predicted zone, the voting "
        "products as dots and a legend of the zones by area"},
+      {"localization",
+       map_dir / "localization.png",
+       "One-shot localization: true and predicted poses, mirrored-aisle "
+       "confusions highlighted",
+       "The map with an arrow for each query frame's true pose and its "
+       "top-1 predicted pose, mirrored confusions in another colour"},
   };
   auto figures_stage = io::StagedDirectory::Create(out / "figures");
   if (!figures_stage) return fail(figures_stage.error());

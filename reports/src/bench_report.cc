@@ -416,6 +416,205 @@ std::optional<ReportTable> Search(const json& r) {
   return t;
 }
 
+// "1.23 ± 0.45" from an ErrorStats block {mean, sd}.
+std::string MeanSd(const json& stats, int decimals = 2) {
+  if (!At(stats, "mean").is_number()) return kNone;
+  if (!At(stats, "sd").is_number()) return Num(At(stats, "mean"), decimals);
+  return Num(At(stats, "mean"), decimals) + " ± " +
+         Num(At(stats, "sd"), decimals);
+}
+
+std::optional<ReportTable> Localization(const json& r) {
+  const json l = At(r, "localization");
+  if (!l.is_object() || !At(l, "top1_m").is_number()) return std::nullopt;
+  ReportTable t{"localization",
+                "One-shot semantic localization (paper Table: translation "
+                "error)",
+                "Translation error of the best of the top-k poses, mean ± sd "
+                "(m). The paper's protocol queries 20 shelf-facing frames of "
+                "the mapping walk itself; the drift walk is a second walk "
+                "rendered after inventory drift, localized against the first "
+                "walk's map. Correct zone: frames whose top-1 pose lies in "
+                "the true zone. Mirrored: top-1 errors that face the mirror "
+                "image of the true view across the aisle.",
+                {"Measure",
+                 "Paper",
+                 "Ours: 20 frames",
+                 "Ours: 200 frames",
+                 "Ours: drift walk"},
+                {}};
+  const json a = At(l, "paper_frames");
+  const json b = At(l, "frames_200");
+  const json c = At(l, "drift_walk.one_shot");
+  const json p = At(l, "paper");
+  auto row = [&](const char* name, const char* paper_key, const char* stats) {
+    t.rows.push_back({name,
+                      Num(At(p, paper_key), 2),
+                      MeanSd(At(a, stats)),
+                      MeanSd(At(b, stats)),
+                      MeanSd(At(c, stats))});
+  };
+  row("Top-1 error (m)", "top1_m", "all.top1");
+  row("Top-3 error (m)", "top3_m", "all.top3");
+  row("Top-5 error (m)", "top5_m", "all.top5");
+  row("Top-1 error, correct zone (m)", "-", "correct_zone.top1");
+  row("Top-5 error, correct zone (m)",
+      "top5_correct_zone_m",
+      "correct_zone.top5");
+  t.rows.push_back({"Zone accuracy",
+                    Pct(At(p, "zone_accuracy")),
+                    Pct(At(a, "zone_accuracy")),
+                    Pct(At(b, "zone_accuracy")),
+                    Pct(At(c, "zone_accuracy"))});
+  t.rows.push_back({"Heading error (°)",
+                    kNone,
+                    MeanSd(At(a, "heading_error_deg"), 1),
+                    MeanSd(At(b, "heading_error_deg"), 1),
+                    MeanSd(At(c, "heading_error_deg"), 1)});
+  t.rows.push_back({"Mirrored share of top-1 errors",
+                    kNone,
+                    Pct(At(a, "aliasing.mirrored_share")),
+                    Pct(At(b, "aliasing.mirrored_share")),
+                    Pct(At(c, "aliasing.mirrored_share"))});
+  t.rows.push_back({"Frames",
+                    kNone,
+                    Count(At(a, "frames")),
+                    Count(At(b, "frames")),
+                    Count(At(c, "frames"))});
+  return t;
+}
+
+std::optional<ReportTable> ParticleFilter(const json& r) {
+  const json f = At(r, "localization.particle_filter");
+  if (!f.is_object() || !At(f, "frames").is_number()) return std::nullopt;
+  ReportTable t{"particle_filter",
+                "Semantic particle filter on the drift walk",
+                "The one-shot likelihood fused with odometry over the second "
+                "walk (the paper's future work), against the one-shot top-1 "
+                "on the same frames.",
+                {"Measure", "Particle filter", "One-shot top-1"},
+                {}};
+  t.rows.push_back({"Frames", Count(At(f, "frames")), Count(At(f, "frames"))});
+  t.rows.push_back({"Error, all frames (m)",
+                    MeanSd(At(f, "filter_error")),
+                    MeanSd(At(f, "one_shot_top1_error"))});
+  t.rows.push_back({"Error after convergence (m)",
+                    MeanSd(At(f, "filter_error_after_convergence")),
+                    MeanSd(At(f, "one_shot_error_after_convergence"))});
+  t.rows.push_back({"Frames within 1 m",
+                    Count(At(f, "filter_within_1m")),
+                    Count(At(f, "one_shot_within_1m"))});
+  t.rows.push_back({"Converged below 1 m", Num(At(f, "converged")), kNone});
+  t.rows.push_back(
+      {"Time to converge (s)", Num(At(f, "time_to_converge_s"), 1), kNone});
+  t.rows.push_back({"Final error (m)", Num(At(f, "final_error_m"), 2), kNone});
+  return t;
+}
+
+constexpr const char* kCriteriaKeys[] = {
+    "ego", "landmark", "cognitive", "safety", "universal", "avg"};
+
+std::optional<ReportTable> Criteria(const json& r) {
+  const json in = At(r, "instructions");
+  if (!in.is_object() || !At(in, "gist.avg").is_number()) return std::nullopt;
+  ReportTable t{"criteria",
+                "Instruction quality by method (paper: multi-criteria figure)",
+                "Rubric judge, 1-5 per criterion, mean over the scenarios; "
+                "the simulated follower's success (stopped within 1.5 m in "
+                "the right aisle), SPL and nDTW over its Monte-Carlo trials. "
+                "Paper rows: the values the paper prints (— where it prints "
+                "none).",
+                {"Method",
+                 "Ego",
+                 "Landmark",
+                 "Cognitive",
+                 "Safety",
+                 "Universal",
+                 "Avg",
+                 "Follower success",
+                 "SPL",
+                 "nDTW"},
+                {}};
+  auto add = [&](const std::string& name, const json& m, bool follower) {
+    std::vector<std::string> row = {name};
+    for (const char* k : kCriteriaKeys) row.push_back(Num(At(m, k), 2));
+    row.push_back(follower ? Pct(At(m, "follower_success")) : kNone);
+    row.push_back(follower ? Num(At(m, "spl"), 2) : kNone);
+    row.push_back(follower ? Num(At(m, "ndtw"), 2) : kNone);
+    t.rows.push_back(std::move(row));
+  };
+  for (const char* m : {"gist", "navcomposer", "naive"})
+    add(m, At(in, m), true);
+  for (const char* m : {"gist", "navcomposer"})
+    add(std::string("paper: ") + m, At(in, std::string("paper.") + m), false);
+  const json abl = At(in, "ablations");
+  if (abl.is_object())
+    for (const auto& [k, v] : abl.items()) add("ablation: " + k, v, true);
+  const json pabl = At(in, "paper.ablations");
+  if (pabl.is_object())
+    for (const auto& [k, v] : pabl.items())
+      add("paper ablation: " + k, v, false);
+  return t;
+}
+
+std::optional<ReportTable> Difficulty(const json& r) {
+  const json d = At(r, "instructions.by_difficulty");
+  if (!d.is_object() || d.empty()) return std::nullopt;
+  ReportTable t{"difficulty",
+                "Average criteria score by route difficulty (paper Table: "
+                "difficulty)",
+                "Short < 5 m, medium < 10 m, long > 10 m of ground-truth "
+                "route; the number of scenarios in each class in brackets.",
+                {"Difficulty",
+                 "GIST",
+                 "Paper GIST",
+                 "NavComposer",
+                 "Paper NavComposer",
+                 "Naive",
+                 "Paper Naive"},
+                {}};
+  for (const char* c : {"short", "medium", "long"}) {
+    const json row = At(d, c);
+    if (!row.is_object()) continue;
+    std::vector<std::string> cells = {std::string(c) + " (" +
+                                      Count(At(row, "gist.scenarios")) + ")"};
+    for (const char* m : {"gist", "navcomposer", "naive"}) {
+      cells.push_back(Num(At(row, std::string(m) + ".avg"), 2));
+      cells.push_back(Num(
+          At(r, StrFormat("instructions.paper.by_difficulty.%s.%s", c, m)), 2));
+    }
+    t.rows.push_back(std::move(cells));
+  }
+  return t;
+}
+
+std::optional<ReportTable> Probe(const json& r) {
+  const json p = At(r, "instructions.probe");
+  if (!p.is_object() || !At(p, "targets").is_number()) return std::nullopt;
+  ReportTable t{"probe",
+                "Probe targets followed with GIST instructions (paper §6.4)",
+                "A target succeeds when at least half of the follower's trials "
+                "stop within 1.5 m in the right aisle. The paper's in-situ "
+                "probe failed on Ragi and Gud (bottom shelf).",
+                {"Target", "Bottom shelf", "Follower success", "Success"},
+                {}};
+  for (const json& row : ArrayOr(At(p, "rows")))
+    t.rows.push_back({Num(row["target"]),
+                      Num(row["bottom_shelf"]),
+                      Pct(row["follower_success"]),
+                      Num(row["success"])});
+  t.rows.push_back({"All (ours)",
+                    kNone,
+                    Pct(At(p, "mean_follower_success")),
+                    Count(At(p, "success")) + " / " + Count(At(p, "targets"))});
+  t.rows.push_back({"All (paper)",
+                    kNone,
+                    kNone,
+                    Count(At(r, "instructions.paper.probe.success")) + " / " +
+                        Count(At(r, "instructions.paper.probe.targets"))});
+  return t;
+}
+
 ReportTable Keyframes(const json& r, const PaperFigures& paper) {
   ReportTable t{"keyframes",
                 "Keyframes, crops and mosaics",
@@ -552,6 +751,9 @@ const std::vector<Section>& Sections() {
         "t:labeler_sensitivity",
         "t:keyframes"}},
       {"Zones and search", {"f:zones", "t:zones", "t:search"}},
+      {"Localization",
+       {"t:localization", "f:localization", "t:particle_filter"}},
+      {"Route instructions", {"t:criteria", "t:difficulty", "t:probe"}},
       {"Timings", {"t:timings"}},
       {"Pending", {"t:pending"}},
   };
@@ -617,6 +819,11 @@ std::vector<ReportTable> BenchTablesOrThrow(const nlohmann::json& r) {
   t.push_back(Keyframes(r, paper));
   if (auto x = Zones(r)) t.push_back(*std::move(x));
   if (auto x = Search(r)) t.push_back(*std::move(x));
+  if (auto x = Localization(r)) t.push_back(*std::move(x));
+  if (auto x = ParticleFilter(r)) t.push_back(*std::move(x));
+  if (auto x = Criteria(r)) t.push_back(*std::move(x));
+  if (auto x = Difficulty(r)) t.push_back(*std::move(x));
+  if (auto x = Probe(r)) t.push_back(*std::move(x));
   t.push_back(Timings(r));
   if (auto x = Pending(r)) t.push_back(*std::move(x));
   return t;

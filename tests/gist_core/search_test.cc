@@ -351,3 +351,41 @@ TEST(ProductSearch, MaxResultsCapsTheHits) {
 
 }  // namespace
 }  // namespace gist::semantic
+
+namespace gist::semantic {
+namespace {
+
+// An organic variant stands in an aisle of its own: for the plain product the
+// zone's fallback is the better target; asked for organic, it is the answer.
+TEST(ProductSearch, AStandInFromAnotherZoneGivesWayToTheZoneFallback) {
+  ZoneMap zones;
+  zones.zone_ids = {"lentils_beans_pulses", "organic"};
+  for (const auto& [id, x] :
+       {std::pair<std::string, double>{"lentils_beans_pulses", 2.5},
+        {"organic", 20.0}}) {
+    ZoneSummary z;
+    z.id = id;
+    z.has_fallback = true;
+    z.fallback_m = {x, 2.5};
+    zones.zones.push_back(z);
+  }
+  std::vector<Product> store = {
+      MakeProduct(0, "Laxmi Chana Dal", "Laxmi", "Lentils", 2, 1),
+      MakeProduct(
+          1, "24 Mantra Organic Urad Dal", "24 Mantra", "Organic", 20, 1)};
+  ProductSearch s(Shipped(), store, &zones);
+  ASSERT_EQ(s.ZoneOfProduct(1), "organic");
+  const SearchAnswer a = Ask(s, "Laxmi urad dal");
+  ASSERT_EQ(a.targets.size(), 1u);
+  const SearchHit* organic = FindHit(a, "24 Mantra Organic Urad Dal");
+  ASSERT_NE(organic, nullptr);
+  EXPECT_EQ(organic->hit_class, HitClass::kAlternative);
+  EXPECT_EQ(a.targets[0].kind, TargetKind::kZone);
+  EXPECT_EQ(a.targets[0].zone, "lentils_beans_pulses");
+  const SearchAnswer b = Ask(s, "organic urad dal");
+  ASSERT_EQ(b.targets.size(), 1u);
+  EXPECT_EQ(b.targets[0].kind, TargetKind::kProduct);
+}
+
+}  // namespace
+}  // namespace gist::semantic

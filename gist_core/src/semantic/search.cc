@@ -481,8 +481,15 @@ SearchTarget ProductSearch::Target(const Query& q,
       take(i, hits[i].reason);
       return t;
     }
+  // A strong stand-in for a product, but only one in the product's own zone:
+  // an organic variant (the organic zone) or a look-alike shelved elsewhere
+  // would send the shopper away from where the product belongs, and the
+  // zone's fallback does better then. Attribute queries ("sugar free
+  // sweets") take any product with the attributes, wherever it stands.
   for (int i = first; i < end; ++i)
-    if (hits[i].hit_class == HitClass::kAlternative && hits[i].score >= 0.55) {
+    if (hits[i].hit_class == HitClass::kAlternative && hits[i].score >= 0.55 &&
+        (!q.attributes.empty() || t.zone.empty() || hits[i].zone.empty() ||
+         hits[i].zone == t.zone)) {
       take(i, hits[i].reason);
       return t;
     }

@@ -182,6 +182,26 @@ json Ratio(const json& num, const json& den) {
   return num.get<double>() / den.get<double>();
 }
 
+// `j` without its long arrays (per-frame rows, trajectories: more than
+// kCompactArray elements), recursively; what stays are the summary figures.
+constexpr size_t kCompactArray = 40;
+json Compact(const json& j) {
+  if (j.is_object()) {
+    json o = json::object();
+    for (const auto& [k, v] : j.items()) {
+      if (v.is_array() && v.size() > kCompactArray) continue;
+      o[k] = Compact(v);
+    }
+    return o;
+  }
+  if (j.is_array()) {
+    json a = json::array();
+    for (const json& v : j) a.push_back(Compact(v));
+    return a;
+  }
+  return j;
+}
+
 // Relative tolerance of the paper's scenario distances (as the generator's
 // scenario set and metrics::ScenarioSummary::distance_within_15pct).
 constexpr double kScenarioDistanceTolerance = 0.15;
@@ -490,6 +510,14 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       r["search"]["query_median_ms"] = At(timings, "search.query_median_ms");
       r["search"]["query_p99_ms"] = At(timings, "search.query_p99_ms");
     }
+  }
+
+  // Localization and instructions (metrics.json "localization" and
+  // "instructions", issues 7 and 8): their summary figures as written, long
+  // per-frame and per-scenario lists left in metrics.json.
+  for (const char* key : {"localization", "instructions"}) {
+    json block = At(metrics, key);
+    if (block.is_object()) r[key] = Compact(block);
   }
   return Ok();
 }
