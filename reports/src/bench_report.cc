@@ -388,7 +388,8 @@ std::optional<ReportTable> Search(const json& r) {
     }
     return o;
   };
-  for (const json& ty : ArrayOr(At(s, "by_type"))) {
+  const json by_type = ArrayOr(At(s, "by_type"));
+  for (const json& ty : by_type) {
     t.rows.push_back({Num(ty["type"]),
                       Count(ty["queries"]),
                       Pct(ty["success_rate"]),
@@ -598,7 +599,8 @@ std::optional<ReportTable> Probe(const json& r) {
                 "probe failed on Ragi and Gud (bottom shelf).",
                 {"Target", "Bottom shelf", "Follower success", "Success"},
                 {}};
-  for (const json& row : ArrayOr(At(p, "rows")))
+  const json rows = ArrayOr(At(p, "rows"));
+  for (const json& row : rows)
     t.rows.push_back({Num(row["target"]),
                       Num(row["bottom_shelf"]),
                       Pct(row["follower_success"]),
