@@ -107,6 +107,21 @@ Result<nlohmann::json> ScoreSearchQueries(const ScoringContext& ctx) {
         {"query_max_ms", Percentile(search_ms, 1.0)},
         {"route_median_ms", Percentile(route_ms, 0.5)},
         {"route_p99_ms", Percentile(route_ms, 0.99)}};
+    // The slowest queries, to see what the tail is made of.
+    std::vector<size_t> order(search_ms.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return search_ms[a] > search_ms[b];
+    });
+    nlohmann::json slowest = nlohmann::json::array();
+    for (size_t k = 0; k < std::min<size_t>(5, order.size()); ++k) {
+      const auto& q = *runs[order[k]].query;
+      slowest.push_back({{"id", q.id},
+                         {"type", q.type},
+                         {"text", q.text},
+                         {"ms", search_ms[order[k]]}});
+    }
+    (*ctx.timings)["search"]["slowest"] = std::move(slowest);
   }
   return out;
 }
