@@ -15,8 +15,10 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddLocalizeCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 
-// Exit code of a command whose answer is a named "no" (gist route: no route).
+// Exit code of a command whose answer is a named "no" (gist route: no route;
+// gist localize: the frame showed no labels).
 inline constexpr int kExitNoRoute = 3;
 
 }  // namespace gist::harness

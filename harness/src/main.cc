@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   gist::harness::AddMapCommand(app, ctx, &exit_code);
   gist::harness::AddRouteCommand(app, ctx, &exit_code);
   gist::harness::AddSearchCommand(app, ctx, &exit_code);
+  gist::harness::AddLocalizeCommand(app, ctx, &exit_code);
   gist::harness::AddBenchCommand(app, ctx, &exit_code);
   try {
     app.parse(argc, argv);
