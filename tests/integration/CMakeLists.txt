@@ -22,3 +22,5 @@ add_test(NAME cli.search COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/search_cli_tes
 set_tests_properties(cli.search PROPERTIES LABELS integration TIMEOUT 900)
 add_test(NAME cli.localize COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/localize_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.localize PROPERTIES LABELS integration TIMEOUT 900)
+add_test(NAME cli.route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/route_cli_test.sh $<TARGET_FILE:gist>)
+set_tests_properties(cli.route PROPERTIES LABELS integration TIMEOUT 900)
