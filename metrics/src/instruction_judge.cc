@@ -492,6 +492,9 @@ ParsedInstruction ParseInstruction(const std::string& text,
               break;
             case PhraseType::kStopCue:
               stop_cue = true;
+              if (m.phrase.find("front") != std::string::npos ||
+                  m.phrase.find("ahead") != std::string::npos)
+                ahead_side = "ahead";
               break;
             default:
               break;
@@ -510,7 +513,10 @@ ParsedInstruction ParseInstruction(const std::string& text,
       }
       if (is_num) {
         ++numbers;
-        if (i + 1 < w.size()) {
+        // "20 by 17 meters" is a size, not a walk.
+        const bool size = (i + 1 < w.size() && w[i + 1] == "by") ||
+                          (i > 0 && w[i - 1] == "by");
+        if (!size && i + 1 < w.size()) {
           auto u = cfg.units_m.find(w[i + 1]);
           if (u != cfg.units_m.end()) {
             const double factor = (w[i + 1].rfind("step", 0) == 0 ||
@@ -662,6 +668,21 @@ ParsedInstruction ParseInstruction(const std::string& text,
           target_here = true;
           if (!m.side.empty()) target_side = m.side;
         }
+    if (target_side.empty() && target_here) {
+      // "you will find X on the shelf to your right": the side of what
+      // follows the target in the clause.
+      bool after = false;
+      for (size_t s = first_step; s < ir.steps.size() && target_side.empty();
+           ++s)
+        for (const Mention& m : ir.steps[s].landmarks) {
+          if (m.cls == MentionClass::kTarget)
+            after = true;
+          else if (after && !m.side.empty()) {
+            target_side = m.side;
+            break;
+          }
+        }
+    }
     if (target_side.empty() && !ahead_side.empty() && target_here)
       target_side = ahead_side;
     if (target_side.empty() && ir.steps.size() > first_step &&

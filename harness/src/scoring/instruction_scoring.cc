@@ -10,6 +10,7 @@
 // so the CI map test stays fast.
 #include <chrono>
 #include <map>
+#include <memory>
 
 #include "gist/common/strings.h"
 #include "gist/generators/simulated_navcomposer.h"
@@ -81,7 +82,6 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
       ctx.ontology == nullptr || ctx.built == nullptr ||
       ctx.topology == nullptr || ctx.params == nullptr)
     return json();  // geometry-only map: nothing to search or name
-  const auto t0 = std::chrono::steady_clock::now();
   const scenes::Scene& scene = ctx.store->scene;
   const scenes::Catalogue& catalogue = ctx.store->catalogue;
   GIST_ASSIGN_OR_RETURN(
@@ -104,10 +104,15 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   const instructions::LandmarkOptions landmark_options;
   const double start_heading_deg = scene.entrance.yaw_rad * 180.0 / M_PI;
 
-  GIST_ASSIGN_OR_RETURN(
-      auto describer,
-      generators::SimulatedFrameDescriber::Create(
-          scene, catalogue, generators::SimulatedDescriberOptions{}));
+  // The simulated VLM renders the store: made only when there is a route
+  // to describe (ci-small has no scenarios).
+  std::unique_ptr<generators::SimulatedFrameDescriber> describer;
+  if (!scene.scenarios.empty() || !scene.probes.empty()) {
+    GIST_ASSIGN_OR_RETURN(
+        describer,
+        generators::SimulatedFrameDescriber::Create(
+            scene, catalogue, generators::SimulatedDescriberOptions{}));
+  }
   const instructions::NavComposerOptions nav_options;
 
   struct Method {
@@ -218,6 +223,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   json probe_rows = json::array();
   int probe_success = 0;
   double probe_rate = 0.0;
+  const auto p0 = std::chrono::steady_clock::now();
   const generators::RouteOracle oracle(scene,
                                        ctx.params->route.turn_threshold_deg);
   for (const scenes::Probe& p : scene.probes) {
@@ -262,6 +268,11 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                           {"success", ok}});
   }
 
+  const double probe_seconds =
+      scene.probes.empty()
+          ? 0.0
+          : std::chrono::duration<double>(std::chrono::steady_clock::now() - p0)
+                .count();
   json out;
   for (const char* m : {"gist", "navcomposer", "naive"})
     out[m] = by_method[m].ToJson();
@@ -288,15 +299,16 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   out["config"] = {{"judge", judge.version},
                    {"judge_sha", judge.sha},
                    {"follower", metrics::ToJson(follower)},
-                   {"describer", describer->name()}};
+                   {"describer", "simulated-vlm"}};
+  // Wall time of the scenario loop (every method's instruction, judge and
+  // follower trials) and of the probes. Not byte-stable across runs, unlike
+  // everything else here; exactly 0 when there is nothing to time.
   out["timing_s"] = {
-      {"scenarios",
-       main_seconds},  // all methods: instructions + judge + follower
+      {"scenarios", main_seconds},
       {"scenario_count", static_cast<int>(scene.scenarios.size())},
+      {"methods_per_scenario", static_cast<int>(by_method.size())},
       {"follower_trials", follower.trials},
-      {"total",
-       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-           .count()}};
+      {"probes", probe_seconds}};
   return out;
 }
 
