@@ -16,7 +16,9 @@ echo "== release build (warnings as errors)"
 # One ctest test per GoogleTest suite (cmake/GistTestSuites.cmake): each suite
 # runs in one process, as `./binary` runs them all, so process start-up and
 # the shared fixtures (tests/common/cached_store.h) are paid per suite.
-cmake -S . -B build/ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DGIST_WERROR=ON -DGIST_TEST_PER_SUITE=ON >/dev/null
+# Precompiled third-party headers per target (cmake/GistCompileOptions.cmake).
+cmake -S . -B build/ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DGIST_WERROR=ON -DGIST_TEST_PER_SUITE=ON \
+  -DGIST_PRECOMPILE_HEADERS=ON >/dev/null
 cmake --build build/ci -j "$jobs"
 echo "== tests"
 (cd build/ci && ctest -j "$jobs" --output-on-failure --timeout 900)
@@ -27,7 +29,7 @@ echo "== unit tests under ASan + UBSan"
 cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
   -DGIST_WERROR=ON \
   -DGIST_SANITIZE=address,undefined -DGIST_BUILD_BENCHMARKS=OFF \
-  -DGIST_TEST_PER_SUITE=ON -DGIST_GTEST_EXCLUDE='*FramesPerSecond*' >/dev/null
+  -DGIST_TEST_PER_SUITE=ON -DGIST_GTEST_EXCLUDE='*FramesPerSecond*' -DGIST_PRECOMPILE_HEADERS=ON >/dev/null
 # Only the unit test binaries (and what they link): the `gist` binary and the
 # integration tests are the Release step's.
 cmake --build build/asan -j "$jobs" --target gist_unit_tests
