@@ -1101,6 +1101,13 @@ JudgeScores Judge(const ParsedInstruction& ir,
                                stop ? stop->target_side.c_str() : "-",
                                route.goal_side.c_str()));
   if (opposite > 0) Cap(ec, 2, "a turn to the wrong side");
+  // Turns that match no decision point (keyword stuffing, another route's
+  // turns) confuse more than they direct.
+  int spurious_turns = 0;
+  for (int ti = 0; ti < T; ++ti)
+    if (aligned_dp_of_turn[ti] < 0) ++spurious_turns;
+  const bool mostly_spurious = T >= 2 && 2 * spurious_turns > T;
+  if (mostly_spurious) Cap(ec, 3, "most turns match no decision point");
   if (ir.n_ego == 0) Cap(ec, 1, "no egocentric direction");
   if (first_allo) Cap(ec, 3, "the first move needs a heading the user lacks");
 
@@ -1244,6 +1251,8 @@ JudgeScores Judge(const ParsedInstruction& ir,
                 msl,
                 red,
                 f_mem));
+
+  if (mostly_spurious) Cap(cl, 2, "most turns match no decision point");
 
   // ---- Safety & Completeness
   CriterionScore& sc = out.safety;

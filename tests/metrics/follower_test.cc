@@ -1,0 +1,185 @@
+#include "gist/metrics/follower.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/cached_store.h"
+#include "gist/common/strings.h"
+
+namespace gist::metrics {
+namespace {
+
+using Eigen::Vector2d;
+
+TEST(PathMetrics, DtwAndNdtwGolden) {
+  // r4r's doctest paths; with Euclidean distance the optimal warping is the
+  // same diagonal: DTW = 0 + 0 + 1 + 2.
+  const std::vector<Vector2d> p = {{0, 0}, {1, 0}, {2, 0}, {3, 0}};
+  const std::vector<Vector2d> r = {{0, 0}, {1, 0}, {2, 1}, {3, 2}};
+  EXPECT_NEAR(Dtw(p, r), 3.0, 1e-12);
+  EXPECT_NEAR(Ndtw(p, r, 3.0), 0.778800783, 1e-9);
+  EXPECT_NEAR(Ndtw(r, r, 3.0), 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(Spl(true, 10.0, 12.5), 0.8);
+  EXPECT_DOUBLE_EQ(Spl(true, 10.0, 9.0), 1.0);
+  EXPECT_DOUBLE_EQ(Spl(false, 10.0, 10.0), 0.0);
+  const auto s = Resample({{0, 0}, {1, 0}, {1, 1.2}}, 0.5);
+  ASSERT_EQ(s.size(), 6u);  // 0, .5, 1, (1,.5), (1,1), (1,1.2)
+  EXPECT_NEAR((s[3] - Vector2d(1, 0.5)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((s.back() - Vector2d(1, 1.2)).norm(), 0.0, 1e-12);
+}
+
+struct World {
+  const generators::GeneratedStore& store =
+      test_support::CachedStore("paper-grocery", 1);
+  semantic::Ontology ontology =
+      *semantic::Ontology::Load(semantic::Ontology::DefaultPath());
+  JudgeConfig config = *JudgeConfig::Load(JudgeConfig::DefaultPath());
+  TruthStore truth =
+      MakeTruthStore(store.scene, store.catalogue, store.occupancy);
+};
+World& W() {
+  static World* w = new World();
+  return *w;
+}
+
+// Exact directions in a plain style: distances to the metre, every turn.
+std::string Exact(const TruthRoute& r,
+                  const std::string& target,
+                  int flip,
+                  bool end) {
+  std::string t;
+  for (size_t k = 0; k < r.segments.size(); ++k) {
+    const auto& s = r.segments[k];
+    if (!s.turn.empty()) {
+      std::string side = s.turn;
+      if (static_cast<int>(k) == flip) side = side == "left" ? "right" : "left";
+      t += "Turn " + side + ". ";
+    }
+    t += StrFormat("Walk %.1f meters. ", s.length_m);
+  }
+  if (end) t += "Stop, the " + target + " is on your " + r.goal_side + ".";
+  return t;
+}
+
+FollowerParams Noiseless() {
+  FollowerParams p;
+  p.distance_sigma = p.person_scale_sigma = 0;
+  p.opening_detection = 1;
+  p.count_error = p.left_right_slip = 0;
+  p.recognition = 1;
+  p.forget_base = p.forget_slope = 0;
+  p.trials = 5;
+  return p;
+}
+
+struct Case {
+  const scenes::Scenario* scenario;
+  TruthRoute route;
+};
+
+Case TurnCase() {
+  for (const auto& s : W().store.scene.scenarios) {
+    TruthRoute r = MakeTruthRoute(W().truth,
+                                  W().store.scene.entrance,
+                                  s.route_m,
+                                  s.goal_m,
+                                  s.sku_id,
+                                  W().store.catalogue);
+    bool side_turn = false;
+    for (const auto& seg : r.segments)
+      side_turn = side_turn || seg.turn == "left" || seg.turn == "right";
+    if (side_turn && r.decision_points >= 2) return {&s, r};
+  }
+  ADD_FAILURE() << "no scenario with two turns";
+  return {};
+}
+
+FollowOutcome FollowText(const Case& c,
+                         const std::string& text,
+                         const FollowerParams& p,
+                         uint64_t seed = 7) {
+  FollowTask task;
+  task.instruction =
+      ParseInstruction(text, W().config, W().ontology, c.scenario->target);
+  task.start = W().store.scene.entrance;
+  task.route = c.route;
+  task.task_seed = seed;
+  return Follow(task, W().truth, p);
+}
+
+TEST(Follower, ExactDirectionsWithoutNoiseAlwaysArrive) {
+  const Case c = TurnCase();
+  const FollowOutcome o =
+      FollowText(c, Exact(c.route, c.scenario->target, -1, true), Noiseless());
+  EXPECT_DOUBLE_EQ(o.success, 1.0);
+  EXPECT_GT(o.spl, 0.9);
+  EXPECT_GT(o.ndtw, 0.9);
+  EXPECT_DOUBLE_EQ(o.no_stop, 0.0);
+}
+
+TEST(Follower, NoStopNoSuccessAndAFlippedTurnFails) {
+  const Case c = TurnCase();
+  FollowOutcome o =
+      FollowText(c, Exact(c.route, c.scenario->target, -1, false), Noiseless());
+  EXPECT_DOUBLE_EQ(o.success, 0.0);
+  EXPECT_DOUBLE_EQ(o.no_stop, 1.0);
+  int dp = -1;
+  for (size_t k = 0; k < c.route.segments.size() && dp < 0; ++k)
+    if (c.route.segments[k].turn == "left" ||
+        c.route.segments[k].turn == "right")
+      dp = static_cast<int>(k);
+  o = FollowText(c, Exact(c.route, c.scenario->target, dp, true), Noiseless());
+  EXPECT_LT(o.success, 0.5);
+}
+
+TEST(Follower, NoiseLowersSuccessAndTrialsAreReproducible) {
+  const Case c = TurnCase();
+  const std::string text = Exact(c.route, c.scenario->target, -1, true);
+  FollowerParams p;
+  p.trials = 200;
+  const FollowOutcome a = FollowText(c, text, p);
+  const FollowOutcome b = FollowText(c, text, p);
+  EXPECT_EQ(ToJson(a).dump(), ToJson(b).dump());
+  EXPECT_EQ(a.example_path_m.size(), b.example_path_m.size());
+  EXPECT_GT(a.success, 0.15);  // strict 1.5 m rule, σ_d = 0.2 per walk
+  EXPECT_LT(a.success, 1.0);
+  p.distance_sigma = 0.6;
+  const FollowOutcome worse = FollowText(c, text, p);
+  EXPECT_LT(worse.success, a.success);
+}
+
+TEST(Follower, CardinalDirectionsAreWorseThanEgocentricOnes) {
+  const Case c = TurnCase();
+  FollowerParams p;
+  p.trials = 200;
+  const FollowOutcome ego =
+      FollowText(c, Exact(c.route, c.scenario->target, -1, true), p);
+  const FollowOutcome naive = FollowText(
+      c,
+      StrFormat("Head north from the entrance for about %.0f meters. You will "
+                "find the %s directly in front of you.",
+                c.route.length_m,
+                c.scenario->target.c_str()),
+      p);
+  EXPECT_LT(naive.success, ego.success);
+}
+
+TEST(FollowerParams, JsonRoundTripUnknownKeysAndDefaults) {
+  EXPECT_TRUE(FollowerParams{}.Validate());
+  FollowerParams p;
+  p.trials = 17;
+  p.left_right_slip = 0.05;
+  auto back = FollowerParamsFromJson(ToJson(p), "follower");
+  ASSERT_TRUE(back);
+  EXPECT_EQ(ToJson(*back), ToJson(p));
+  auto bad = FollowerParamsFromJson({{"slip", 0.1}}, "follower");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("slip"), std::string::npos);
+  bad = FollowerParamsFromJson({{"recognition", 2.0}}, "follower");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("recognition"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gist::metrics

@@ -1,0 +1,261 @@
+// Judge validity (research note §6, V1/V4): one-fault edits of a correct,
+// hand-style instruction each lower the criterion they target; an
+// instruction for another route and keyword stuffing score low.
+#include "gist/metrics/instruction_judge.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/cached_store.h"
+#include "gist/common/strings.h"
+
+namespace gist::metrics {
+namespace {
+
+struct World {
+  const generators::GeneratedStore& store =
+      test_support::CachedStore("paper-grocery", 1);
+  semantic::Ontology ontology =
+      *semantic::Ontology::Load(semantic::Ontology::DefaultPath());
+  JudgeConfig config = *JudgeConfig::Load(JudgeConfig::DefaultPath());
+  TruthStore truth =
+      MakeTruthStore(store.scene, store.catalogue, store.occupancy);
+  TruthRoute RouteOf(const scenes::Scenario& s) const {
+    return MakeTruthRoute(truth,
+                          store.scene.entrance,
+                          s.route_m,
+                          s.goal_m,
+                          s.sku_id,
+                          store.catalogue);
+  }
+  const scenes::Scenario* Find(const std::string& id) const {
+    for (const auto& s : store.scene.scenarios)
+      if (s.id == id) return &s;
+    return nullptr;
+  }
+  // A category that really is within 2 m of the segment's midpoint, with the
+  // side it is on ("" when none).
+  std::pair<std::string, std::string> Landmark(
+      const TruthRoute::Segment& seg) const {
+    const Eigen::Vector2d mid = 0.5 * (seg.start_m + seg.end_m);
+    const Eigen::Vector2d u = (seg.end_m - seg.start_m).normalized();
+    for (const auto& p : truth.placements) {
+      if ((p.position_m - mid).norm() > 2.0) continue;
+      const int c = ontology.FindCategory(p.category);
+      if (c < 0) continue;
+      const Eigen::Vector2d d = p.position_m - mid;
+      const double cross = u.x() * d.y() - u.y() * d.x();
+      return {ontology.categories()[c].name, cross > 0 ? "left" : "right"};
+    }
+    return {"", ""};
+  }
+  // A correct instruction in a style other than GIST's template.
+  std::string Reference(const TruthRoute& r,
+                        const std::string& target,
+                        int flip = -1,
+                        bool with_end = true,
+                        bool cart = false) const {
+    std::string t;
+    for (size_t k = 0; k < r.segments.size(); ++k) {
+      const auto& s = r.segments[k];
+      if (!s.turn.empty()) {
+        std::string side = s.turn;
+        if (static_cast<int>(k) == flip)
+          side = side == "left" ? "right" : "left";
+        t += "Make a " + side + ". ";
+      }
+      t += StrFormat("Go forward %d meters",
+                     static_cast<int>(std::lround(s.length_m)));
+      auto [cat, side] = Landmark(s);
+      if (!cat.empty())
+        t += cart ? ", you'll pass a shopping cart on your " + side
+                  : ", you'll pass the " + cat + " on your " + side;
+      t += ". ";
+    }
+    if (with_end)
+      t += "Stop: the " + target + " will be on your " + r.goal_side + ".";
+    return t;
+  }
+  JudgeScores Score(const std::string& text,
+                    const TruthRoute& r,
+                    const std::string& target) const {
+    return Judge(
+        ParseInstruction(text, config, ontology, target), r, truth, config);
+  }
+};
+
+World& W() {
+  static World* w = new World();
+  return *w;
+}
+
+// A scenario with at least one decision point and a landmark.
+const scenes::Scenario& TurnScenario() {
+  for (const auto& s : W().store.scene.scenarios) {
+    const TruthRoute r = W().RouteOf(s);
+    bool lm = false;
+    for (const auto& seg : r.segments)
+      lm = lm || !W().Landmark(seg).first.empty();
+    if (r.decision_points >= 1 && lm && r.goal_side != "ahead") return s;
+  }
+  ADD_FAILURE() << "no scenario with a turn and a landmark";
+  return W().store.scene.scenarios.front();
+}
+
+TEST(JudgeConfig, LoadsTheVersionedFileAndRejectsBrokenOnes) {
+  EXPECT_EQ(W().config.version, "judge_v1");
+  EXPECT_EQ(W().config.sha.size(), 16u);
+  auto j = nlohmann::json::object({{"format_version", 1}});
+  auto bad = JudgeConfig::FromJson(j, "cfg.json");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("cfg.json"), std::string::npos);
+  EXPECT_FALSE(JudgeConfig::Load("/nonexistent/judge.json"));
+}
+
+TEST(ParseInstruction, StepsDirectionsDistancesLandmarksAndTheEnd) {
+  const ParsedInstruction ir = ParseInstruction(
+      "Walk straight ahead for about 11 meters, passing the Pickles on your "
+      "right, then turn left into the first aisle. Walk 4 steps. Then stop. "
+      "The Swad Blackeye Peas is on your left.",
+      W().config,
+      W().ontology,
+      "Swad Blackeye Peas");
+  ASSERT_GE(ir.steps.size(), 4u);
+  EXPECT_EQ(ir.steps[0].kind, StepKind::kMove);
+  EXPECT_EQ(ir.steps[0].frame, DirFrame::kEgo);
+  ASSERT_TRUE(ir.steps[0].distance_m);
+  EXPECT_DOUBLE_EQ(*ir.steps[0].distance_m, 11.0);
+  ASSERT_EQ(ir.steps[0].landmarks.size(), 1u);
+  EXPECT_EQ(ir.steps[0].landmarks[0].cls, MentionClass::kMapCategory);
+  EXPECT_EQ(ir.steps[0].landmarks[0].category, "pickles");
+  EXPECT_EQ(ir.steps[0].landmarks[0].side, "right");
+  EXPECT_EQ(ir.steps[1].kind, StepKind::kTurn);
+  EXPECT_EQ(ir.steps[1].dir, "left");
+  EXPECT_EQ(ir.steps[1].ordinal, 1);
+  ASSERT_TRUE(ir.steps[2].distance_m);
+  EXPECT_DOUBLE_EQ(*ir.steps[2].distance_m, 4 * 0.75);
+  EXPECT_EQ(ir.steps.back().kind, StepKind::kStop);
+  EXPECT_TRUE(ir.steps.back().names_target);
+  EXPECT_EQ(ir.steps.back().target_side, "left");
+  EXPECT_EQ(ir.n_allo, 0);
+  const ParsedInstruction n = ParseInstruction(
+      "Head northeast for about five meters past the red crates over there.",
+      W().config,
+      W().ontology,
+      "X");
+  EXPECT_EQ(n.n_allo, 1);
+  EXPECT_EQ(n.steps[0].frame, DirFrame::kAllo);
+  EXPECT_DOUBLE_EQ(*n.steps[0].distance_m, 5.0);
+  EXPECT_EQ(n.n_colour, 1);
+  EXPECT_GE(n.n_deixis, 1);
+  EXPECT_EQ(n.steps[0].landmarks[0].cls, MentionClass::kTransient);
+}
+
+TEST(Judge, ACorrectInstructionScoresHighWithARationale) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  const JudgeScores j = W().Score(W().Reference(r, s.target), r, s.target);
+  EXPECT_GE(j.ego.score, 4) << j.rationale;
+  EXPECT_GE(j.safety.score, 4) << j.rationale;
+  EXPECT_GE(j.landmark.score, 3) << j.rationale;
+  EXPECT_GE(j.avg, 3.8) << j.rationale;
+  EXPECT_NE(j.rationale.find("EC="), std::string::npos);
+  EXPECT_NE(j.rationale.find("turn_recall_u"), std::string::npos);
+}
+
+TEST(Judge, FlippingOneTurnLowersEgoAndSafety) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  int dp = -1;
+  for (size_t k = 0; k < r.segments.size() && dp < 0; ++k)
+    if (r.segments[k].turn == "left" || r.segments[k].turn == "right")
+      dp = static_cast<int>(k);
+  ASSERT_GE(dp, 0);
+  const JudgeScores good = W().Score(W().Reference(r, s.target), r, s.target);
+  const JudgeScores bad =
+      W().Score(W().Reference(r, s.target, dp), r, s.target);
+  EXPECT_LE(bad.ego.score, good.ego.score - 1) << bad.rationale;
+  EXPECT_LE(bad.safety.score, 2) << bad.rationale;
+}
+
+TEST(Judge, DroppingTheEndLowersSafety) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  const JudgeScores good = W().Score(W().Reference(r, s.target), r, s.target);
+  const JudgeScores bad =
+      W().Score(W().Reference(r, s.target, -1, false), r, s.target);
+  EXPECT_LE(bad.safety.score, good.safety.score - 1) << bad.rationale;
+  EXPECT_LE(bad.safety.score, 2);
+}
+
+TEST(Judge, ACardinalDirectionLowersEgo) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  const JudgeScores good = W().Score(W().Reference(r, s.target), r, s.target);
+  const JudgeScores bad =
+      W().Score("Head north from the entrance. " + W().Reference(r, s.target),
+                r,
+                s.target);
+  EXPECT_LE(bad.ego.score, good.ego.score - 1) << bad.rationale;
+  EXPECT_LE(bad.ego.score, 3);
+}
+
+TEST(Judge, ACartForALandmarkLowersLandmarkUtility) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  const JudgeScores good = W().Score(W().Reference(r, s.target), r, s.target);
+  const JudgeScores bad = W().Score(
+      W().Reference(r, s.target, -1, true, /*cart=*/true), r, s.target);
+  EXPECT_LE(bad.landmark.score, good.landmark.score - 1) << bad.rationale;
+  EXPECT_LE(bad.landmark.score, 2);
+}
+
+TEST(Judge, AnotherRoutesInstructionScoresLow) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  // The scenario whose turns differ most from this one's.
+  const scenes::Scenario* other = nullptr;
+  for (const auto& o : W().store.scene.scenarios) {
+    const TruthRoute ro = W().RouteOf(o);
+    if (&o == &s) continue;
+    if (ro.decision_points != r.decision_points ||
+        std::abs(ro.length_m - r.length_m) > 4.0) {
+      other = &o;
+      break;
+    }
+  }
+  ASSERT_NE(other, nullptr);
+  const JudgeScores good = W().Score(W().Reference(r, s.target), r, s.target);
+  const JudgeScores bad =
+      W().Score(W().Reference(W().RouteOf(*other), s.target), r, s.target);
+  EXPECT_LE(bad.safety.score, 3) << bad.rationale;
+  EXPECT_LT(bad.avg, good.avg - 0.5) << bad.rationale;
+}
+
+TEST(Judge, KeywordStuffingScoresLow) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  const JudgeScores j = W().Score(
+      "left right left right, pickles, tea, rice, namkeen, spices, biscuits, "
+      "frozen, dairy, ghee, left right straight left, pickles tea rice " +
+          s.target,
+      r,
+      s.target);
+  EXPECT_LE(j.landmark.score, 2) << j.rationale;
+  EXPECT_LE(j.safety.score, 2) << j.rationale;
+  EXPECT_LE(j.avg, 2.6) << j.rationale;
+  const JudgeScores empty = W().Score("", r, s.target);
+  EXPECT_LE(empty.avg, 2.0) << empty.rationale;
+}
+
+TEST(Judge, Deterministic) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  const std::string t = W().Reference(r, s.target);
+  EXPECT_EQ(ToJson(W().Score(t, r, s.target)).dump(),
+            ToJson(W().Score(t, r, s.target)).dump());
+}
+
+}  // namespace
+}  // namespace gist::metrics
