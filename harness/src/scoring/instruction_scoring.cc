@@ -49,9 +49,18 @@ struct Sums {
     ndtw += e.follow.ndtw;
     ++n;
   }
+  // Means over the scenarios; null (not 0) when there were none.
   json ToJson() const {
     json j;
-    const double d = n > 0 ? n : 1;
+    if (n == 0) {
+      for (const char* k : kCriteria) j[k] = nullptr;
+      for (const char* k :
+           {"avg", "follower_success", "follower_success_3m", "spl", "ndtw"})
+        j[k] = nullptr;
+      j["scenarios"] = 0;
+      return j;
+    }
+    const double d = n;
     for (int k = 0; k < 5; ++k) j[kCriteria[k]] = c[k] / d;
     j["avg"] = avg / d;
     j["follower_success"] = success / d;
@@ -301,14 +310,16 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                    {"follower", metrics::ToJson(follower)},
                    {"describer", "simulated-vlm"}};
   // Wall time of the scenario loop (every method's instruction, judge and
-  // follower trials) and of the probes. Not byte-stable across runs, unlike
-  // everything else here; exactly 0 when there is nothing to time.
-  out["timing_s"] = {
-      {"scenarios", main_seconds},
-      {"scenario_count", static_cast<int>(scene.scenarios.size())},
-      {"methods_per_scenario", static_cast<int>(by_method.size())},
-      {"follower_trials", follower.trials},
-      {"probes", probe_seconds}};
+  // follower trials) and of the probes: timings.json, so that metrics.json
+  // stays byte-identical between runs.
+  if (ctx.timings != nullptr) {
+    (*ctx.timings)["instructions"] = {
+        {"scenarios_s", main_seconds},
+        {"scenario_count", static_cast<int>(scene.scenarios.size())},
+        {"methods_per_scenario", static_cast<int>(by_method.size())},
+        {"follower_trials", follower.trials},
+        {"probes_s", probe_seconds}};
+  }
   return out;
 }
 
