@@ -243,7 +243,7 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
   view.zones = loaded->has_zones ? &loaded->zones : nullptr;
   view.ontology = &*ontology;
   view.route = *route_options;
-  auto target = instructions::FindRouteTarget(view, args.to);
+  auto target = instructions::FindRouteTarget(view, args.to, start.p_m);
   if (!target) {
     if (target.error().code == ErrorCode::kNotFound) {
       std::cout << "no target: " << target.error().message << "\n";

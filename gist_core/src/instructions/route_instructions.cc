@@ -3,17 +3,25 @@
 #include <algorithm>
 
 #include "gist/semantic/search.h"
+#include "gist/semantic/search_route.h"
 
 namespace gist::instructions {
 
-Result<RouteTarget> FindRouteTarget(const MapView& view,
-                                    const std::string& query) {
+Result<RouteTarget> FindRouteTarget(
+    const MapView& view,
+    const std::string& query,
+    const std::optional<Eigen::Vector2d>& from_m) {
   if (!view.ontology || !view.products)
     return InvalidArgument("FindRouteTarget: no ontology or products");
   semantic::ProductSearch search(*view.ontology, *view.products, view.zones);
   GIST_ASSIGN_OR_RETURN(semantic::SearchAnswer a, search.Search(query));
   if (a.status == semantic::SearchStatus::kInvalidQuery)
     return InvalidArgument("query \"" + query + "\": " + a.message);
+  if (from_m && view.graph && view.grid) {
+    auto routed = semantic::RouteToTargets(
+        &a, *view.graph, *view.grid, *from_m, view.route);
+    if (!routed) return std::unexpected(routed.error());
+  }
   for (const semantic::SearchTarget& t : a.targets) {
     if (t.kind == semantic::TargetKind::kNone) continue;
     RouteTarget r;

@@ -1,6 +1,13 @@
 #include "gist/semantic/search_route.h"
 
+#include <cmath>
+#include <optional>
+
 namespace gist::semantic {
+namespace {
+// Equal-scoring hits routed to find the nearest (bounds the work).
+constexpr int kMaxEqualHits = 16;
+}  // namespace
 
 Result<SearchRoute> RouteToTargets(SearchAnswer* answer,
                                    const topology::Graph& graph,
@@ -9,12 +16,40 @@ Result<SearchRoute> RouteToTargets(SearchAnswer* answer,
                                    const routing::RouteOptions& options) {
   for (SearchTarget& t : answer->targets) {
     if (t.kind != TargetKind::kProduct) continue;
-    auto reachable = [&](const Eigen::Vector2d& p) {
+    auto walk = [&](const Eigen::Vector2d& p) -> std::optional<double> {
       auto r = routing::Route(graph, grid, from_m, p, options);
-      return r && r->ok();
+      if (!r || !r->ok()) return std::nullopt;
+      return r->length_m;
     };
-    if (reachable(t.position_m)) continue;
+    auto reachable = [&](const Eigen::Vector2d& p) {
+      return walk(p).has_value();
+    };
     const SearchHit& was = answer->hits[t.hit];
+    // The same product seen in several places (facings, a second shelf, an
+    // end cap) scores the same each time: walk to the nearest.
+    int best = -1;
+    double best_m = 0;
+    int tried = 0;
+    for (size_t i = 0; i < answer->hits.size() && tried < kMaxEqualHits; ++i) {
+      const SearchHit& h = answer->hits[i];
+      if (h.hit_class != was.hit_class || h.ingredient != was.ingredient ||
+          std::abs(h.score - was.score) > 1e-9)
+        continue;
+      ++tried;
+      const std::optional<double> m = walk(h.position_m);
+      if (m && (best < 0 || *m < best_m - 1e-9)) {
+        best = static_cast<int>(i);
+        best_m = *m;
+      }
+    }
+    if (best >= 0) {
+      if (best != t.hit) {
+        t.hit = best;
+        t.position_m = answer->hits[best].position_m;
+        t.reason += " (the nearest of its equals)";
+      }
+      continue;
+    }
     for (size_t i = 0; i < answer->hits.size(); ++i) {
       const SearchHit& h = answer->hits[i];
       if (static_cast<int>(i) == t.hit || h.hit_class != was.hit_class ||

@@ -149,7 +149,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                           "no_distances",
                           "no_chunking"})
       texts[m] = "";
-    auto target = instructions::FindRouteTarget(view, query);
+    auto target =
+        instructions::FindRouteTarget(view, query, scene.entrance.p_m);
     if (!target) {
       *why = target.error().message;
       return texts;

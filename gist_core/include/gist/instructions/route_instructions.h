@@ -48,10 +48,14 @@ struct RouteTarget {
 };
 
 // The search's first target for `query` (top product hit, or the zone
-// fallback). NotFound naming the query when there is none; InvalidArgument
-// for an empty query.
-Result<RouteTarget> FindRouteTarget(const MapView& view,
-                                    const std::string& query);
+// fallback). With a start (and the view's graph), the target is chosen as
+// `gist search` chooses it from there (semantic::RouteToTargets): the nearest
+// of equal hits, and a reachable one. NotFound naming the query when there is
+// none; InvalidArgument for an empty query.
+Result<RouteTarget> FindRouteTarget(
+    const MapView& view,
+    const std::string& query,
+    const std::optional<Eigen::Vector2d>& from_m = std::nullopt);
 
 // Category display name per product for landmarks: the ontology's category
 // of its label ("Pickles"), else "" (not a landmark).

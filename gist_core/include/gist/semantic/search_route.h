@@ -28,7 +28,10 @@ struct SearchRoute {
   std::vector<int> point_target;
 };
 
-// First, a product target the start cannot reach (a product seen across a
+// First, among the hits of a product target's class and ingredient that
+// score the same as it (one product seen in several places), the one with the
+// shortest walk from the start becomes the target (at most 16 are routed);
+// then a product target the start cannot reach (a product seen across a
 // gap the graph does not bridge) gives way to the next hit of the same class
 // for the same thing that it can reach (its reason says so); then the walk
 // through every target that is not kNone. Errors: invalid route options.
