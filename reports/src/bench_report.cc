@@ -503,8 +503,8 @@ std::optional<ReportTable> ParticleFilter(const json& r) {
                     MeanSd(At(f, "filter_error_after_convergence")),
                     MeanSd(At(f, "one_shot_error_after_convergence"))});
   t.rows.push_back({"Frames within 1 m",
-                    Count(At(f, "filter_within_1m")),
-                    Count(At(f, "one_shot_within_1m"))});
+                    Pct(At(f, "filter_within_1m")),
+                    Pct(At(f, "one_shot_within_1m"))});
   t.rows.push_back({"Converged below 1 m", Num(At(f, "converged")), kNone});
   t.rows.push_back(
       {"Time to converge (s)", Num(At(f, "time_to_converge_s"), 1), kNone});
@@ -591,7 +591,9 @@ std::optional<ReportTable> Difficulty(const json& r) {
 
 std::optional<ReportTable> Probe(const json& r) {
   const json p = At(r, "instructions.probe");
-  if (!p.is_object() || !At(p, "targets").is_number()) return std::nullopt;
+  if (!p.is_object() || !At(p, "targets").is_number() ||
+      At(p, "targets").get<double>() <= 0)
+    return std::nullopt;
   ReportTable t{"probe",
                 "Probe targets followed with GIST instructions (paper §6.4)",
                 "A target succeeds when at least half of the follower's trials "
