@@ -32,6 +32,7 @@
 #include "gist/scenes/catalogue.h"
 #include "gist/scenes/scene.h"
 #include "gist/semantic/ontology.h"
+#include "gist/semantic/search_route.h"
 
 namespace gist::harness {
 namespace {
@@ -62,38 +63,6 @@ bool ParsePoint(const std::string& s, Eigen::Vector2d* p) {
   if (!std::isfinite(x) || !std::isfinite(y)) return false;
   *p = {x, y};
   return true;
-}
-
-// The lowest-id node of the graph's largest connected component (by edge
-// length), −1 without edges (as gist search's default start).
-int LargestComponentNode(const topology::Graph& g) {
-  std::vector<int> comp(g.num_nodes(), -1);
-  std::vector<double> length;
-  std::vector<int> first;
-  for (int n = 0; n < g.num_nodes(); ++n) {
-    if (comp[n] >= 0) continue;
-    const int c = static_cast<int>(length.size());
-    length.push_back(0.0);
-    first.push_back(n);
-    std::vector<int> stack = {n};
-    comp[n] = c;
-    while (!stack.empty()) {
-      const int at = stack.back();
-      stack.pop_back();
-      for (const auto& [edge, next] : g.neighbours(at)) {
-        if (at < next) length[c] += g.edge(edge).length_m;
-        if (comp[next] < 0) {
-          comp[next] = c;
-          stack.push_back(next);
-        }
-      }
-    }
-  }
-  int best = -1;
-  for (size_t c = 0; c < length.size(); ++c)
-    if (length[c] > 0 && (best < 0 || length[c] > length[best]))
-      best = static_cast<int>(c);
-  return best < 0 ? -1 : first[best];
 }
 
 // The map's capture folder as map.json records it: absolute, relative to the
@@ -227,7 +196,7 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
     if (std::hypot(f.x(), f.z()) > 1e-6)
       start.heading_deg = std::atan2(-f.z(), f.x()) * 180.0 / M_PI;
     start.source = "the capture's first pose (" + capture_dir->string() + ")";
-  } else if (const int n = LargestComponentNode(loaded->graph); n >= 0) {
+  } else if (const int n = semantic::DefaultStartNode(loaded->graph); n >= 0) {
     start.p_m = loaded->graph.node(n).position_m;
     start.source = "the first node of the graph's largest component";
   } else {
