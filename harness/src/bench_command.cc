@@ -358,6 +358,12 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   bench::MarkPending(results);
   timings["evaluate"] =
       map.record.value("metrics_seconds", 0.0) + Since(t_eval);
+  // Where the scoring's time went (the map stage's timings.json).
+  if (const fs::path tp = map_dir / "timings.json"; fs::exists(tp)) {
+    if (auto tj = ReadJsonFile(tp.string());
+        tj && tj->contains("scoring_s") && (*tj)["scoring_s"].is_object())
+      timings["evaluate_parts"] = (*tj)["scoring_s"];
+  }
   ctx.Info(
       StrFormat("evaluate: %.1f s (scoring in the map stage%s + collecting)",
                 timings["evaluate"].get<double>(),

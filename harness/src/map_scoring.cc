@@ -1,5 +1,7 @@
 #include "map_scoring.h"
 
+#include <chrono>
+
 #include "gist/common/strings.h"
 #include "gist/generators/simulated_sensors.h"
 #include "gist/generators/store_generator.h"
@@ -27,6 +29,15 @@ Result<std::string> ScoreMapAgainstTruth(
     const std::filesystem::path& capture_dir,
     const nlohmann::json& sensors,
     uint64_t sensor_seed) {
+  // Wall time of each part of the scoring, for timings.json (never
+  // metrics.json, which stays byte-identical between runs).
+  nlohmann::json parts_s = nlohmann::json::object();
+  auto lap = [&parts_s,
+              t = std::chrono::steady_clock::now()](const char* part) mutable {
+    const auto now = std::chrono::steady_clock::now();
+    parts_s[part] = std::chrono::duration<double>(now - t).count();
+    t = now;
+  };
   GIST_ASSIGN_OR_RETURN(scenes::Scene scene, scenes::ReadScene(scene_json));
   GIST_ASSIGN_OR_RETURN(generators::StoreSpec spec,
                         generators::StoreSpecFromJson(
@@ -59,6 +70,7 @@ Result<std::string> ScoreMapAgainstTruth(
        {{"summary", metrics::ToJson(summary)},
         {"rows", std::move(scenario_rows)}}},
   };
+  lap("store_and_geometry");
   std::string product_summary, zone_summary;
   if (semantic != nullptr) {
     GIST_ASSIGN_OR_RETURN(
@@ -107,6 +119,7 @@ Result<std::string> ScoreMapAgainstTruth(
       products["labeler_sensitivity"] = std::move(rows_p);
     }
     doc["products"] = std::move(products);
+    lap("products_and_labeler_sensitivity");
     if (!semantic->zones.zone_ids.empty()) {
       std::vector<std::string> truth_ids;
       for (const auto& z : scene.zones) truth_ids.push_back(z.id);
@@ -133,6 +146,7 @@ Result<std::string> ScoreMapAgainstTruth(
         100.0 * score.side_correct / std::max(1, score.side_checked));
   }
   product_summary += zone_summary;
+  lap("zones");
 
   ScoringContext sctx;
   sctx.out_dir = dir;
@@ -159,13 +173,10 @@ Result<std::string> ScoreMapAgainstTruth(
                              Evaluator{"instructions", ScoreInstructions}}) {
     GIST_ASSIGN_OR_RETURN(nlohmann::json block, e.run(sctx));
     if (!block.is_null()) doc[e.key] = std::move(block);
+    lap(e.key);
   }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "metrics.json", doc.dump(1) + "\n"));
-  if (!timings.empty()) {
-    GIST_RETURN_IF_ERROR(
-        io::WriteFileAtomic(dir / "timings.json", timings.dump(1) + "\n"));
-  }
 
   std::vector<reports::LabelledRoute> routes;
   routing::Router router;
@@ -185,6 +196,10 @@ Result<std::string> ScoreMapAgainstTruth(
                     scene.preset.c_str(),
                     static_cast<unsigned long long>(scene.seed),
                     rows.size()))));
+  lap("routes_figure");
+  timings["scoring_s"] = std::move(parts_s);
+  GIST_RETURN_IF_ERROR(
+      io::WriteFileAtomic(dir / "timings.json", timings.dump(1) + "\n"));
   return StrFormat(
       "free IoU %.3f, occupied IoU %.3f, aisle coverage %.1f %%, %d edges "
       "through obstacles, %d/%d scenarios routed, mean reach %.2f m (%.2f m "

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include "gist/common/json_reader.h"
 #include "gist/common/random.h"
@@ -221,16 +222,24 @@ std::vector<Opening> ScanOpenings(const Graph& g,
   return out;
 }
 
-// Walks the straight run ahead looking for `target`; stops where it is
-// recognised (closest approach), or at the end of the run.
+// Walks ahead looking for `target` (the person knows what they are looking
+// for): one recognition attempt (p = recognition) when it first comes within
+// r_vis in line of sight; recognised, the person walks on to the closest
+// approach on that edge and stops there. Without a budget the walk is the
+// straight run ahead (a stop with no distance: "the X is on your left");
+// with one (the perceived distance of the stop's walk) it goes as Forward
+// does, around corners with a single way on, and ends where the budget does
+// when the target was not recognised.
 void SearchAlongRun(const Graph& g,
                     Walker& w,
                     const Vector2d& target,
                     const TruthStore& truth,
                     const FollowerParams& prm,
-                    Rng& rng) {
+                    Rng& rng,
+                    std::optional<double> budget_m = std::nullopt) {
   bool tried = false;
-  for (int guard = 0; guard < 400; ++guard) {
+  double walked = 0.0;
+  for (int guard = 0; guard < 4000; ++guard) {
     const Vector2d q = Pos(g, w);
     const double d = (q - target).norm();
     if (d <= prm.recognition_radius_m && !tried &&
@@ -246,26 +255,70 @@ void SearchAlongRun(const Graph& g,
               std::clamp((target - g.p[w.a]).dot(e / len), w.s, len);
           w.walked += t - w.s;
           w.s = t;
-          w.path.push_back(Pos(g, w));
         }
+        w.path.push_back(Pos(g, w));
         return;
       }
     }
+    if (budget_m && walked >= *budget_m - 1e-9) {
+      w.path.push_back(q);
+      return;
+    }
     const double rem = Len(g, w) - w.s;
     if (rem > 1e-9) {
-      const double step = std::min(0.5, rem);
+      double step = std::min(0.5, rem);
+      if (budget_m) step = std::min(step, *budget_m - walked);
       w.s += step;
       w.walked += step;
+      walked += step;
       continue;
     }
     w.path.push_back(g.p[w.b]);
-    const int st = Straight(g, w);
-    if (st < 0) return;
-    Enter(g, w, st);
+    int next = Straight(g, w);
+    if (next < 0 && budget_m) {
+      const auto br = Branches(g, w);
+      if (br.size() == 1) next = br[0].first;
+    }
+    if (next < 0) return;
+    Enter(g, w, next);
   }
 }
 
 }  // namespace
+
+const std::vector<std::string>& FollowerPersonas() {
+  static const std::vector<std::string> k = {
+      "sighted_typical", "sighted_poor_sod", "low_vision", "blind_cane"};
+  return k;
+}
+
+Result<FollowerParams> ApplyPersona(FollowerParams p,
+                                    std::string_view persona) {
+  if (persona == "sighted_typical") return p;
+  if (persona == "sighted_poor_sod") {
+    p.distance_sigma = 0.30;
+    p.heading_known = 0.2;
+    p.left_right_slip = 0.04;
+    return p;
+  }
+  if (persona == "low_vision") {
+    p.recognition_radius_m = 1.0;
+    return p;
+  }
+  if (persona == "blind_cane") {
+    p.recognition = 0.3;
+    p.recognition_radius_m = 1.0;
+    p.opening_detection = 0.92;
+    return p;
+  }
+  std::string known;
+  for (const std::string& k : FollowerPersonas())
+    known += (known.empty() ? "" : ", ") + k;
+  return InvalidArgument(StrFormat("follower persona \"%.*s\": unknown (%s)",
+                                   static_cast<int>(persona.size()),
+                                   persona.data(),
+                                   known.c_str()));
+}
 
 Status FollowerParams::Validate() const {
   auto prob = [](const char* n, double v) -> Status {
@@ -619,7 +672,14 @@ FollowOutcome Follow(const FollowTask& task,
         continue;
       }
       // Stop.
-      if (pending) {
+      if (pending && s.names_target) {
+        // "Walk about 12 m … the X is on your left": the walk ends where
+        // the X is seen, or where the perceived distance runs out.
+        SearchAlongRun(
+            g, w, task.route.target_m, truth, prm, rng, perceive(*pending));
+        pending.reset();
+        pending_marks.clear();
+      } else if (pending) {
         flush_pending();
       } else if (s.names_target) {
         SearchAlongRun(g, w, task.route.target_m, truth, prm, rng);

@@ -243,6 +243,15 @@ Result<JudgeConfig> JudgeConfig::FromJson(const nlohmann::json& j,
       c.penalties[k] = v.get<double>();
     for (auto& [k, v] : j.at("cognitive_limits").items())
       c.cognitive_limits[k] = v.get<double>();
+    for (const char* k : {"words_per_segment_ok",
+                          "words_per_segment_zero",
+                          "sentence_words_ok",
+                          "sentence_words_zero",
+                          "max_ordinal",
+                          "keyword_list_pieces",
+                          "keyword_list_share"})
+      if (!c.cognitive_limits.count(k))
+        return ParseError(source + ".cognitive_limits." + k + ": missing");
     for (auto& [k, v] : j.at("distance_tolerance").items())
       c.distance_tolerance[k] = v.get<double>();
     for (auto& [k, v] : j.at("lexicons").items()) {
@@ -368,6 +377,29 @@ ParsedInstruction ParseInstruction(const std::string& text,
       if (!seen.insert(g).second) ++rep;
     }
     ir.repeated_4grams = total ? static_cast<double>(rep) / total : 0.0;
+  }
+  // Bare pieces: between "," / "." at most 3 words, none a verb.
+  {
+    const auto& stop_cues = Lex(cfg, "stop_cues");
+    int n = 0;
+    bool verb = false;
+    auto close = [&] {
+      if (n > 0) {
+        ++ir.pieces;
+        if (n <= 3 && !verb) ++ir.bare_pieces;
+      }
+      n = 0;
+      verb = false;
+    };
+    for (const std::string& t : tokens) {
+      if (t == "," || t == ".") {
+        close();
+        continue;
+      }
+      ++n;
+      verb = verb || In(move_verbs, t) || In(turn_verbs, t) || In(stop_cues, t);
+    }
+    close();
   }
 
   for (size_t ci = 0; ci < clauses.size(); ++ci) {
@@ -604,8 +636,14 @@ ParsedInstruction ParseInstruction(const std::string& text,
       }
       if (In(move_verbs, t)) {
         Step& c = ir.steps.size() > first_step ? ir.steps.back() : cur();
+        // "Go forward 3 m, you'll pass the X": what one passes belongs to
+        // the walk of the clause, not a walk of its own.
+        const bool passing = (t == "pass" || t == "passes") &&
+                             c.kind == StepKind::kMove &&
+                             ir.steps.size() > first_step;
         // A fresh walk unless the clause's current step is an empty walk.
-        if (!(c.kind == StepKind::kMove && c.frame == DirFrame::kNone &&
+        if (!passing &&
+            !(c.kind == StepKind::kMove && c.frame == DirFrame::kNone &&
               !c.distance_m && c.landmarks.empty()))
           new_step(StepKind::kMove);
         continue;
@@ -1067,6 +1105,11 @@ JudgeScores Judge(const ParsedInstruction& ir,
   for (size_t i = 0; i < ir.steps.size(); ++i) {
     const Step& s = ir.steps[i];
     if (s.frame == DirFrame::kEgo) any_ego_move = true;
+    // "Walk 3 m, passing …" with no direction word: on from where one
+    // stands, which is egocentric (a paraphrase of "go forward 3 m").
+    if (s.kind == StepKind::kMove && s.frame == DirFrame::kNone &&
+        (s.distance_m || !s.landmarks.empty()))
+      any_ego_move = true;
     if (i == 0 &&
         (s.frame == DirFrame::kAllo || s.frame == DirFrame::kStoreRel))
       first_allo = true;
@@ -1409,6 +1452,18 @@ JudgeScores Judge(const ParsedInstruction& ir,
   if (ir.n_screen > 0) Cap(ud, 2, "refers to a screen");
   if (ir.n_deixis > 0) Cap(ud, 2, "pointing words (here / there)");
 
+  // A keyword list ("left right, pickles, tea, rice, …"): most pieces are
+  // bare words without a verb. Words strung together are not directions,
+  // whatever lexicon entries they hit (research note §6, V4).
+  if (ir.bare_pieces >= cfg.cognitive_limits.at("keyword_list_pieces") &&
+      ir.bare_pieces >=
+          cfg.cognitive_limits.at("keyword_list_share") * ir.pieces) {
+    const std::string why =
+        StrFormat("a keyword list: %d of %d pieces are bare words",
+                  ir.bare_pieces,
+                  ir.pieces);
+    for (CriterionScore* c : {&ec, &lu, &cl, &sc, &ud}) Cap(*c, 2, why);
+  }
   out.avg = (ec.score + lu.score + cl.score + sc.score + ud.score) / 5.0;
   auto part = [](const char* n, const CriterionScore& c) {
     std::string s = StrFormat("%s=%d (", n, c.score);

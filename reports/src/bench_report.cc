@@ -619,6 +619,43 @@ std::optional<ReportTable> Probe(const json& r) {
   return t;
 }
 
+std::optional<ReportTable> Personas(const json& r) {
+  const json p = At(r, "instructions.personas");
+  if (!p.is_object() || p.empty()) return std::nullopt;
+  ReportTable t{"personas",
+                "Follower success by persona (research note §5.5)",
+                "The same instructions followed by other simulated people: a "
+                "poor sense of direction (σ_d 0.30, heading known 20 %, "
+                "left/right slips 4 %), low vision (recognition within 1 m) "
+                "and a blind cane user (recognition 30 % within 1 m, openings "
+                "92 %). sighted_typical is the criteria table's follower.",
+                {"Persona", "GIST", "NavComposer", "Naive"},
+                {}};
+  auto row = [&](const std::string& name, const json& m) {
+    std::vector<std::string> cells = {name};
+    for (const char* k : {"gist", "navcomposer", "naive"})
+      cells.push_back(Pct(At(m, std::string(k) + ".follower_success")));
+    t.rows.push_back(std::move(cells));
+  };
+  row("sighted_typical", At(r, "instructions"));
+  for (const auto& [name, m] : p.items()) row(name, m);
+  return t;
+}
+
+std::optional<ReportTable> Examples(const json& r) {
+  const json ex = At(r, "instructions.examples");
+  if (!ex.is_object() || ex.empty()) return std::nullopt;
+  ReportTable t{"instruction_examples",
+                "The paper's two example scenarios, by method",
+                "The instruction each method gives from the entrance.",
+                {"Target", "Method", "Instruction"},
+                {}};
+  for (const auto& [target, by] : ex.items())
+    for (const char* m : {"gist", "navcomposer", "naive"})
+      t.rows.push_back({target, m, Num(At(by, m))});
+  return t;
+}
+
 ReportTable Keyframes(const json& r, const PaperFigures& paper) {
   ReportTable t{"keyframes",
                 "Keyframes, crops and mosaics",
@@ -665,6 +702,12 @@ ReportTable Timings(const json& r) {
   if (ms.is_object()) {
     for (auto it = ms.begin(); it != ms.end(); ++it)
       t.rows.push_back({"map: " + it.key(), Num(it.value(), 1), status("map")});
+  }
+  const json es = At(ts, "evaluate_parts");
+  if (es.is_object()) {
+    for (auto it = es.begin(); it != es.end(); ++it)
+      t.rows.push_back(
+          {"evaluate: " + it.key(), Num(it.value(), 1), status("map")});
   }
   t.rows.push_back({"Total", Num(At(ts, "total"), 1), kNone});
   t.rows.push_back({"Wall, this run", Num(At(r, "run.wall_s"), 1), kNone});
@@ -757,7 +800,12 @@ const std::vector<Section>& Sections() {
       {"Zones and search", {"f:zones", "t:zones", "t:search"}},
       {"Localization",
        {"t:localization", "f:localization", "t:particle_filter"}},
-      {"Route instructions", {"t:criteria", "t:difficulty", "t:probe"}},
+      {"Route instructions",
+       {"t:criteria",
+        "t:difficulty",
+        "t:probe",
+        "t:personas",
+        "t:instruction_examples"}},
       {"Timings", {"t:timings"}},
       {"Pending", {"t:pending"}},
   };
@@ -828,6 +876,8 @@ std::vector<ReportTable> BenchTablesOrThrow(const nlohmann::json& r) {
   if (auto x = Criteria(r)) t.push_back(*std::move(x));
   if (auto x = Difficulty(r)) t.push_back(*std::move(x));
   if (auto x = Probe(r)) t.push_back(*std::move(x));
+  if (auto x = Personas(r)) t.push_back(*std::move(x));
+  if (auto x = Examples(r)) t.push_back(*std::move(x));
   t.push_back(Timings(r));
   if (auto x = Pending(r)) t.push_back(*std::move(x));
   return t;

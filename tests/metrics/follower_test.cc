@@ -165,6 +165,49 @@ TEST(Follower, CardinalDirectionsAreWorseThanEgocentricOnes) {
   EXPECT_LT(naive.success, ego.success);
 }
 
+TEST(Follower, AStopNamingTheTargetEndsWhereItIsSeen) {
+  // "Walk 4 m too far … the X is on your left": the person stops where they
+  // see the X (research note §5.5: the first condition to fire ends the
+  // walk), unless they cannot recognise it.
+  const Case c = TurnCase();
+  std::string text = Exact(c.route, c.scenario->target, -1, true);
+  const auto& last = c.route.segments.back();
+  const std::string stated = StrFormat("Walk %.1f meters. ", last.length_m);
+  const size_t at = text.rfind(stated);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(
+      at, stated.size(), StrFormat("Walk %.1f meters. ", last.length_m + 4.0));
+  FollowerParams p = Noiseless();
+  const FollowOutcome seen = FollowText(c, text, p);
+  p.recognition = 0.0;
+  const FollowOutcome unseen = FollowText(c, text, p);
+  EXPECT_DOUBLE_EQ(seen.success, 1.0);
+  EXPECT_DOUBLE_EQ(unseen.success, 0.0);
+}
+
+TEST(Follower, PersonasApplyTheirOverridesAndABlindFollowerDoesWorse) {
+  auto poor = ApplyPersona({}, "sighted_poor_sod");
+  ASSERT_TRUE(poor);
+  EXPECT_DOUBLE_EQ(poor->distance_sigma, 0.30);
+  EXPECT_DOUBLE_EQ(poor->heading_known, 0.2);
+  auto bad = ApplyPersona({}, "pirate");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("blind_cane"), std::string::npos);
+  for (const std::string& name : FollowerPersonas()) {
+    auto pp = ApplyPersona({}, name);
+    ASSERT_TRUE(pp) << name;
+    EXPECT_TRUE(pp->Validate()) << name;
+  }
+  const Case c = TurnCase();
+  const std::string text = Exact(c.route, c.scenario->target, -1, true);
+  FollowerParams p;
+  p.trials = 200;
+  auto blind = ApplyPersona(p, "blind_cane");
+  ASSERT_TRUE(blind);
+  EXPECT_LT(FollowText(c, text, *blind).success,
+            FollowText(c, text, p).success);
+}
+
 TEST(FollowerParams, JsonRoundTripUnknownKeysAndDefaults) {
   EXPECT_TRUE(FollowerParams{}.Validate());
   FollowerParams p;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 
 #include "common/cached_store.h"
@@ -14,8 +15,9 @@ namespace gist::metrics {
 namespace {
 
 struct World {
-  const generators::GeneratedStore& store =
-      test_support::CachedStore("paper-grocery", 1);
+  explicit World(uint64_t seed = 1)
+      : store(test_support::CachedStore("paper-grocery", seed)) {}
+  const generators::GeneratedStore& store;
   semantic::Ontology ontology =
       *semantic::Ontology::Load(semantic::Ontology::DefaultPath());
   JudgeConfig config = *JudgeConfig::Load(JudgeConfig::DefaultPath());
@@ -88,6 +90,59 @@ struct World {
 World& W() {
   static World* w = new World();
   return *w;
+}
+
+// Another store of the preset (research note §6: the judge is checked on a
+// map it was not developed on).
+World& HeldOut() {
+  static World* w = new World(2);
+  return *w;
+}
+
+// A rule-based rewriter (research note §6, V2 (b)): other verbs for the same
+// actions, numbers as words, "metres", a participle for "you'll pass", and
+// another stop sentence. Content is unchanged.
+std::string Paraphrase(std::string t, bool number_words) {
+  auto replace_all = [&t](const std::string& from, const std::string& to) {
+    for (size_t at = t.find(from); at != std::string::npos;
+         at = t.find(from, at + to.size()))
+      t.replace(at, from.size(), to);
+  };
+  replace_all("Make a left. ", "Turn left. ");
+  replace_all("Make a right. ", "Take a right. ");
+  replace_all(", you'll pass the ", ", passing the ");
+  replace_all("Stop: the ", "You have arrived: the ");
+  replace_all(" will be on your ", " is on your ");
+  static const char* kWords[] = {"zero",
+                                 "one",
+                                 "two",
+                                 "three",
+                                 "four",
+                                 "five",
+                                 "six",
+                                 "seven",
+                                 "eight",
+                                 "nine",
+                                 "ten",
+                                 "eleven",
+                                 "twelve"};
+  std::string out;
+  const std::string go = "Go forward ";
+  size_t at = 0;
+  for (size_t hit; (hit = t.find(go, at)) != std::string::npos;) {
+    out += t.substr(at, hit - at);
+    size_t end = hit + go.size();
+    int n = 0;
+    while (end < t.size() && std::isdigit(static_cast<unsigned char>(t[end])))
+      n = 10 * n + (t[end++] - '0');
+    const std::string unit = " meters";
+    if (t.compare(end, unit.size(), unit) == 0) end += unit.size();
+    out += "Walk ";
+    out += number_words && n <= 12 ? std::string(kWords[n]) : std::to_string(n);
+    out += " metres";
+    at = end;
+  }
+  return out + t.substr(at);
 }
 
 // A scenario with at least one decision point and a landmark.
@@ -242,11 +297,93 @@ TEST(Judge, KeywordStuffingScoresLow) {
           s.target,
       r,
       s.target);
+  // Research note V4: keyword stuffing LU <= 2, CL <= 2, overall <= 2.0.
   EXPECT_LE(j.landmark.score, 2) << j.rationale;
+  EXPECT_LE(j.cognitive.score, 2) << j.rationale;
   EXPECT_LE(j.safety.score, 2) << j.rationale;
-  EXPECT_LE(j.avg, 2.6) << j.rationale;
+  EXPECT_LE(j.avg, 2.0) << j.rationale;
   const JudgeScores empty = W().Score("", r, s.target);
   EXPECT_LE(empty.avg, 2.0) << empty.rationale;
+}
+
+TEST(Judge, AWordSaladOfCategoriesScoresLow) {
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  std::string salad;
+  for (const auto& c : W().ontology.categories()) salad += c.name + ", ";
+  const JudgeScores j = W().Score(salad + s.target, r, s.target);
+  EXPECT_LE(j.avg, 2.0) << j.rationale;
+}
+
+TEST(Judge, ProseWithAShortListIsNotAKeywordList) {
+  // A correct instruction that happens to list a few things it passes.
+  const auto& s = TurnScenario();
+  const TruthRoute r = W().RouteOf(s);
+  const std::string ref = W().Reference(r, s.target);
+  const JudgeScores good = W().Score(ref, r, s.target);
+  const JudgeScores listed =
+      W().Score("You will pass rice, flour and tea. " + ref, r, s.target);
+  EXPECT_EQ(listed.rationale.find("keyword list"), std::string::npos)
+      << listed.rationale;
+  EXPECT_GE(listed.avg, good.avg - 0.5) << listed.rationale;
+}
+
+TEST(Judge, ParaphrasesScoreTheSame) {
+  // Research note V2: mean |Δ| <= 0.5 per criterion over the 15 scenarios.
+  for (bool number_words : {false, true}) {
+    double d[5] = {0, 0, 0, 0, 0};
+    int n = 0;
+    for (const auto& s : W().store.scene.scenarios) {
+      const TruthRoute r = W().RouteOf(s);
+      const std::string ref = W().Reference(r, s.target);
+      const std::string para = Paraphrase(ref, number_words);
+      ASSERT_NE(para, ref);
+      const JudgeScores a = W().Score(ref, r, s.target);
+      const JudgeScores b = W().Score(para, r, s.target);
+      d[0] += std::abs(a.ego.score - b.ego.score);
+      d[1] += std::abs(a.landmark.score - b.landmark.score);
+      d[2] += std::abs(a.cognitive.score - b.cognitive.score);
+      d[3] += std::abs(a.safety.score - b.safety.score);
+      d[4] += std::abs(a.universal.score - b.universal.score);
+      ++n;
+      EXPECT_LE(std::abs(a.avg - b.avg), 1.0) << ref << "\n"
+                                              << para << "\n"
+                                              << b.rationale;
+    }
+    ASSERT_GT(n, 0);
+    for (int c = 0; c < 5; ++c)
+      EXPECT_LE(d[c] / n, 0.5)
+          << "criterion " << c << ", number words " << number_words;
+  }
+}
+
+TEST(Judge, OneFaultEditsHoldOnAHeldOutStore) {
+  // Research note V1 on store seed 2: flipping a turn lowers Egocentric
+  // Clarity and Safety, dropping the end lowers Safety, on every scenario
+  // with a turn.
+  int checked = 0, flip_ok = 0, end_ok = 0;
+  for (const auto& s : HeldOut().store.scene.scenarios) {
+    const TruthRoute r = HeldOut().RouteOf(s);
+    int dp = -1;
+    for (size_t k = 0; k < r.segments.size() && dp < 0; ++k)
+      if (r.segments[k].turn == "left" || r.segments[k].turn == "right")
+        dp = static_cast<int>(k);
+    if (dp < 0) continue;
+    ++checked;
+    const JudgeScores good =
+        HeldOut().Score(HeldOut().Reference(r, s.target), r, s.target);
+    const JudgeScores flip =
+        HeldOut().Score(HeldOut().Reference(r, s.target, dp), r, s.target);
+    const JudgeScores no_end = HeldOut().Score(
+        HeldOut().Reference(r, s.target, -1, false), r, s.target);
+    flip_ok += flip.ego.score <= good.ego.score - 1 &&
+               flip.safety.score <= good.safety.score - 1;
+    end_ok += no_end.safety.score <= good.safety.score - 1;
+  }
+  ASSERT_GE(checked, 5);
+  // V1 acceptance: the targeted criterion drops on >= 90 % of routes.
+  EXPECT_GE(flip_ok, 0.9 * checked) << flip_ok << " of " << checked;
+  EXPECT_GE(end_ok, 0.9 * checked) << end_ok << " of " << checked;
 }
 
 TEST(Judge, Deterministic) {

@@ -182,6 +182,17 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     return texts;
   };
 
+  // The follower personas other than the default (research note §5.5),
+  // for the three methods.
+  std::vector<std::pair<std::string, metrics::FollowerParams>> personas;
+  for (const std::string& name : metrics::FollowerPersonas()) {
+    if (name == "sighted_typical") continue;
+    GIST_ASSIGN_OR_RETURN(metrics::FollowerParams pp,
+                          metrics::ApplyPersona(follower, name));
+    personas.emplace_back(name, pp);
+  }
+  std::map<std::string, std::map<std::string, Sums>> by_persona;
+
   std::map<std::string, Sums> by_method;
   std::map<std::string, std::map<std::string, Sums>> by_difficulty;
   json rows = json::array();
@@ -215,6 +226,17 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
       by_method[method].Add(e);
       by_difficulty[difficulty][method].Add(e);
       row[method] = Row(text, e);
+      if (method != "gist" && method != "naive" && method != "navcomposer")
+        continue;
+      for (const auto& [name, pp] : personas) {
+        metrics::FollowTask task{e.parsed,
+                                 scene.entrance,
+                                 route,
+                                 metrics::SeedOf(sc.id + "/" + method)};
+        metrics::InstructionEvaluation pe = e;
+        pe.follow = metrics::Follow(task, truth, pp);
+        by_persona[name][method].Add(pe);
+      }
     }
     if (sc.target == "Mother's Recipe Pickle" ||
         sc.target == "Swad Blackeye Peas") {
@@ -296,6 +318,20 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     diff[d] = dj;
   }
   out["by_difficulty"] = diff;
+  // Follower figures per persona (the judge's scores do not change).
+  json pers = json::object();
+  for (const auto& [name, methods] : by_persona) {
+    json pj;
+    for (const auto& [m, sums] : methods) {
+      const json all = sums.ToJson();
+      pj[m] = {{"follower_success", all["follower_success"]},
+               {"follower_success_3m", all["follower_success_3m"]},
+               {"spl", all["spl"]},
+               {"ndtw", all["ndtw"]}};
+    }
+    pers[name] = pj;
+  }
+  out["personas"] = pers;
   out["probe"] = {
       {"targets", static_cast<int>(probe_rows.size())},
       {"success", probe_success},

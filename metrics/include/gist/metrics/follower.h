@@ -65,6 +65,20 @@ struct FollowerParams {
   Status Validate() const;  // names "follower.<field>"
 };
 nlohmann::json ToJson(const FollowerParams& p);
+
+// The personas of the research note (§5.5): `base` with the persona's
+// overrides.
+//   sighted_typical   the defaults
+//   sighted_poor_sod  poor sense of direction: σ_d 0.30, p_h 0.2, p_LR 0.04
+//                     (Hund & Nazarczuk 2009)
+//   low_vision        recognition radius 1.0 m
+//   blind_cane        no visual recognition: categories and the target only
+//                     through non-visual cues or touch, p = 0.3 within 1 m;
+//                     openings detected with p = 0.92
+// An unknown name is an error listing the known ones.
+Result<FollowerParams> ApplyPersona(FollowerParams base,
+                                    std::string_view persona);
+const std::vector<std::string>& FollowerPersonas();
 Result<FollowerParams> FollowerParamsFromJson(const nlohmann::json& j,
                                               std::string_view source);
 

@@ -112,7 +112,11 @@ struct ParsedInstruction {
   int n_colour = 0, n_appearance = 0, n_deixis = 0, n_vision_verb = 0,
       n_screen = 0, n_signage = 0, n_nonvisual = 0;
   int max_ordinal = 0;
-  int busy_clauses = 0;          // > 2 numbers or > 2 landmarks in one clause
+  int busy_clauses = 0;  // > 2 numbers or > 2 landmarks in one clause
+  // Pieces between commas and full stops of at most 3 words with no verb
+  // ("pickles, tea, rice"), and all pieces: many bare pieces make the text a
+  // keyword list, not directions (research note §6, V4).
+  int bare_pieces = 0, pieces = 0;
   double repeated_4grams = 0.0;  // share of 4-grams seen earlier in the text
 };
 
