@@ -14,3 +14,6 @@ endfunction()
 # capture) with the simulator; the code they time is gist_core's alone.
 gist_benchmark_binary(gist_core_benchmark gist_core gist_core gist_generators opencv_ximgproc)
 gist_benchmark_binary(generators_benchmark generators gist_generators)
+# Instruction judge and follower on a generated store (the store is the
+# simulator's; the code timed is metrics').
+gist_benchmark_binary(metrics_benchmark metrics gist_metrics gist_generators)
