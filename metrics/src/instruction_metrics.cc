@@ -1,6 +1,36 @@
 #include "gist/metrics/instruction_metrics.h"
 
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "gist/common/random.h"
+
 namespace gist::metrics {
+namespace {
+
+// Gamma(shape, 1) by Marsaglia & Tsang (2000), on the project's Rng so that
+// the draws are the same everywhere; shape < 1 through Gamma(shape + 1) ·
+// U^(1/shape).
+double Gamma(Rng& rng, double shape) {
+  if (shape < 1.0) {
+    const double u = 1.0 - rng.Uniform();
+    return Gamma(rng, shape + 1.0) * std::pow(u, 1.0 / shape);
+  }
+  const double d = shape - 1.0 / 3.0, c = 1.0 / std::sqrt(9.0 * d);
+  for (;;) {
+    double x, v;
+    do {
+      x = rng.Normal();
+      v = 1.0 + c * x;
+    } while (v <= 0.0);
+    v = v * v * v;
+    const double u = 1.0 - rng.Uniform();
+    if (std::log(u) < 0.5 * x * x + d - d * v + d * std::log(v)) return d * v;
+  }
+}
+
+}  // namespace
 
 Difficulty DifficultyOf(double route_length_m) {
   if (route_length_m < 5.0) return Difficulty::kShort;
@@ -39,6 +69,90 @@ InstructionEvaluation EvaluateInstruction(const std::string& text,
   task.task_seed = task_seed;
   e.follow = Follow(task, truth, params);
   return e;
+}
+
+nlohmann::json JudgeRobustness(
+    const std::vector<std::string>& methods,
+    const std::vector<std::vector<ParsedInstruction>>& parsed,
+    const std::vector<TruthRoute>& routes,
+    const TruthStore& truth,
+    const JudgeConfig& base,
+    int draws,
+    uint64_t seed) {
+  using nlohmann::json;
+  const size_t M = methods.size();
+  // Means of (overall, safety) per method under one config.
+  auto means = [&](const JudgeConfig& cfg) {
+    std::vector<std::pair<double, double>> out(M, {0.0, 0.0});
+    for (size_t m = 0; m < M; ++m) {
+      for (size_t k = 0; k < routes.size(); ++k) {
+        const JudgeScores j = Judge(parsed[m][k], routes[k], truth, cfg);
+        out[m].first += j.avg;
+        out[m].second += j.safety.score;
+      }
+    }
+    return out;
+  };
+  const auto base_means = means(base);
+  std::vector<size_t> order(M);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return base_means[a].first > base_means[b].first;
+  });
+  std::vector<std::vector<int>> kept_overall(M, std::vector<int>(M, 0)),
+      kept_safety(M, std::vector<int>(M, 0));
+  int whole = 0;
+  Rng root(seed);
+  for (int d = 0; d < draws; ++d) {
+    Rng rng = root.Fork(static_cast<uint64_t>(d));
+    JudgeConfig cfg = base;
+    for (auto& [criterion, features] : cfg.weights) {
+      double total = 0.0;
+      for (const auto& [f, w] : features) total += w;
+      if (total <= 0.0) continue;
+      std::vector<double> g;
+      double gsum = 0.0;
+      for (const auto& [f, w] : features) {
+        g.push_back(Gamma(rng, std::max(1e-3, 20.0 * w / total)));
+        gsum += g.back();
+      }
+      size_t i = 0;
+      for (auto& [f, w] : features) w = total * g[i++] / gsum;
+    }
+    for (double& t : cfg.thresholds) t += rng.Uniform(-0.05, 0.05);
+    std::sort(cfg.thresholds.begin(), cfg.thresholds.end(), std::greater<>());
+    static constexpr double kRadii[] = {2.5, 3.0, 3.5};
+    cfg.ground_radius_m = kRadii[rng.UniformInt(0, 2)];
+    const auto mm = means(cfg);
+    bool all = true;
+    for (size_t a = 0; a < M; ++a)
+      for (size_t b = a + 1; b < M; ++b) {
+        const size_t hi = order[a], lo = order[b];
+        const bool o = mm[hi].first > mm[lo].first;
+        kept_overall[a][b] += o;
+        kept_safety[a][b] += mm[hi].second > mm[lo].second;
+        all = all && o;
+      }
+    whole += all;
+  }
+  json ranking = json::array();
+  for (size_t i : order) ranking.push_back(methods[i]);
+  json pairs = json::object();
+  const double n = std::max(1, draws);
+  for (size_t a = 0; a < M; ++a)
+    for (size_t b = a + 1; b < M; ++b)
+      pairs[methods[order[a]] + ">" + methods[order[b]]] = {
+          {"overall", kept_overall[a][b] / n},
+          {"safety", kept_safety[a][b] / n},
+          {"safety_default",
+           base_means[order[a]].second > base_means[order[b]].second}};
+  return {{"draws", draws},
+          {"default_ranking", ranking},
+          {"ranking_kept", whole / n},
+          {"pairs", pairs},
+          {"perturbation",
+           "weights ~ Dirichlet(20 · default share) per criterion, "
+           "thresholds ± U(0.05), r_g in {2.5, 3.0, 3.5} m"}};
 }
 
 nlohmann::json PaperInstructionReference() {

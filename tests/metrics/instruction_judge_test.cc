@@ -10,6 +10,7 @@
 
 #include "common/cached_store.h"
 #include "gist/common/strings.h"
+#include "gist/metrics/instruction_metrics.h"
 
 namespace gist::metrics {
 namespace {
@@ -384,6 +385,46 @@ TEST(Judge, OneFaultEditsHoldOnAHeldOutStore) {
   // V1 acceptance: the targeted criterion drops on >= 90 % of routes.
   EXPECT_GE(flip_ok, 0.9 * checked) << flip_ok << " of " << checked;
   EXPECT_GE(end_ok, 0.9 * checked) << end_ok << " of " << checked;
+}
+
+TEST(JudgeRobustness, AClearlyBetterMethodKeepsItsRankUnderEveryDraw) {
+  // Research note V7 on correct reference instructions vs the same routes
+  // told with a flipped turn and no end.
+  std::vector<std::vector<ParsedInstruction>> parsed(2);
+  std::vector<TruthRoute> routes;
+  for (const auto& s : W().store.scene.scenarios) {
+    const TruthRoute r = W().RouteOf(s);
+    int dp = -1;
+    for (size_t k = 0; k < r.segments.size() && dp < 0; ++k)
+      if (r.segments[k].turn == "left" || r.segments[k].turn == "right")
+        dp = static_cast<int>(k);
+    parsed[0].push_back(ParseInstruction(
+        W().Reference(r, s.target), W().config, W().ontology, s.target));
+    parsed[1].push_back(ParseInstruction(W().Reference(r, s.target, dp, false),
+                                         W().config,
+                                         W().ontology,
+                                         s.target));
+    routes.push_back(r);
+  }
+  const nlohmann::json a = JudgeRobustness({"bad", "good"},
+                                           {parsed[1], parsed[0]},
+                                           routes,
+                                           W().truth,
+                                           W().config,
+                                           40,
+                                           3);
+  EXPECT_EQ(a["default_ranking"][0], "good") << a.dump();
+  EXPECT_DOUBLE_EQ(a["ranking_kept"].get<double>(), 1.0) << a.dump();
+  EXPECT_DOUBLE_EQ(a["pairs"]["good>bad"]["safety"].get<double>(), 1.0);
+  EXPECT_EQ(a.dump(),
+            JudgeRobustness({"bad", "good"},
+                            {parsed[1], parsed[0]},
+                            routes,
+                            W().truth,
+                            W().config,
+                            40,
+                            3)
+                .dump());
 }
 
 TEST(Judge, Deterministic) {

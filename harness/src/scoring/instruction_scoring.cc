@@ -8,6 +8,7 @@
 //
 // Follower trials: 100 per instruction (the issue), 20 on the ci-* presets
 // so the CI map test stays fast.
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -192,6 +193,11 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     personas.emplace_back(name, pp);
   }
   std::map<std::string, std::map<std::string, Sums>> by_persona;
+  // For the judge's weight robustness (research note V7).
+  const std::vector<std::string> ranked = {"gist", "navcomposer", "naive"};
+  std::vector<std::vector<metrics::ParsedInstruction>> ranked_parsed(
+      ranked.size());
+  std::vector<metrics::TruthRoute> ranked_routes;
 
   std::map<std::string, Sums> by_method;
   std::map<std::string, std::map<std::string, Sums>> by_difficulty;
@@ -226,8 +232,9 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
       by_method[method].Add(e);
       by_difficulty[difficulty][method].Add(e);
       row[method] = Row(text, e);
-      if (method != "gist" && method != "naive" && method != "navcomposer")
-        continue;
+      const auto r = std::find(ranked.begin(), ranked.end(), method);
+      if (r == ranked.end()) continue;
+      ranked_parsed[r - ranked.begin()].push_back(e.parsed);
       for (const auto& [name, pp] : personas) {
         metrics::FollowTask task{e.parsed,
                                  scene.entrance,
@@ -238,6 +245,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
         by_persona[name][method].Add(pe);
       }
     }
+    ranked_routes.push_back(route);
     if (sc.target == "Mother's Recipe Pickle" ||
         sc.target == "Swad Blackeye Peas") {
       json ex;
@@ -332,6 +340,18 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     pers[name] = pj;
   }
   out["personas"] = pers;
+  const auto r0 = std::chrono::steady_clock::now();
+  if (!ranked_routes.empty())
+    out["judge_robustness"] = metrics::JudgeRobustness(ranked,
+                                                       ranked_parsed,
+                                                       ranked_routes,
+                                                       truth,
+                                                       judge,
+                                                       /*draws=*/200,
+                                                       /*seed=*/1);
+  const double robustness_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - r0)
+          .count();
   out["probe"] = {
       {"targets", static_cast<int>(probe_rows.size())},
       {"success", probe_success},
@@ -355,7 +375,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
         {"scenario_count", static_cast<int>(scene.scenarios.size())},
         {"methods_per_scenario", static_cast<int>(by_method.size())},
         {"follower_trials", follower.trials},
-        {"probes_s", probe_seconds}};
+        {"probes_s", probe_seconds},
+        {"judge_robustness_s", robustness_seconds}};
   }
   return out;
 }

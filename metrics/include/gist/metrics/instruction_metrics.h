@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "gist/metrics/follower.h"
 #include "gist/metrics/instruction_judge.h"
@@ -40,6 +41,25 @@ InstructionEvaluation EvaluateInstruction(const std::string& text,
                                           const JudgeConfig& judge,
                                           const FollowerParams& params,
                                           uint64_t task_seed);
+
+// Research note §6, V7: is the ranking of the methods a property of the
+// instructions or of the judge's weights? `draws` perturbed judge configs:
+// each criterion's weights drawn from a Dirichlet centred on the defaults
+// (concentration 20), each score threshold moved by U(−0.05, 0.05) (kept in
+// order), the grounding radius r_g drawn from {2.5, 3.0, 3.5} m. Every
+// method's instructions (parsed once; `parsed[m][k]` is method m's on
+// `routes[k]`) are judged again on each draw. The result names the default
+// ranking by overall mean and, for each pair in that order, the share of
+// draws that keep it on the overall mean and on Safety & Completeness; and
+// the share of draws that keep the whole ranking.
+nlohmann::json JudgeRobustness(
+    const std::vector<std::string>& methods,
+    const std::vector<std::vector<ParsedInstruction>>& parsed,
+    const std::vector<TruthRoute>& routes,
+    const TruthStore& truth,
+    const JudgeConfig& base,
+    int draws,
+    uint64_t seed);
 
 // The paper's numbers: the multi-criteria figure's values quoted in its text
 // (GIST Visual 4.43 overall, 5/5 ego; NavComposer 1.80 safety), the visual
