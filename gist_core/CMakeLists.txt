@@ -26,5 +26,9 @@ else()
 endif()
 # rgb.mp4 captures are decoded with OpenCV's videoio (ffmpeg backend on Debian).
 target_compile_definitions(gist_core PRIVATE GIST_CORE_HAS_VIDEOIO=1)
-# Where the ontology and other shipped knowledge live (gist_core/data).
-target_compile_definitions(gist_core PUBLIC GIST_CORE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# Where the ontology and other shipped knowledge live (gist_core/data). Only
+# the file that reads it gets the (absolute, checkout-specific) path, so that
+# every other object's command line is the same in any checkout and ccache
+# shares them between worktrees.
+set_source_files_properties(src/semantic/ontology.cc PROPERTIES
+  COMPILE_DEFINITIONS GIST_CORE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

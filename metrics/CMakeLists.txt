@@ -7,5 +7,7 @@ if(GIST_METRICS_SOURCES)
   target_link_libraries(gist_metrics PUBLIC gist_core gist_scenes)
   gist_target_options(gist_metrics)
 endif()
-# The judge's versioned config (judge_v1.json) is found here by default.
-target_compile_definitions(gist_metrics PUBLIC GIST_METRICS_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# The judge's versioned config (judge_v1.json) is found here by default (on
+# the one file that reads it: see gist_core/CMakeLists.txt).
+set_source_files_properties(src/instruction_judge.cc PROPERTIES
+  COMPILE_DEFINITIONS GIST_METRICS_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
