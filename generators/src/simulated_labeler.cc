@@ -3,7 +3,11 @@
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <mutex>
+#include <string>
+#include <tuple>
 
+#include "gist/capture/capture.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/random.h"
 #include "gist/common/strings.h"
@@ -45,6 +49,53 @@ int ColorDistance(const scenes::Rgb& a, const scenes::Rgb& b) {
   return d;
 }
 
+// What lies under a crop's box (TruthUnder) depends only on the capture's
+// instance image and the minimum product fraction, not on the labeller's
+// accuracy or seed: labellers made again on the same capture (the scoring's
+// labeller-accuracy sensitivity makes three) reuse it instead of decoding
+// the instance images again. Values are catalogue indices, −1 for none.
+class TruthUnderMemo {
+ public:
+  // (instance image path, its size and modification time, box, fraction):
+  // a capture rendered again in the same place is not mistaken for the old.
+  using Key = std::tuple<std::string, uintmax_t, int64_t, uint64_t, double>;
+  static bool MakeKey(const fs::path& image,
+                      const cv::Rect2d& box,
+                      double fraction,
+                      Key* key) {
+    std::error_code ec;
+    const uintmax_t size = fs::file_size(image, ec);
+    if (ec) return false;
+    const auto mtime = fs::last_write_time(image, ec);
+    if (ec) return false;
+    *key = {image.string(),
+            size,
+            static_cast<int64_t>(mtime.time_since_epoch().count()),
+            BoxKey(box),
+            fraction};
+    return true;
+  }
+  static TruthUnderMemo& Get() {
+    static TruthUnderMemo* m = new TruthUnderMemo();
+    return *m;
+  }
+  bool Find(const Key& k, int* value) {
+    std::lock_guard lock(mu_);
+    auto it = map_.find(k);
+    if (it == map_.end()) return false;
+    *value = it->second;
+    return true;
+  }
+  void Put(const Key& k, int value) {
+    std::lock_guard lock(mu_);
+    map_.emplace(k, value);
+  }
+
+ private:
+  std::mutex mu_;
+  std::map<Key, int> map_;
+};
+
 class SimulatedLabeler final : public semantic::Labeler {
  public:
   SimulatedLabeler(std::unique_ptr<internal::SensorGroundTruth> truth,
@@ -73,13 +124,29 @@ class SimulatedLabeler final : public semantic::Labeler {
       if (crop == nullptr)
         return InvalidArgument(
             StrFormat("simulated labeller: cell %zu has no crop", c));
-      auto it = images.find(crop->frame);
-      if (it == images.end()) {
-        GIST_ASSIGN_OR_RETURN(
-            cv::Mat ids, internal::LoadInstanceImage(*truth_, crop->frame));
-        it = images.emplace(crop->frame, std::move(ids)).first;
+      TruthUnderMemo::Key key;
+      const bool keyed = TruthUnderMemo::MakeKey(
+          truth_->image_folder / (capture::FrameId(crop->frame) + ".png"),
+          crop->detection_box,
+          options_.min_product_fraction,
+          &key);
+      int index = -1;
+      if (!keyed || !TruthUnderMemo::Get().Find(key, &index)) {
+        auto it = images.find(crop->frame);
+        if (it == images.end()) {
+          GIST_ASSIGN_OR_RETURN(
+              cv::Mat ids, internal::LoadInstanceImage(*truth_, crop->frame));
+          it = images.emplace(crop->frame, std::move(ids)).first;
+        }
+        const scenes::Sku* under =
+            TruthUnder(crop->detection_box, it->second, counts);
+        index = under == nullptr
+                    ? -1
+                    : static_cast<int>(under - truth_->catalogue.skus.data());
+        if (keyed) TruthUnderMemo::Get().Put(key, index);
       }
-      labels.push_back(LabelCell(*crop, it->second, counts));
+      labels.push_back(LabelCell(
+          *crop, index < 0 ? nullptr : &truth_->catalogue.skus[index]));
     }
     ++calls_;
     return labels;
@@ -185,16 +252,15 @@ class SimulatedLabeler final : public semantic::Labeler {
     return l;
   }
 
+  // `truth`: the product under the crop's box (TruthUnder), or nullptr.
   semantic::ProductLabel LabelCell(const semantic::Crop& crop,
-                                   const cv::Mat& ids,
-                                   std::vector<int>& counts) const {
+                                   const scenes::Sku* truth) const {
     const Rng cell = Rng(seed_)
                          .Fork(static_cast<uint64_t>(crop.frame))
                          .Fork(BoxKey(crop.detection_box));
     Rng answer = cell.Fork("answer");
     Rng words = cell.Fork("words");
     Rng blur = cell.Fork("blur");
-    const scenes::Sku* truth = TruthUnder(crop.detection_box, ids, counts);
     semantic::ProductLabel label;
     if (truth == nullptr) {
       const auto& skus = truth_->catalogue.skus;
