@@ -487,6 +487,24 @@ FollowOutcome Follow(const FollowTask& task,
   const Rng root = Rng(prm.seed).Fork(task.task_seed);
   double sum_s = 0, sum_s3 = 0, sum_spl = 0, sum_ndtw = 0, sum_ne = 0,
          sum_nostop = 0;
+  // "Then stop. The X is on your left, in the Y section": a stop and the
+  // stop sentences right after it (with what they mention besides the X)
+  // are one stop, which names the target when any of them does. A turn or a
+  // stated walk ends the run.
+  std::vector<bool> stop_names_target(steps.size(), false);
+  for (int i = 0; i < n_steps; ++i) {
+    if (steps[i].kind != StepKind::kStop) continue;
+    bool names = steps[i].names_target;
+    for (int k = i + 1; k < n_steps && !names; ++k) {
+      const Step& n = steps[k];
+      if (n.kind == StepKind::kTurn ||
+          (n.kind == StepKind::kMove &&
+           (n.distance_m || n.ordinal > 0 || n.frame != DirFrame::kNone)))
+        break;
+      names = n.kind == StepKind::kStop && n.names_target;
+    }
+    stop_names_target[i] = names;
+  }
   for (int trial = 0; trial < prm.trials; ++trial) {
     Rng rng = root.Fork(static_cast<uint64_t>(trial));
     const double person = std::exp(rng.Normal(0.0, prm.person_scale_sigma));
@@ -549,9 +567,8 @@ FollowOutcome Follow(const FollowTask& task,
         // junction (MARCO's "travel until"), unless a turn or a stop with
         // the target follows and takes it as its locator.
         const bool next_consumes =
-            i + 1 < n_steps && (steps[i + 1].kind == StepKind::kTurn ||
-                                (steps[i + 1].kind == StepKind::kStop &&
-                                 steps[i + 1].names_target));
+            i + 1 < n_steps &&
+            (steps[i + 1].kind == StepKind::kTurn || stop_names_target[i + 1]);
         if (!s.distance_m && !next_consumes) {
           Walker probe = w;
           auto left = ScanOpenings(g, probe, "left", 60.0);
@@ -672,7 +689,7 @@ FollowOutcome Follow(const FollowTask& task,
         continue;
       }
       // Stop.
-      if (pending && s.names_target) {
+      if (pending && stop_names_target[i]) {
         // "Walk about 12 m … the X is on your left": the walk ends where
         // the X is seen, or where the perceived distance runs out.
         SearchAlongRun(
@@ -681,7 +698,7 @@ FollowOutcome Follow(const FollowTask& task,
         pending_marks.clear();
       } else if (pending) {
         flush_pending();
-      } else if (s.names_target) {
+      } else if (stop_names_target[i]) {
         SearchAlongRun(g, w, task.route.target_m, truth, prm, rng);
       }
       stopped = true;

@@ -185,6 +185,27 @@ TEST(Follower, AStopNamingTheTargetEndsWhereItIsSeen) {
   EXPECT_DOUBLE_EQ(unseen.success, 0.0);
 }
 
+TEST(Follower, ThenStopAndATargetSentenceAreOneStop) {
+  // GIST's ending: "… Then stop. The X is on your left, in the Y section."
+  const Case c = TurnCase();
+  std::string text;
+  for (size_t k = 0; k < c.route.segments.size(); ++k) {
+    const auto& seg = c.route.segments[k];
+    if (!seg.turn.empty()) text += "Turn " + seg.turn + ". ";
+    const bool last = k + 1 == c.route.segments.size();
+    text += StrFormat("Walk for about %.0f meters. ",
+                      seg.length_m + (last ? 4.0 : 0.0));
+  }
+  text += "Then stop. The " + c.scenario->target + " is on your " +
+          c.route.goal_side + ", in the Dairy section.";
+  FollowerParams p = Noiseless();
+  const FollowOutcome seen = FollowText(c, text, p);
+  p.recognition = 0.0;
+  const FollowOutcome unseen = FollowText(c, text, p);
+  EXPECT_DOUBLE_EQ(seen.success, 1.0) << text;
+  EXPECT_DOUBLE_EQ(unseen.success, 0.0) << text;
+}
+
 TEST(Follower, PersonasApplyTheirOverridesAndABlindFollowerDoesWorse) {
   auto poor = ApplyPersona({}, "sighted_poor_sod");
   ASSERT_TRUE(poor);
