@@ -10,6 +10,8 @@ if(NOT GIST_CORE_ONLY)
   find_package(assimp REQUIRED)
   find_package(CLI11 REQUIRED)
   find_package(Threads REQUIRED)
+  # models/: the OpenAI-compatible client (libcurl4-openssl-dev).
+  find_package(CURL REQUIRED)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(OSMesa REQUIRED IMPORTED_TARGET osmesa)
 endif()
