@@ -7,7 +7,7 @@ add_library(gist_harness STATIC ${GIST_HARNESS_SOURCES})
 set_source_files_properties(src/bench_command.cc PROPERTIES COMPILE_DEFINITIONS GIST_VERSION="${PROJECT_VERSION}")
 target_include_directories(gist_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(gist_harness PUBLIC gist_core gist_generators gist_metrics gist_reports CLI11::CLI11)
+target_link_libraries(gist_harness PUBLIC gist_core gist_generators gist_metrics gist_models gist_reports CLI11::CLI11)
 gist_target_options(gist_harness)
 
 add_executable(gist src/main.cc)

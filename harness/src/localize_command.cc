@@ -23,6 +23,7 @@
 #include "gist/common/strings.h"
 #include "gist/generators/simulated_sensors.h"
 #include "gist/localize/localizer.h"
+#include "gist/localize/onnx_text_encoder.h"
 #include "gist/localize/pose_map.h"
 
 namespace gist::harness {
@@ -42,6 +43,7 @@ struct LocalizeArgs {
   std::string detector = "auto";
   std::string labeler = "auto";
   uint64_t sensor_seed = 1;
+  std::string text_encoder = "tfidf";
 };
 
 double Degrees(double rad) {
@@ -114,7 +116,23 @@ int RunLocalize(const LocalizeArgs& args, CliContext& ctx) {
   }
 
   ctx.StartStage("pose map");
-  localize::HashedTfIdfEncoder encoder(options->encoder);
+  // The offline TF-IDF encoder, or a DistilBERT-style ONNX export.
+  std::unique_ptr<localize::TextEncoder> encoder_owner;
+  if (args.text_encoder == "tfidf") {
+    encoder_owner =
+        std::make_unique<localize::HashedTfIdfEncoder>(options->encoder);
+  } else if (args.text_encoder.starts_with("onnx:")) {
+    localize::OnnxTextEncoderOptions o;
+    o.model = args.text_encoder.substr(5);
+    auto e = localize::MakeOnnxTextEncoder(o);
+    if (!e) return fail(e.error());
+    encoder_owner = *std::move(e);
+  } else {
+    return fail(Error{ErrorCode::kInvalidArgument,
+                      "--text-encoder " + args.text_encoder +
+                          ": must be tfidf or onnx:FILE"});
+  }
+  localize::TextEncoder& encoder = *encoder_owner;
   bool rebuilt = false;
   auto pose_map =
       localize::LoadOrBuildPoseMap(fs::path(args.map_dir) / "posemap.bin",
@@ -211,6 +229,10 @@ void AddLocalizeCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option("--frame", args->frame, "Frame index to localize")
       ->required();
   cmd->add_option("--k", args->k, "Hypotheses to return (default 5)");
+  cmd->add_option("--text-encoder",
+                  args->text_encoder,
+                  "Label-text encoder: tfidf (default, offline) or onnx:FILE "
+                  "(a DistilBERT-style export, vocab.txt beside it)");
   cmd->add_flag("--json", args->json, "Print the answer as JSON");
   cmd->add_flag("--rebuild-posemap",
                 args->rebuild,

@@ -21,12 +21,15 @@
 #include "gist/generators/simulated_sensors.h"
 #include "gist/io/atomic_file.h"
 #include "gist/map/occupancy_builder.h"
+#include "gist/models/llm_labeler.h"
+#include "gist/models/llm_zones.h"
 #include "gist/reports/map_figures.h"
 #include "gist/reports/zone_figure.h"
 #include "gist/routing/route.h"
 #include "gist/semantic/semantic_map.h"
 #include "gist/topology/graph_io.h"
 #include "gist/topology/topology_builder.h"
+#include "llm_flags.h"
 #include "map_scoring.h"
 
 namespace gist::harness {
@@ -47,6 +50,12 @@ struct MapArgs {
   std::string labeler = "auto";
   std::string ontology;
   uint64_t sensor_seed = 1;
+  // Model back ends on an OpenAI-compatible endpoint (models/): "llm"
+  // switches each; the defaults are the offline ones.
+  std::string zones = "ontology";
+  std::string instructions = "template";
+  std::string judge = "rubric";
+  LlmArgs llm;
 };
 
 // "onnx:FILE" → FILE; "" otherwise.
@@ -62,6 +71,10 @@ struct Backends {
   std::unique_ptr<semantic::ZoneAssigner> zone_assigner;
   std::vector<std::string> zone_ids, zone_names;
   std::string why_none;  // set when the semantic stages cannot run
+  // Set when some back end is "llm".
+  std::unique_ptr<models::ChatClient> llm;
+  models::LlmLabeler* llm_labeler = nullptr;
+  models::LlmZoneAssigner* llm_zones = nullptr;
 };
 
 Result<Backends> MakeBackends(const MapArgs& args,
@@ -71,6 +84,29 @@ Result<Backends> MakeBackends(const MapArgs& args,
   Backends b;
   const bool simulated = fs::exists(fs::path(args.capture_dir) /
                                     "ground_truth" / "instances.json");
+  std::string wanted;
+  for (const auto& [flag, value] :
+       {std::pair{"--labeler", &args.labeler},
+        std::pair{"--zones", &args.zones},
+        std::pair{"--instructions", &args.instructions},
+        std::pair{"--judge", &args.judge}}) {
+    if (*value == "llm")
+      wanted += (wanted.empty() ? "" : ", ") + std::string(flag) + " llm";
+  }
+  if (args.zones != "ontology" && args.zones != "llm")
+    return InvalidArgument("--zones " + args.zones +
+                           ": must be ontology or llm");
+  if (args.instructions != "template" && args.instructions != "llm")
+    return InvalidArgument("--instructions " + args.instructions +
+                           ": must be template or llm");
+  if (args.judge != "rubric" && args.judge != "llm")
+    return InvalidArgument("--judge " + args.judge + ": must be rubric or llm");
+  if (!wanted.empty()) {
+    std::string out = args.out;
+    while (out.size() > 1 && out.ends_with("/")) out.pop_back();
+    GIST_ASSIGN_OR_RETURN(b.llm,
+                          MakeChatClient(args.llm, out + ".llm-cache", wanted));
+  }
   if (args.embedder == "classical") {
     b.embedder = semantic::MakeClassicalEmbedder(options.embedder);
   } else if (!OnnxPath(args.embedder).empty()) {
@@ -139,9 +175,14 @@ Result<Backends> MakeBackends(const MapArgs& args,
     GIST_ASSIGN_OR_RETURN(b.labeler,
                           generators::MakeSimulatedLabeler(
                               args.capture_dir, o, args.sensor_seed));
+  } else if (labeler == "llm") {
+    auto l =
+        std::make_unique<models::LlmLabeler>(b.llm.get(), options.mosaics.grid);
+    b.llm_labeler = l.get();
+    b.labeler = std::move(l);
   } else if (labeler != "none") {
     return InvalidArgument("--labeler " + args.labeler +
-                           ": must be auto, simulated or none");
+                           ": must be auto, simulated, none or llm");
   }
   const fs::path ontology_path = args.ontology.empty()
                                      ? semantic::Ontology::DefaultPath()
@@ -149,7 +190,14 @@ Result<Backends> MakeBackends(const MapArgs& args,
   GIST_ASSIGN_OR_RETURN(semantic::Ontology ontology,
                         semantic::Ontology::Load(ontology_path));
   b.ontology = std::make_unique<semantic::Ontology>(std::move(ontology));
-  b.zone_assigner = semantic::MakeOntologyZoneAssigner(*b.ontology);
+  if (args.zones == "llm") {
+    auto z =
+        std::make_unique<models::LlmZoneAssigner>(b.llm.get(), *b.ontology);
+    b.llm_zones = z.get();
+    b.zone_assigner = std::move(z);
+  } else {
+    b.zone_assigner = semantic::MakeOntologyZoneAssigner(*b.ontology);
+  }
   for (const auto& z : b.ontology->zones()) {
     b.zone_ids.push_back(z.id);
     b.zone_names.push_back(z.name);
@@ -228,6 +276,8 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
     if (!built) return fail(built.error());
     semantic = *std::move(built);
     ctx.StopStage();
+    if (backends->llm_zones && !backends->llm_zones->errors().empty())
+      return fail(Error{ErrorCode::kIo, backends->llm_zones->errors().front()});
     if (ctx.verbose) {
       ctx.Info(StrFormat(
           "semantic stages: keyframes %.2f s (%d frames, %.0f frames/s), "
@@ -245,6 +295,20 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   } else {
     ctx.Info("product map skipped: " + backends->why_none +
              "; writing the geometry only");
+  }
+  if (backends->llm) {
+    // What the model back ends were and what failed (deterministic for the
+    // same replies; request counts go to stderr, not the bundle).
+    nlohmann::json rec = LlmRecord(backends->llm->options());
+    rec["labeler"] = args.labeler == "llm" ? backends->labeler->name() : "";
+    rec["zones"] = backends->llm_zones ? backends->llm_zones->name() : "";
+    rec["instructions"] = args.instructions;
+    rec["judge"] = args.judge;
+    if (backends->llm_labeler)
+      rec["labeler_failures"] = backends->llm_labeler->failures();
+    if (backends->llm_zones)
+      rec["zone_failures"] = backends->llm_zones->failures();
+    sensors["llm"] = rec;
   }
   bundle::SemanticPart part;
   if (semantic) {
@@ -342,12 +406,26 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                                         occupancy->floor_height_m,
                                         args.capture_dir,
                                         sensors,
-                                        args.sensor_seed);
+                                        args.sensor_seed,
+                                        LlmScoring{backends->llm.get(),
+                                                   args.instructions == "llm",
+                                                   args.judge == "llm"});
     if (!summary) return fail(summary.error());
     scored = "; " + *summary;
     ctx.StopStage();
   }
   if (auto s = stage->Commit(); !s) return fail(s.error());
+  if (backends->llm) {
+    const models::ChatStats st = backends->llm->stats();
+    ctx.Info(StrFormat(
+        "llm %s: %d calls, %d from the cache (%s), %d requests, %d retries",
+        backends->llm->options().model.c_str(),
+        st.calls,
+        st.cache_hits,
+        backends->llm->options().cache_dir.c_str(),
+        st.requests,
+        st.retries));
+  }
 
   const auto& g = topology->graph;
   std::string products;
@@ -413,7 +491,20 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option("--labeler",
                   args->labeler,
                   "Labeller: auto (simulated for a rendered capture, else "
-                  "none), simulated or none");
+                  "none), simulated, none or llm (the --llm-endpoint VLM on "
+                  "each mosaic)");
+  cmd->add_option("--zones",
+                  args->zones,
+                  "Zone of each product: ontology (default) or llm");
+  cmd->add_option("--instructions",
+                  args->instructions,
+                  "Instruction scoring also runs the llm writer and its "
+                  "visual ablation: template (default) or llm");
+  cmd->add_option("--judge",
+                  args->judge,
+                  "Instruction scoring also asks the llm judge: rubric "
+                  "(default) or llm");
+  AddLlmFlags(cmd, &args->llm);
   cmd->add_option("--ontology",
                   args->ontology,
                   "Ontology JSON (categories → zones, synonyms, attributes, "

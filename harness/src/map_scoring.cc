@@ -26,7 +26,8 @@ Result<std::string> ScoreMapAgainstTruth(
     double floor_height_m,
     const std::filesystem::path& capture_dir,
     const nlohmann::json& sensors,
-    uint64_t sensor_seed) {
+    uint64_t sensor_seed,
+    const LlmScoring& llm) {
   GIST_ASSIGN_OR_RETURN(scenes::Scene scene, scenes::ReadScene(scene_json));
   GIST_ASSIGN_OR_RETURN(generators::StoreSpec spec,
                         generators::StoreSpecFromJson(
@@ -148,6 +149,7 @@ Result<std::string> ScoreMapAgainstTruth(
   sctx.floor_height_m = floor_height_m;
   sctx.sensors = sensors;
   sctx.sensor_seed = sensor_seed;
+  sctx.llm = llm;
   nlohmann::json timings = nlohmann::json::object();
   sctx.timings = &timings;
   struct Evaluator {

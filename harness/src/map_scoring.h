@@ -13,6 +13,7 @@
 #include "gist/semantic/ontology.h"
 #include "gist/semantic/semantic_map.h"
 #include "gist/topology/topology_builder.h"
+#include "scoring/scoring_context.h"
 
 namespace gist::harness {
 
@@ -36,6 +37,7 @@ Result<std::string> ScoreMapAgainstTruth(
     double floor_height_m,
     const std::filesystem::path& capture_dir,
     const nlohmann::json& sensors,
-    uint64_t sensor_seed);
+    uint64_t sensor_seed,
+    const LlmScoring& llm = {});
 
 }  // namespace gist::harness

@@ -28,11 +28,13 @@
 #include "gist/instructions/instructions.h"
 #include "gist/instructions/navcomposer.h"
 #include "gist/instructions/route_instructions.h"
+#include "gist/models/llm_instructions.h"
 #include "gist/routing/route.h"
 #include "gist/scenes/catalogue.h"
 #include "gist/scenes/scene.h"
 #include "gist/semantic/ontology.h"
 #include "gist/semantic/search_route.h"
+#include "llm_flags.h"
 
 namespace gist::harness {
 namespace {
@@ -47,6 +49,8 @@ struct RouteArgs {
   bool json = false;
   std::string ontology;
   std::vector<std::string> overrides;
+  std::string visual = "full";  // --method llm: the paper's visual inputs
+  LlmArgs llm;
 };
 
 // "X,Y" → two numbers; false for anything else (a product name).
@@ -140,10 +144,12 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
 
   // A product: instructions.
   if (args.method != "gist" && args.method != "naive" &&
-      args.method != "navcomposer")
-    return fail(Error{
-        ErrorCode::kInvalidArgument,
-        "--method " + args.method + ": must be gist, naive or navcomposer"});
+      args.method != "navcomposer" && args.method != "llm")
+    return fail(Error{ErrorCode::kInvalidArgument,
+                      "--method " + args.method +
+                          ": must be gist, naive, navcomposer or llm"});
+  auto visual = models::ParseVisualInput(args.visual);
+  if (!visual) return fail(visual.error().WithContext("--visual"));
   auto instr = instructions::InstructionOptionsFromJson(instr_json,
                                                         "--set instructions");
   if (!instr) return fail(instr.error());
@@ -234,6 +240,19 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
     text = *t;
   } else if (args.method == "naive") {
     text = instructions::NaiveInstruction(prep->naive, *instr);
+  } else if (args.method == "llm") {
+    std::string map_dir = args.map_dir;
+    while (map_dir.size() > 1 && map_dir.ends_with("/")) map_dir.pop_back();
+    auto client =
+        MakeChatClient(args.llm, map_dir + ".llm-cache", "--method llm");
+    if (!client) return fail(client.error());
+    models::LlmLanguageModel writer(
+        client->get(), &loaded->grid, &loaded->graph, *visual);
+    auto t = writer.Write(prep->prompt);
+    if (!t) return fail(t.error());
+    text = *t;
+    if (writer.cardinal_replies() > 0)
+      ctx.Info("warning: the model's instructions use a cardinal direction");
   } else {
     if (!scene)
       return fail(Error{
@@ -321,8 +340,15 @@ void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       ->required();
   cmd->add_option("--method",
                   args->method,
-                  "Instructions for a product: gist (default), naive or "
-                  "navcomposer (simulated captures only)");
+                  "Instructions for a product: gist (default), naive, "
+                  "navcomposer (simulated captures only) or llm (the "
+                  "--llm-endpoint model, given the annotated map image)");
+  cmd->add_option("--visual",
+                  args->visual,
+                  "--method llm inputs: full (default), topology_only, "
+                  "map_only, text_only or naive_map (the paper's visual "
+                  "ablation)");
+  AddLlmFlags(cmd, &args->llm);
   cmd->add_option(
       "--ontology", args->ontology, "Ontology file (default: the shipped one)");
   cmd->add_flag("--json", args->json, "Print the route as JSON");

@@ -18,12 +18,14 @@
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "gist/models/llm_search.h"
 #include "gist/routing/multi_stop.h"
 #include "gist/routing/route.h"
 #include "gist/semantic/ontology.h"
 #include "gist/semantic/search.h"
 #include "gist/semantic/search_route.h"
 #include "gist/semantic/zones.h"
+#include "llm_flags.h"
 
 namespace gist::harness {
 namespace {
@@ -35,6 +37,8 @@ struct SearchArgs {
   bool json = false;
   std::string ontology;
   int top = 10;
+  std::string search = "ontology";  // or "llm"
+  LlmArgs llm;
 };
 
 std::string Xy(const Eigen::Vector2d& p) {
@@ -58,7 +62,21 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
   // bundle has them; without, fallbacks use the mapped products.
   const semantic::ZoneMap* zones = loaded->has_zones ? &loaded->zones : nullptr;
   semantic::ProductSearch search(*ontology, loaded->products, zones);
-  auto answer = search.Search(args.query, options);
+  Result<semantic::SearchAnswer> answer;
+  if (args.search == "ontology") {
+    answer = search.Search(args.query, options);
+  } else if (args.search == "llm") {
+    std::string map_dir = args.map_dir;
+    while (map_dir.size() > 1 && map_dir.ends_with("/")) map_dir.pop_back();
+    auto client =
+        MakeChatClient(args.llm, map_dir + ".llm-cache", "--search llm");
+    if (!client) return fail(client.error());
+    answer =
+        models::LlmSearch(client->get(), search).Search(args.query, args.top);
+  } else {
+    return fail(Error{ErrorCode::kInvalidArgument,
+                      "--search " + args.search + ": must be ontology or llm"});
+  }
   if (!answer) return fail(answer.error());
   if (answer->status == semantic::SearchStatus::kInvalidQuery)
     return fail(
@@ -199,6 +217,11 @@ void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option(
       "--ontology", args->ontology, "Ontology file (default: the shipped one)");
   cmd->add_option("--top", args->top, "Results to list (1..1000, default 10)");
+  cmd->add_option("--search",
+                  args->search,
+                  "Matcher: ontology (default, offline) or llm (the "
+                  "--llm-endpoint model picks from the map's products)");
+  AddLlmFlags(cmd, &args->llm);
   cmd->callback(
       [args, &ctx, exit_code] { *exit_code = RunSearch(*args, ctx); });
 }

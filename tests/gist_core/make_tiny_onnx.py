@@ -14,6 +14,11 @@ detector_v8.onnx   input [1, 3, 64, 64] -> an output [1, 4 + C, N] equal to
                    Conv with zero weights and the detections as its bias,
                    Reshape.
 detector_v5.onnx   the same boxes as [1, N, 5 + C] with objectness.
+text_encoder.onnx  inputs input_ids, attention_mask int64 [1, 8] -> Gather of
+                   TEXT_TABLE rows by id, times Gather of (0, 1) by mask ->
+                   last_hidden_state [1, 8, 4] (padding rows zeroed).
+text_pooled.onnx   the same, then ReduceMean over the tokens -> [1, 4].
+vocab.txt          TEXT_VOCAB, one token per line (the ids are line numbers).
 
 The box table below is mirrored in onnx_models_test.cc; change both together.
 """
@@ -37,6 +42,27 @@ DETECTIONS = [
     (0, 0, 0, 0, 0.0, 0.0),
 ]
 N = len(DETECTIONS)
+
+# The text encoder's vocabulary and embedding table (D = 4), mirrored in
+# onnx_models_test.cc. [PAD] has a row that must never count: the mask
+# zeroes it.
+TEXT_VOCAB = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "tata", "salt", "lent",
+              "##il", "##s", ",", "laxmi", "##ils"]
+TEXT_TABLE = [
+    (0, 0, 9, 0),  # [PAD]
+    (0, 0, 0, 1),  # [UNK]
+    (0, 0, 0, 0),  # [CLS]
+    (0, 0, 0, 0),  # [SEP]
+    (1, 0, 0, 0),  # tata
+    (0, 1, 0, 0),  # salt
+    (1, 1, 0, 0),  # lent
+    (0, 0, 0, 7),  # ##il
+    (0, 0, 0, 7),  # ##s
+    (0, 0, 0, 0),  # ,
+    (0, 0, 1, 0),  # laxmi
+    (0, 1, 1, 0),  # ##ils
+]
+TEXT_LENGTH = 8
 
 
 def save(model, path):
@@ -90,6 +116,33 @@ def constant_detector(path, table, out_shape):
     save(helper.make_model(graph), path)
 
 
+def text_encoder(path, pooled):
+    shape = [1, TEXT_LENGTH]
+    ids = helper.make_tensor_value_info("input_ids", TensorProto.INT64, shape)
+    mask = helper.make_tensor_value_info("attention_mask", TensorProto.INT64,
+                                         shape)
+    d = len(TEXT_TABLE[0])
+    table = numpy_helper.from_array(np.asarray(TEXT_TABLE, np.float32), "table")
+    keep = numpy_helper.from_array(np.array([[0.0], [1.0]], np.float32), "keep")
+    nodes = [
+        helper.make_node("Gather", ["table", "input_ids"], ["rows"], axis=0),
+        helper.make_node("Gather", ["keep", "attention_mask"], ["weights"],
+                         axis=0),
+        helper.make_node("Mul", ["rows", "weights"],
+                         ["hidden" if pooled else "last_hidden_state"]),
+    ]
+    if pooled:
+        nodes.append(helper.make_node("ReduceMean", ["hidden"], ["pooled"],
+                                      axes=[1], keepdims=0))
+        y = helper.make_tensor_value_info("pooled", TensorProto.FLOAT, [1, d])
+    else:
+        y = helper.make_tensor_value_info("last_hidden_state", TensorProto.FLOAT,
+                                          [1, TEXT_LENGTH, d])
+    graph = helper.make_graph(nodes, "tiny_text", [ids, mask], [y],
+                              [table, keep])
+    save(helper.make_model(graph), path)
+
+
 def main():
     out = sys.argv[1]
     os.makedirs(out, exist_ok=True)
@@ -106,6 +159,10 @@ def main():
         axis=1)
     constant_detector(os.path.join(out, "detector_v5.onnx"), v5,
                       [1, N, 5 + CLASSES])
+    text_encoder(os.path.join(out, "text_encoder.onnx"), pooled=False)
+    text_encoder(os.path.join(out, "text_pooled.onnx"), pooled=True)
+    with open(os.path.join(out, "vocab.txt"), "w") as f:
+        f.write("\n".join(TEXT_VOCAB) + "\n")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@
 #include <optional>
 #include <thread>
 
+#include "gist/localize/onnx_text_encoder.h"
 #include "gist/semantic/detector.h"
 #include "gist/semantic/frame_embedder.h"
 
@@ -352,6 +353,117 @@ TEST(CombineDetectors, ConcatenatesPassesInOrder) {
 TEST(DetectionPassName, Names) {
   EXPECT_EQ(DetectionPassName(DetectionPass::kShelf), "shelf");
   EXPECT_EQ(DetectionPassName(DetectionPass::kProduce), "produce");
+}
+
+// ---------------------------------------------------------------------------
+// The text encoder: TEXT_VOCAB and TEXT_TABLE of make_tiny_onnx.py (D = 4,
+// L = 8), so every pooled vector is a sum of known rows.
+
+const std::vector<std::string> kTextVocab = {"[PAD]",
+                                             "[UNK]",
+                                             "[CLS]",
+                                             "[SEP]",
+                                             "tata",
+                                             "salt",
+                                             "lent",
+                                             "##il",
+                                             "##s",
+                                             ",",
+                                             "laxmi",
+                                             "##ils"};
+
+TEST(WordPieceTokenizer, BasicTokensLowerCaseAndSplitPunctuation) {
+  EXPECT_EQ(
+      localize::WordPieceTokenizer::BasicTokens("Tata's  SALT,\tlaxmi\x01!"),
+      (std::vector<std::string>{"tata", "'", "s", "salt", ",", "laxmi", "!"}));
+  EXPECT_TRUE(localize::WordPieceTokenizer::BasicTokens(" \n ").empty());
+}
+
+TEST(WordPieceTokenizer, GreedyLongestMatchFirst) {
+  auto t = localize::WordPieceTokenizer::FromTokens(kTextVocab, "vocab");
+  ASSERT_TRUE(t) << t.error().message;
+  // "lentils": lent + ##ils (longest), not lent + ##il + ##s.
+  EXPECT_EQ(t->Pieces("lentils"), (std::vector<std::string>{"lent", "##ils"}));
+  EXPECT_EQ(t->Pieces("lentil"), (std::vector<std::string>{"lent", "##il"}));
+  // No complete split: the whole word is [UNK].
+  EXPECT_EQ(t->Pieces("lentx salt"),
+            (std::vector<std::string>{"[UNK]", "salt"}));
+  EXPECT_EQ(t->Pieces(std::string(101, 'a')),
+            (std::vector<std::string>{"[UNK]"}));
+  int real = 0;
+  EXPECT_EQ(t->Encode("Tata salt", 6, &real),
+            (std::vector<int64_t>{2, 4, 5, 3, 0, 0}));
+  EXPECT_EQ(real, 4);
+  // Truncation keeps [CLS] ... [SEP] within max_length.
+  EXPECT_EQ(t->Encode("tata salt tata salt", 4, &real),
+            (std::vector<int64_t>{2, 4, 5, 3}));
+}
+
+TEST(WordPieceTokenizer, VocabularyErrorsNameTheFile) {
+  auto missing = localize::WordPieceTokenizer::FromTokens(
+      {"[PAD]", "[UNK]", "[CLS]"}, "v.txt");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("v.txt: the vocabulary has no [SEP]"),
+            std::string::npos);
+  auto dup = localize::WordPieceTokenizer::FromTokens(
+      {"[PAD]", "[UNK]", "[CLS]", "[SEP]", "a", "a"}, "v.txt");
+  ASSERT_FALSE(dup);
+  EXPECT_NE(dup.error().message.find("v.txt:6: duplicate token"),
+            std::string::npos);
+  EXPECT_FALSE(localize::WordPieceTokenizer::Load("/nonexistent/vocab.txt"));
+}
+
+void ExpectUnit(const std::vector<float>& e, std::vector<double> want) {
+  double n = 0;
+  for (double w : want) n += w * w;
+  ASSERT_EQ(e.size(), want.size());
+  for (size_t i = 0; i < e.size(); ++i)
+    EXPECT_NEAR(e[i], want[i] / std::sqrt(n), 1e-6) << i;
+}
+
+TEST(OnnxTextEncoder, MeanPoolsTheLastHiddenStateOverRealTokens) {
+  REQUIRE_MODELS();
+  for (const char* model : {"text_encoder.onnx", "text_pooled.onnx"}) {
+    SCOPED_TRACE(model);
+    localize::OnnxTextEncoderOptions o;
+    o.model = *Models() / model;
+    o.max_length = 8;  // the tiny model's fixed L
+    auto enc = localize::MakeOnnxTextEncoder(o);
+    ASSERT_TRUE(enc) << enc.error().message;
+    EXPECT_EQ((*enc)->dim(), 4);
+    EXPECT_NE((*enc)->name().find("-d4-L8"), std::string::npos);
+    std::vector<float> e(4);
+    // tata + salt (+ [CLS], [SEP] rows of zeros); [PAD]'s (0, 0, 9, 0) row
+    // is masked out, or the third component would dominate.
+    (*enc)->Encode("Tata Salt", e);
+    ExpectUnit(e, {1, 1, 0, 0});
+    (*enc)->Encode("lentils, laxmi", e);  // lent + ##ils + , + laxmi
+    ExpectUnit(e, {1, 2, 2, 0});
+    (*enc)->Encode("xyz", e);  // [UNK]
+    ExpectUnit(e, {0, 0, 0, 1});
+    (*enc)->Encode("", e);  // nothing to encode
+    EXPECT_EQ(e, std::vector<float>(4, 0.0f));
+  }
+}
+
+TEST(OnnxTextEncoder, ErrorsNameTheFile) {
+  localize::OnnxTextEncoderOptions o;
+  o.model = "/nonexistent/model.onnx";
+  auto e = localize::MakeOnnxTextEncoder(o);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("/nonexistent/model.onnx"),
+            std::string::npos);
+  REQUIRE_MODELS();
+  o.model = *Models() / "embedder.onnx";  // an image model: wrong inputs
+  o.max_length = 8;
+  e = localize::MakeOnnxTextEncoder(o);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("embedder.onnx"), std::string::npos);
+  o.model = *Models() / "text_encoder.onnx";
+  o.vocab = *Models() / "missing_vocab.txt";
+  e = localize::MakeOnnxTextEncoder(o);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("missing_vocab.txt"), std::string::npos);
 }
 
 }  // namespace

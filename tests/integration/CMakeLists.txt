@@ -24,3 +24,5 @@ add_test(NAME cli.localize COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/localize_cli
 set_tests_properties(cli.localize PROPERTIES LABELS integration TIMEOUT 900)
 add_test(NAME cli.route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/route_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.route PROPERTIES LABELS integration TIMEOUT 900)
+add_test(NAME cli.llm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/llm_cli_test.sh $<TARGET_FILE:gist>)
+set_tests_properties(cli.llm PROPERTIES LABELS integration TIMEOUT 900)

@@ -21,6 +21,8 @@
 #include "gist/metrics/follower.h"
 #include "gist/metrics/instruction_judge.h"
 #include "gist/metrics/instruction_metrics.h"
+#include "gist/models/llm_instructions.h"
+#include "gist/models/llm_judge.h"
 #include "scoring/evaluators.h"
 
 namespace gist::harness {
@@ -84,6 +86,44 @@ json Row(const std::string& text, const metrics::InstructionEvaluation& e) {
           {"follower", metrics::ToJson(e.follow)}};
 }
 
+// Means of the llm judge's parsed scores per criterion, with the failures
+// counted (a failed criterion is no score, never a midpoint).
+struct LlmSums {
+  double c[5] = {0, 0, 0, 0, 0};
+  int parsed[5] = {0, 0, 0, 0, 0};
+  double avg = 0;
+  int with_avg = 0, texts = 0, failures = 0;
+  void Add(const models::LlmJudgeScores& s) {
+    for (int k = 0; k < 5; ++k)
+      if (s.criteria[k].score) {
+        c[k] += *s.criteria[k].score;
+        ++parsed[k];
+      }
+    if (s.avg) {
+      avg += *s.avg;
+      ++with_avg;
+    }
+    failures += s.failures;
+    ++texts;
+  }
+  json ToJson() const {
+    json j;
+    for (int k = 0; k < 5; ++k)
+      j[kCriteria[k]] = parsed[k] ? json(c[k] / parsed[k]) : json(nullptr);
+    j["avg"] = with_avg ? json(avg / with_avg) : json(nullptr);
+    j["texts"] = texts;
+    j["failed_criteria"] = failures;
+    return j;
+  }
+};
+
+constexpr models::VisualInput kVisualInputs[] = {
+    models::VisualInput::kFull,
+    models::VisualInput::kTopologyOnly,
+    models::VisualInput::kMapOnly,
+    models::VisualInput::kTextOnly,
+    models::VisualInput::kNaiveMap};
+
 }  // namespace
 
 Result<json> ScoreInstructions(const ScoringContext& ctx) {
@@ -136,11 +176,28 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                               {"no_distances", no_dist},
                               {"no_chunking", no_chunk}};
 
+  // The llm writers (the paper's visual ablation) and judge, when asked.
+  std::vector<std::unique_ptr<models::LlmLanguageModel>> llm_writers;
+  std::unique_ptr<models::LlmJudge> llm_judge;
+  json llm_failures = json::array();
+  if (ctx.llm.client && ctx.llm.instructions) {
+    for (models::VisualInput v : kVisualInputs)
+      llm_writers.push_back(std::make_unique<models::LlmLanguageModel>(
+          ctx.llm.client, ctx.built, &ctx.topology->graph, v));
+  }
+  if (ctx.llm.client && ctx.llm.judge)
+    llm_judge = std::make_unique<models::LlmJudge>(ctx.llm.client);
+  auto llm_key = [](const models::LlmLanguageModel& w) {
+    const std::string n = w.name();
+    return "llm_" + n.substr(n.rfind('/') + 1);
+  };
+
   // The instructions for one target, by method; "" when the map cannot
   // route there (judged and followed as an empty text: a failure).
   auto make_texts =
       [&](const std::string& query,
-          std::string* why) -> Result<std::map<std::string, std::string>> {
+          std::string* why,
+          bool with_llm) -> Result<std::map<std::string, std::string>> {
     std::map<std::string, std::string> texts;
     for (const char* m : {"gist",
                           "naive",
@@ -149,6 +206,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                           "no_distances",
                           "no_chunking"})
       texts[m] = "";
+    if (with_llm)
+      for (const auto& w : llm_writers) texts[llm_key(*w)] = "";
     auto target =
         instructions::FindRouteTarget(view, query, scene.entrance.p_m);
     if (!target) {
@@ -179,10 +238,25 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     GIST_ASSIGN_OR_RETURN(auto seen, describer->Describe(frames, target->name));
     texts["navcomposer"] = instructions::ComposeNavComposer(
         frames, seen, target->name, nav_options);
+    for (const auto& w : llm_writers) {
+      if (!with_llm) break;
+      auto text = w->Write(prep.prompt);
+      if (!text && text.error().code != ErrorCode::kParse)
+        return std::unexpected(text.error());
+      if (text) {
+        texts[llm_key(*w)] = *text;
+      } else {
+        // A reply that does not parse: recorded, judged as no text.
+        llm_failures.push_back({{"target", query},
+                                {"method", llm_key(*w)},
+                                {"failure", text.error().message}});
+      }
+    }
     return texts;
   };
 
   std::map<std::string, Sums> by_method;
+  std::map<std::string, LlmSums> llm_by_method;
   std::map<std::string, std::map<std::string, Sums>> by_difficulty;
   json rows = json::array();
   json examples = json::object();
@@ -190,7 +264,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   for (const scenes::Scenario& sc : scene.scenarios) {
     const auto s0 = std::chrono::steady_clock::now();
     std::string why;
-    GIST_ASSIGN_OR_RETURN(auto texts, make_texts(sc.target, &why));
+    GIST_ASSIGN_OR_RETURN(auto texts, make_texts(sc.target, &why, true));
     const metrics::TruthRoute route = metrics::MakeTruthRoute(
         truth, scene.entrance, sc.route_m, sc.goal_m, sc.sku_id, catalogue);
     const std::string difficulty(
@@ -215,6 +289,12 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
       by_method[method].Add(e);
       by_difficulty[difficulty][method].Add(e);
       row[method] = Row(text, e);
+      if (llm_judge) {
+        GIST_ASSIGN_OR_RETURN(models::LlmJudgeScores ls,
+                              llm_judge->Judge(text, sc.target, route));
+        llm_by_method[method].Add(ls);
+        row[method]["llm_judge"] = models::ToJson(ls);
+      }
     }
     if (sc.target == "Mother's Recipe Pickle" ||
         sc.target == "Swad Blackeye Peas") {
@@ -248,7 +328,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
         oracle.RouteTo(placement->position_m.head<2>());
     if (!gt.reachable || gt.polyline_m.empty()) continue;
     std::string why;
-    GIST_ASSIGN_OR_RETURN(auto texts, make_texts(p.target, &why));
+    GIST_ASSIGN_OR_RETURN(auto texts, make_texts(p.target, &why, false));
     const metrics::TruthRoute route =
         metrics::MakeTruthRoute(truth,
                                 scene.entrance,
@@ -289,6 +369,25 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   json abl;
   for (const Method& a : ablations) abl[a.key] = by_method[a.key].ToJson();
   out["ablations"] = abl;
+  if (!llm_writers.empty()) {
+    // The paper's visual ablation (§6.4), judged like every method.
+    json llm;
+    int cardinal = 0;
+    for (const auto& w : llm_writers) {
+      const std::string k = llm_key(*w);
+      llm[k.substr(4)] = by_method[k].ToJson();
+      cardinal += w->cardinal_replies();
+    }
+    out["llm_instructions"] = {{"writer", llm_writers.front()->name()},
+                               {"visual_ablation", llm},
+                               {"cardinal_replies", cardinal},
+                               {"failures", llm_failures}};
+  }
+  if (llm_judge) {
+    json by;
+    for (const auto& [m, s] : llm_by_method) by[m] = s.ToJson();
+    out["llm_judge"] = {{"judge", llm_judge->name()}, {"by_method", by}};
+  }
   json diff;
   for (const auto& [d, methods] : by_difficulty) {
     json dj;

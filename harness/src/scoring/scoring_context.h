@@ -16,7 +16,19 @@
 #include "gist/semantic/semantic_map.h"
 #include "gist/topology/topology_builder.h"
 
+namespace gist::models {
+class ChatClient;
+}
+
 namespace gist::harness {
+
+// The model back ends the instruction scoring adds (gist map --instructions
+// llm, --judge llm); a null client: none.
+struct LlmScoring {
+  models::ChatClient* client = nullptr;
+  bool instructions = false;  // the llm writer and its visual ablation
+  bool judge = false;         // the llm judge beside the rubric judge
+};
 
 struct ScoringContext {
   std::filesystem::path out_dir;      // the map bundle being written
@@ -40,6 +52,7 @@ struct ScoringContext {
   // to timings.json beside metrics.json: they differ from run to run, so they
   // stay out of metrics.json, which is byte-identical for the same inputs.
   nlohmann::json* timings = nullptr;
+  LlmScoring llm;
 };
 
 }  // namespace gist::harness
