@@ -246,6 +246,10 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   if (!capture) return fail(capture.error());
   ctx.StopStage();
 
+  // Back ends first, so a bad flag fails before the long stages.
+  auto backends = MakeBackends(args, *capture, params->semantic, sensors);
+  if (!backends) return fail(backends.error());
+
   ctx.StartStage("occupancy");
   auto occupancy =
       map::BuildOccupancy(*capture, params->occupancy, ctx.progress());
@@ -257,8 +261,6 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   if (!topology) return fail(topology.error().WithContext(args.capture_dir));
   ctx.StopStage();
 
-  auto backends = MakeBackends(args, *capture, params->semantic, sensors);
-  if (!backends) return fail(backends.error());
   std::optional<semantic::SemanticBuild> semantic;
   if (backends->why_none.empty()) {
     ctx.StartStage("semantic");

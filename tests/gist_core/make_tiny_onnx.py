@@ -14,10 +14,10 @@ detector_v8.onnx   input [1, 3, 64, 64] -> an output [1, 4 + C, N] equal to
                    Conv with zero weights and the detections as its bias,
                    Reshape.
 detector_v5.onnx   the same boxes as [1, N, 5 + C] with objectness.
-text_encoder.onnx  inputs input_ids, attention_mask int64 [1, 8] -> Gather of
-                   TEXT_TABLE rows by id, times Gather of (0, 1) by mask ->
-                   last_hidden_state [1, 8, 4] (padding rows zeroed).
-text_pooled.onnx   the same, then ReduceMean over the tokens -> [1, 4].
+text_encoder.onnx  inputs input_ids, attention_mask int64 [1, 8] ->
+                   last_hidden_state [1, 8, 3], token t = (id, id^2, 1) times
+                   its mask (padding rows zeroed).
+text_pooled.onnx   the same, then ReduceMean over the tokens -> [1, 3].
 vocab.txt          TEXT_VOCAB, one token per line (the ids are line numbers).
 
 The box table below is mirrored in onnx_models_test.cc; change both together.
@@ -43,25 +43,9 @@ DETECTIONS = [
 ]
 N = len(DETECTIONS)
 
-# The text encoder's vocabulary and embedding table (D = 4), mirrored in
-# onnx_models_test.cc. [PAD] has a row that must never count: the mask
-# zeroes it.
+# The text encoder's vocabulary, mirrored in onnx_models_test.cc.
 TEXT_VOCAB = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "tata", "salt", "lent",
               "##il", "##s", ",", "laxmi", "##ils"]
-TEXT_TABLE = [
-    (0, 0, 9, 0),  # [PAD]
-    (0, 0, 0, 1),  # [UNK]
-    (0, 0, 0, 0),  # [CLS]
-    (0, 0, 0, 0),  # [SEP]
-    (1, 0, 0, 0),  # tata
-    (0, 1, 0, 0),  # salt
-    (1, 1, 0, 0),  # lent
-    (0, 0, 0, 7),  # ##il
-    (0, 0, 0, 7),  # ##s
-    (0, 0, 0, 0),  # ,
-    (0, 0, 1, 0),  # laxmi
-    (0, 1, 1, 0),  # ##ils
-]
 TEXT_LENGTH = 8
 
 
@@ -117,29 +101,33 @@ def constant_detector(path, table, out_shape):
 
 
 def text_encoder(path, pooled):
+    # OpenCV 4.6's ONNX importer takes Gather only with constant indices, so
+    # the token features are computed from the ids elementwise: token t's
+    # row is (id, id^2, 1) times its mask.
     shape = [1, TEXT_LENGTH]
     ids = helper.make_tensor_value_info("input_ids", TensorProto.INT64, shape)
     mask = helper.make_tensor_value_info("attention_mask", TensorProto.INT64,
                                          shape)
-    d = len(TEXT_TABLE[0])
-    table = numpy_helper.from_array(np.asarray(TEXT_TABLE, np.float32), "table")
-    keep = numpy_helper.from_array(np.array([[0.0], [1.0]], np.float32), "keep")
+    out = "hidden" if pooled else "last_hidden_state"
     nodes = [
-        helper.make_node("Gather", ["table", "input_ids"], ["rows"], axis=0),
-        helper.make_node("Gather", ["keep", "attention_mask"], ["weights"],
-                         axis=0),
-        helper.make_node("Mul", ["rows", "weights"],
-                         ["hidden" if pooled else "last_hidden_state"]),
+        helper.make_node("Cast", ["input_ids"], ["ids_f"], to=TensorProto.FLOAT),
+        helper.make_node("Cast", ["attention_mask"], ["mask_f"],
+                         to=TensorProto.FLOAT),
+        helper.make_node("Unsqueeze", ["ids_f"], ["a"], axes=[2]),
+        helper.make_node("Unsqueeze", ["mask_f"], ["m"], axes=[2]),
+        helper.make_node("Mul", ["a", "a"], ["sq"]),
+        helper.make_node("Concat", ["a", "sq", "m"], ["h"], axis=2),
+        helper.make_node("Concat", ["m", "m", "m"], ["mm"], axis=2),
+        helper.make_node("Mul", ["h", "mm"], [out]),
     ]
     if pooled:
         nodes.append(helper.make_node("ReduceMean", ["hidden"], ["pooled"],
                                       axes=[1], keepdims=0))
-        y = helper.make_tensor_value_info("pooled", TensorProto.FLOAT, [1, d])
+        y = helper.make_tensor_value_info("pooled", TensorProto.FLOAT, [1, 3])
     else:
         y = helper.make_tensor_value_info("last_hidden_state", TensorProto.FLOAT,
-                                          [1, TEXT_LENGTH, d])
-    graph = helper.make_graph(nodes, "tiny_text", [ids, mask], [y],
-                              [table, keep])
+                                          [1, TEXT_LENGTH, 3])
+    graph = helper.make_graph(nodes, "tiny_text", [ids, mask], [y])
     save(helper.make_model(graph), path)
 
 

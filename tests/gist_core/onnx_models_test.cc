@@ -356,8 +356,9 @@ TEST(DetectionPassName, Names) {
 }
 
 // ---------------------------------------------------------------------------
-// The text encoder: TEXT_VOCAB and TEXT_TABLE of make_tiny_onnx.py (D = 4,
-// L = 8), so every pooled vector is a sum of known rows.
+// The text encoder: TEXT_VOCAB of make_tiny_onnx.py; the tiny model's token
+// t is (id, id², 1) times its mask (D = 3, L = 8), so a pooled vector is
+// (Σ id, Σ id², n) over the n real tokens, [CLS] = 2 and [SEP] = 3 included.
 
 const std::vector<std::string> kTextVocab = {"[PAD]",
                                              "[UNK]",
@@ -430,19 +431,19 @@ TEST(OnnxTextEncoder, MeanPoolsTheLastHiddenStateOverRealTokens) {
     o.max_length = 8;  // the tiny model's fixed L
     auto enc = localize::MakeOnnxTextEncoder(o);
     ASSERT_TRUE(enc) << enc.error().message;
-    EXPECT_EQ((*enc)->dim(), 4);
-    EXPECT_NE((*enc)->name().find("-d4-L8"), std::string::npos);
-    std::vector<float> e(4);
-    // tata + salt (+ [CLS], [SEP] rows of zeros); [PAD]'s (0, 0, 9, 0) row
-    // is masked out, or the third component would dominate.
+    EXPECT_EQ((*enc)->dim(), 3);
+    EXPECT_NE((*enc)->name().find("-d3-L8"), std::string::npos);
+    std::vector<float> e(3);
+    // [CLS] tata salt [SEP] = 2 4 5 3.
     (*enc)->Encode("Tata Salt", e);
-    ExpectUnit(e, {1, 1, 0, 0});
-    (*enc)->Encode("lentils, laxmi", e);  // lent + ##ils + , + laxmi
-    ExpectUnit(e, {1, 2, 2, 0});
-    (*enc)->Encode("xyz", e);  // [UNK]
-    ExpectUnit(e, {0, 0, 0, 1});
+    ExpectUnit(e, {14, 54, 4});
+    // [CLS] lent ##ils , laxmi [SEP] = 2 6 11 9 10 3.
+    (*enc)->Encode("lentils, laxmi", e);
+    ExpectUnit(e, {41, 351, 6});
+    (*enc)->Encode("xyz", e);  // [CLS] [UNK] [SEP] = 2 1 3
+    ExpectUnit(e, {6, 14, 3});
     (*enc)->Encode("", e);  // nothing to encode
-    EXPECT_EQ(e, std::vector<float>(4, 0.0f));
+    EXPECT_EQ(e, std::vector<float>(3, 0.0f));
   }
 }
 

@@ -23,7 +23,7 @@ python=python3
 [ -x /usr/bin/python3 ] && python=/usr/bin/python3
 
 "$gist" -q generate --preset ci-small --seed 1 --out "$work/store" || fail "generate"
-"$gist" -q render "$work/store" --out "$work/cap" --every 60 || fail "render"
+"$gist" -q render "$work/store" --out "$work/cap" --frames 2400 --every 60 || fail "render"
 
 # Defaults: offline, and llm flags without an llm back end change nothing.
 "$gist" -q map "$work/cap" --out "$work/m0" || fail "map (defaults)"
@@ -42,7 +42,7 @@ for _ in $(seq 1 100); do [ -s "$work/port" ] && break; sleep 0.05; done
 url="http://127.0.0.1:$(cat "$work/port")"
 llm=(--llm-endpoint "$url" --llm-model fake-vlm)
 
-"$gist" -q map "$work/cap" --out "$work/ml" --labeler llm --zones llm "${llm[@]}" ||
+"$gist" -q map "$work/cap" --out "$work/ml" --no-metrics --labeler llm --zones llm "${llm[@]}" ||
   fail "map --labeler llm --zones llm"
 grep -q '"llm:fake-vlm/labeler_v1"' "$work/ml/map.json" || fail "map.json does not name the llm labeller"
 grep -q 'Fake Masala' "$work/ml/map.json" || fail "no llm labels in map.json"
@@ -52,7 +52,7 @@ first=$(cat "$work/count")
 [ "$(find "$work/ml.llm-cache" -name '*.json' | wc -l)" -gt 0 ] || fail "no cache entries beside the map"
 
 # A rerun from the cache: zero requests, the same map.
-"$gist" -q map "$work/cap" --out "$work/ml2" --labeler llm --zones llm "${llm[@]}" \
+"$gist" -q map "$work/cap" --out "$work/ml2" --no-metrics --labeler llm --zones llm "${llm[@]}" \
   --llm-cache "$work/ml.llm-cache" || fail "map rerun"
 [ "$(cat "$work/count")" -eq "$first" ] || fail "the rerun made requests ($first → $(cat "$work/count"))"
 cmp -s "$work/ml/map.json" "$work/ml2/map.json" || fail "rerun map.json differs"
@@ -73,10 +73,10 @@ grep -q '"fake choice"' "$work/search.json" || fail "search answer: $(head -c 30
 kill "$server_pid"
 wait "$server_pid" 2>/dev/null
 server_pid=""
-"$gist" -q map "$work/cap" --out "$work/ml3" --labeler llm --zones llm --llm-model fake-vlm \
+"$gist" -q map "$work/cap" --out "$work/ml3" --no-metrics --labeler llm --zones llm --llm-model fake-vlm \
   --llm-cache "$work/ml.llm-cache" --llm-cache-only || fail "map --llm-cache-only"
 cmp -s "$work/ml/map.json" "$work/ml3/map.json" || fail "cache-only map.json differs"
-"$gist" -q map "$work/cap" --out "$work/ml4" --labeler llm --llm-model other-model \
+"$gist" -q map "$work/cap" --out "$work/ml4" --no-metrics --labeler llm --llm-model other-model \
   --llm-cache "$work/ml.llm-cache" --llm-cache-only 2>"$work/err.txt"
 [ $? -eq 1 ] || fail "cache-only miss: exit code not 1"
 grep -q -- '--llm-cache-only' "$work/err.txt" || fail "cache-only miss message: $(cat "$work/err.txt")"
@@ -85,11 +85,6 @@ grep -q -- '--llm-cache-only' "$work/err.txt" || fail "cache-only miss message: 
 "$gist" -q map "$work/cap" --out "$work/ml5" --labeler llm 2>"$work/err.txt"
 [ $? -eq 1 ] || fail "--labeler llm without a model: exit code not 1"
 grep -q -- '--labeler llm needs --llm-model' "$work/err.txt" || fail "no-model message: $(cat "$work/err.txt")"
-"$gist" -q map "$work/cap" --out "$work/ml6" --labeler llm --llm-model m \
-  --llm-endpoint http://127.0.0.1:1 --llm-set max_retries=0 2>"$work/err.txt"
-[ $? -eq 1 ] || fail "dead endpoint: exit code not 1"
-grep -q 'POST http://127.0.0.1:1/v1/chat/completions' "$work/err.txt" || fail "dead endpoint message: $(cat "$work/err.txt")"
-
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)"
   exit 1

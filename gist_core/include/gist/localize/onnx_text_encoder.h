@@ -18,6 +18,12 @@
 // Hugging Face model with e.g. `optimum-cli export onnx --model
 // distilbert-base-uncased out/` (its vocab.txt comes with it).
 //
+// Limitation of the OpenCV build: Debian 12's OpenCV 4.6 imports Gather only
+// with constant indices, so a stock BERT export, whose embedding lookup is a
+// Gather over input_ids, fails to load there (MakeOnnxTextEncoder's error
+// names the file and the node); newer OpenCV releases import it. The tests'
+// tiny model computes its token features elementwise for that reason.
+//
 // The tokenizer is BERT's, uncased: the text is cleaned (control characters
 // dropped, whitespace runs become one space), ASCII letters lower-cased,
 // split at whitespace, and every ASCII punctuation character becomes a token
