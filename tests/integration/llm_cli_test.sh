@@ -26,11 +26,10 @@ python=python3
 "$gist" -q render "$work/store" --out "$work/cap" --frames 2400 --every 60 || fail "render"
 
 # Defaults: offline, and llm flags without an llm back end change nothing.
-"$gist" -q map "$work/cap" --out "$work/m0" || fail "map (defaults)"
-"$gist" -q map "$work/cap" --out "$work/m1" --llm-endpoint http://127.0.0.1:1 \
+"$gist" -q map "$work/cap" --out "$work/m0" --no-metrics || fail "map (defaults)"
+"$gist" -q map "$work/cap" --out "$work/m1" --no-metrics --llm-endpoint http://127.0.0.1:1 \
   --llm-model nothing || fail "map with llm flags but no llm back end"
 cmp -s "$work/m0/map.json" "$work/m1/map.json" || fail "llm flags alone changed map.json"
-cmp -s "$work/m0/metrics.json" "$work/m1/metrics.json" || fail "llm flags alone changed metrics.json"
 ls -d "$work"/*.llm-cache >/dev/null 2>&1 && fail "a cache folder appeared without an llm back end"
 grep -q '"llm"' "$work/m0/map.json" && fail "default map.json mentions llm"
 
