@@ -193,7 +193,7 @@ TEST(ChatClient, TimesOutAndRetries) {
   // With a retry the second attempt (queued behind the slow one on the
   // one-connection server) is answered once the first is abandoned.
   o.max_retries = 1;
-  o.timeout_s = 2.0;
+  o.timeout_s = 4.0;  // the first attempt waits ~1.25 s in the queue
   auto client = ChatClient::Create(o);
   ASSERT_TRUE(client);
   auto reply = (*client)->Complete(Hello());
