@@ -8,6 +8,7 @@
 //
 // Follower trials: 100 per instruction (the issue), 20 on the ci-* presets
 // so the CI map test stays fast.
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -255,6 +256,22 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     return texts;
   };
 
+  // The follower personas other than the default (research note §5.5),
+  // for the three methods.
+  std::vector<std::pair<std::string, metrics::FollowerParams>> personas;
+  for (const std::string& name : metrics::FollowerPersonas()) {
+    if (name == "sighted_typical") continue;
+    GIST_ASSIGN_OR_RETURN(metrics::FollowerParams pp,
+                          metrics::ApplyPersona(follower, name));
+    personas.emplace_back(name, pp);
+  }
+  std::map<std::string, std::map<std::string, Sums>> by_persona;
+  // For the judge's weight robustness (research note V7).
+  const std::vector<std::string> ranked = {"gist", "navcomposer", "naive"};
+  std::vector<std::vector<metrics::ParsedInstruction>> ranked_parsed(
+      ranked.size());
+  std::vector<metrics::TruthRoute> ranked_routes;
+
   std::map<std::string, Sums> by_method;
   std::map<std::string, LlmSums> llm_by_method;
   std::map<std::string, std::map<std::string, Sums>> by_difficulty;
@@ -295,7 +312,20 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
         llm_by_method[method].Add(ls);
         row[method]["llm_judge"] = models::ToJson(ls);
       }
+      const auto r = std::find(ranked.begin(), ranked.end(), method);
+      if (r == ranked.end()) continue;
+      ranked_parsed[r - ranked.begin()].push_back(e.parsed);
+      for (const auto& [name, pp] : personas) {
+        metrics::FollowTask task{e.parsed,
+                                 scene.entrance,
+                                 route,
+                                 metrics::SeedOf(sc.id + "/" + method)};
+        metrics::InstructionEvaluation pe = e;
+        pe.follow = metrics::Follow(task, truth, pp);
+        by_persona[name][method].Add(pe);
+      }
     }
+    ranked_routes.push_back(route);
     if (sc.target == "Mother's Recipe Pickle" ||
         sc.target == "Swad Blackeye Peas") {
       json ex;
@@ -395,6 +425,32 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     diff[d] = dj;
   }
   out["by_difficulty"] = diff;
+  // Follower figures per persona (the judge's scores do not change).
+  json pers = json::object();
+  for (const auto& [name, methods] : by_persona) {
+    json pj;
+    for (const auto& [m, sums] : methods) {
+      const json all = sums.ToJson();
+      pj[m] = {{"follower_success", all["follower_success"]},
+               {"follower_success_3m", all["follower_success_3m"]},
+               {"spl", all["spl"]},
+               {"ndtw", all["ndtw"]}};
+    }
+    pers[name] = pj;
+  }
+  out["personas"] = pers;
+  const auto r0 = std::chrono::steady_clock::now();
+  if (!ranked_routes.empty())
+    out["judge_robustness"] = metrics::JudgeRobustness(ranked,
+                                                       ranked_parsed,
+                                                       ranked_routes,
+                                                       truth,
+                                                       judge,
+                                                       /*draws=*/200,
+                                                       /*seed=*/1);
+  const double robustness_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - r0)
+          .count();
   out["probe"] = {
       {"targets", static_cast<int>(probe_rows.size())},
       {"success", probe_success},
@@ -418,7 +474,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
         {"scenario_count", static_cast<int>(scene.scenarios.size())},
         {"methods_per_scenario", static_cast<int>(by_method.size())},
         {"follower_trials", follower.trials},
-        {"probes_s", probe_seconds}};
+        {"probes_s", probe_seconds},
+        {"judge_robustness_s", robustness_seconds}};
   }
   return out;
 }
