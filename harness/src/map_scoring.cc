@@ -28,7 +28,8 @@ Result<std::string> ScoreMapAgainstTruth(
     double floor_height_m,
     const std::filesystem::path& capture_dir,
     const nlohmann::json& sensors,
-    uint64_t sensor_seed) {
+    uint64_t sensor_seed,
+    const LlmScoring& llm) {
   // Wall time of each part of the scoring, for timings.json (never
   // metrics.json, which stays byte-identical between runs).
   nlohmann::json parts_s = nlohmann::json::object();
@@ -162,6 +163,7 @@ Result<std::string> ScoreMapAgainstTruth(
   sctx.floor_height_m = floor_height_m;
   sctx.sensors = sensors;
   sctx.sensor_seed = sensor_seed;
+  sctx.llm = llm;
   nlohmann::json timings = nlohmann::json::object();
   sctx.timings = &timings;
   struct Evaluator {

@@ -14,6 +14,11 @@ detector_v8.onnx   input [1, 3, 64, 64] -> an output [1, 4 + C, N] equal to
                    Conv with zero weights and the detections as its bias,
                    Reshape.
 detector_v5.onnx   the same boxes as [1, N, 5 + C] with objectness.
+text_encoder.onnx  inputs input_ids, attention_mask int64 [1, 8] ->
+                   last_hidden_state [1, 8, 3], token t = (id, id^2, 1) times
+                   its mask (padding rows zeroed).
+text_pooled.onnx   the same, then ReduceMean over the tokens -> [1, 3].
+vocab.txt          TEXT_VOCAB, one token per line (the ids are line numbers).
 
 The box table below is mirrored in onnx_models_test.cc; change both together.
 """
@@ -37,6 +42,11 @@ DETECTIONS = [
     (0, 0, 0, 0, 0.0, 0.0),
 ]
 N = len(DETECTIONS)
+
+# The text encoder's vocabulary, mirrored in onnx_models_test.cc.
+TEXT_VOCAB = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "tata", "salt", "lent",
+              "##il", "##s", ",", "laxmi", "##ils"]
+TEXT_LENGTH = 8
 
 
 def save(model, path):
@@ -90,6 +100,37 @@ def constant_detector(path, table, out_shape):
     save(helper.make_model(graph), path)
 
 
+def text_encoder(path, pooled):
+    # OpenCV 4.6's ONNX importer takes Gather only with constant indices, so
+    # the token features are computed from the ids elementwise: token t's
+    # row is (id, id^2, 1) times its mask.
+    shape = [1, TEXT_LENGTH]
+    ids = helper.make_tensor_value_info("input_ids", TensorProto.INT64, shape)
+    mask = helper.make_tensor_value_info("attention_mask", TensorProto.INT64,
+                                         shape)
+    out = "hidden" if pooled else "last_hidden_state"
+    nodes = [
+        helper.make_node("Cast", ["input_ids"], ["ids_f"], to=TensorProto.FLOAT),
+        helper.make_node("Cast", ["attention_mask"], ["mask_f"],
+                         to=TensorProto.FLOAT),
+        helper.make_node("Unsqueeze", ["ids_f"], ["a"], axes=[2]),
+        helper.make_node("Unsqueeze", ["mask_f"], ["m"], axes=[2]),
+        helper.make_node("Mul", ["a", "a"], ["sq"]),
+        helper.make_node("Concat", ["a", "sq", "m"], ["h"], axis=2),
+        helper.make_node("Concat", ["m", "m", "m"], ["mm"], axis=2),
+        helper.make_node("Mul", ["h", "mm"], [out]),
+    ]
+    if pooled:
+        nodes.append(helper.make_node("ReduceMean", ["hidden"], ["pooled"],
+                                      axes=[1], keepdims=0))
+        y = helper.make_tensor_value_info("pooled", TensorProto.FLOAT, [1, 3])
+    else:
+        y = helper.make_tensor_value_info("last_hidden_state", TensorProto.FLOAT,
+                                          [1, TEXT_LENGTH, 3])
+    graph = helper.make_graph(nodes, "tiny_text", [ids, mask], [y])
+    save(helper.make_model(graph), path)
+
+
 def main():
     out = sys.argv[1]
     os.makedirs(out, exist_ok=True)
@@ -106,6 +147,10 @@ def main():
         axis=1)
     constant_detector(os.path.join(out, "detector_v5.onnx"), v5,
                       [1, N, 5 + CLASSES])
+    text_encoder(os.path.join(out, "text_encoder.onnx"), pooled=False)
+    text_encoder(os.path.join(out, "text_pooled.onnx"), pooled=True)
+    with open(os.path.join(out, "vocab.txt"), "w") as f:
+        f.write("\n".join(TEXT_VOCAB) + "\n")
 
 
 if __name__ == "__main__":
