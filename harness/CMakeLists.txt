@@ -16,3 +16,20 @@ target_link_libraries(gist PRIVATE gist_harness)
 target_compile_definitions(gist PRIVATE GIST_VERSION="${PROJECT_VERSION}")
 set_target_properties(gist PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 gist_target_options(gist)
+
+# gist serve: the page (harness/web/) embedded into the binary, and
+# cpp-httplib (Debian's libcpp-httplib-dev: a header and a shared library).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+set(GIST_WEB_FILES ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html
+                   ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
+                   ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css)
+set(GIST_WEB_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/gist_web_assets.h)
+add_custom_command(OUTPUT ${GIST_WEB_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${GIST_WEB_HEADER} "-DFILES=${GIST_WEB_FILES}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedWebAssets.cmake
+  DEPENDS ${GIST_WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedWebAssets.cmake
+  COMMENT "Embedding the gist serve page")
+target_sources(gist_harness PRIVATE ${GIST_WEB_HEADER})
+target_include_directories(gist_harness PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(gist_harness PUBLIC PkgConfig::CPP_HTTPLIB)

@@ -13,6 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   # onnx_models_test writes its tiny ONNX models with these.
   python3-onnx python3-numpy
+  # gist serve (cpp-httplib) and its browser test (tests/web: Chromium, Node.js).
+  libcpp-httplib-dev chromium nodejs
 )
 
 # One dpkg-query for all packages; anything not "install ok installed" is missing.

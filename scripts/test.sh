@@ -11,6 +11,7 @@ root=$PWD
 jobs=$(nproc)
 
 bash scripts/install-deps.sh
+bash scripts/install-node-deps.sh
 
 echo "== release build (warnings as errors)"
 # One ctest test per GoogleTest suite (cmake/GistTestSuites.cmake): each suite

@@ -38,5 +38,7 @@ if(NOT GIST_CORE_ONLY)
     gist_test_binary(metrics_tests metrics gist_metrics gist_generators)
   endif()
   gist_test_binary(harness_tests harness gist_harness)
+  # gist serve's handlers are the harness's own (harness/src/web_app.h).
+  target_include_directories(harness_tests PRIVATE ${PROJECT_SOURCE_DIR}/harness/src)
   add_subdirectory(integration)
 endif()

@@ -16,6 +16,7 @@
 
 #include "backends.h"
 #include "commands.h"
+#include "map_answers.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/capture/capture.h"
 #include "gist/common/json_override.h"
@@ -141,22 +142,8 @@ int RunLocalize(const LocalizeArgs& args, CliContext& ctx) {
   localize::Localizer localizer(*pose_map, encoder);
   const localize::QueryResult q = localizer.Query(*labels, options->k);
   const bool found = q.status == localize::QueryStatus::kOk;
-  auto zone_of = [&](const Eigen::Vector2d& p) -> std::string {
-    if (!loaded->has_zones) return {};
-    const int z = loaded->zones.ZoneAt(loaded->grid, p);
-    return z >= 0 ? loaded->zones.zone_ids[z] : std::string();
-  };
   if (args.json) {
-    nlohmann::json hyps = nlohmann::json::array();
-    for (const auto& h : q.top) {
-      hyps.push_back({{"pose", h.pose},
-                      {"x_m", h.p_m.x()},
-                      {"y_m", h.p_m.y()},
-                      {"heading_deg", Degrees(h.heading_rad)},
-                      {"score", h.score},
-                      {"zone", zone_of(h.p_m)},
-                      {"sees", pose_map->Text(h.pose)}});
-    }
+    nlohmann::json hyps = HypothesesJson(q, *pose_map, *loaded);
     nlohmann::json doc = {{"format_version", 1},
                           {"map", args.map_dir},
                           {"capture", args.capture_dir},
@@ -184,7 +171,10 @@ int RunLocalize(const LocalizeArgs& args, CliContext& ctx) {
   std::printf("top %zu of %d poses:\n", q.top.size(), pose_map->size());
   for (size_t i = 0; i < q.top.size(); ++i) {
     const auto& h = q.top[i];
-    const std::string zone = zone_of(h.p_m);
+    const std::string zone =
+        loaded->has_zones && loaded->zones.ZoneAt(loaded->grid, h.p_m) >= 0
+            ? loaded->zones.zone_ids[loaded->zones.ZoneAt(loaded->grid, h.p_m)]
+            : std::string();
     std::printf("  %zu. (%.2f, %.2f) m heading %3.0f°  cosine %.3f%s%s\n",
                 i + 1,
                 h.p_m.x(),

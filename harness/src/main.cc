@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   gist::harness::AddRouteCommand(app, ctx, &exit_code);
   gist::harness::AddSearchCommand(app, ctx, &exit_code);
   gist::harness::AddLocalizeCommand(app, ctx, &exit_code);
+  gist::harness::AddServeCommand(app, ctx, &exit_code);
   gist::harness::AddBenchCommand(app, ctx, &exit_code);
   try {
     app.parse(argc, argv);

@@ -19,6 +19,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "map_answers.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/capture/capture.h"
 #include "gist/common/json_override.h"
@@ -64,29 +65,6 @@ bool ParsePoint(const std::string& s, Eigen::Vector2d* p) {
   *p = {x, y};
   return true;
 }
-
-// The map's capture folder as map.json records it: absolute, relative to the
-// working directory, or relative to the map's parent folder.
-std::optional<fs::path> CaptureDir(const fs::path& map_dir) {
-  auto j = ReadJsonFile((map_dir / "map.json").string());
-  if (!j || !j->contains("capture") || !(*j)["capture"].contains("path") ||
-      !(*j)["capture"]["path"].is_string())
-    return std::nullopt;
-  const fs::path p = (*j)["capture"]["path"].get<std::string>();
-  std::error_code ec;
-  if (p.is_absolute())
-    return fs::is_directory(p, ec) ? std::optional(p) : std::nullopt;
-  if (fs::is_directory(p, ec)) return p;
-  const fs::path beside = map_dir.parent_path() / p;
-  if (fs::is_directory(beside, ec)) return beside;
-  return std::nullopt;
-}
-
-struct Start {
-  Eigen::Vector2d p_m = Eigen::Vector2d::Zero();
-  std::optional<double> heading_deg;
-  std::string source;
-};
 
 int RunRoute(const RouteArgs& args, CliContext& ctx) {
   auto fail = [&](const Error& e) { return ctx.Fail("route", e); };
@@ -163,66 +141,34 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
         "the map has no products (geometry only): the target can only be a "
         "zone estimate, and there are no landmarks");
 
-  // The capture's ground truth, when there is one.
-  const std::optional<fs::path> capture_dir = CaptureDir(args.map_dir);
-  const std::optional<fs::path> scene_json =
-      capture_dir && fs::exists(*capture_dir / "ground_truth" / "scene.json")
-          ? std::optional(*capture_dir / "ground_truth" / "scene.json")
-          : std::nullopt;
-  std::optional<scenes::Scene> scene;
-  if (scene_json) {
-    auto s = scenes::ReadScene(*scene_json);
-    if (!s) return fail(s.error());
-    scene = std::move(*s);
-  }
-
-  Start start;
+  RouteStart start;
   if (args.from.size() == 2) {
     start.p_m = {args.from[0], args.from[1]};
     start.source = "--from";
-  } else if (scene) {
-    start.p_m = scene->entrance.p_m;
-    start.heading_deg = scene->entrance.yaw_rad * 180.0 / M_PI;
-    start.source = "the entrance (" + scene_json->string() + ")";
-  } else if (capture_dir) {
-    auto cap = capture::Capture::Open(*capture_dir);
-    if (!cap) return fail(cap.error());
-    if (cap->frames().empty())
-      return fail(Error{ErrorCode::kInvalidArgument,
-                        capture_dir->string() + ": the capture has no frames"});
-    const Eigen::Isometry3d& pose = cap->frame(0).world_T_camera;
-    start.p_m = {pose.translation().x(), -pose.translation().z()};
-    const Eigen::Vector3d f = pose.linear().col(2);
-    if (std::hypot(f.x(), f.z()) > 1e-6)
-      start.heading_deg = std::atan2(-f.z(), f.x()) * 180.0 / M_PI;
-    start.source = "the capture's first pose (" + capture_dir->string() + ")";
-  } else if (const int n = semantic::DefaultStartNode(loaded->graph); n >= 0) {
-    start.p_m = loaded->graph.node(n).position_m;
-    start.source = "the first node of the graph's largest component";
+    // navcomposer still needs the capture's ground truth.
+    if (auto s = ReadGroundTruth(args.map_dir, &start); !s)
+      return fail(s.error());
   } else {
-    return fail(Error{ErrorCode::kInvalidArgument,
-                      args.map_dir + ": the map's graph has no edges"});
+    auto found = FindRouteStart(args.map_dir, loaded->graph);
+    if (!found) return fail(found.error());
+    start = std::move(*found);
   }
+  const std::optional<fs::path>& capture_dir = start.capture_dir;
+  const std::optional<fs::path>& scene_json = start.scene_json;
+  const std::optional<scenes::Scene>& scene = start.scene;
 
-  instructions::MapView view;
-  view.grid = &loaded->grid;
-  view.graph = &loaded->graph;
-  view.products = &loaded->products;
-  view.product_zones = &loaded->product_zones;
-  view.zones = loaded->has_zones ? &loaded->zones : nullptr;
-  view.ontology = &*ontology;
-  view.route = *route_options;
-  auto target = instructions::FindRouteTarget(view, args.to, start.p_m);
-  if (!target) {
-    if (target.error().code == ErrorCode::kNotFound) {
-      std::cout << "no target: " << target.error().message << "\n";
+  const instructions::MapView view =
+      MakeMapView(*loaded, *ontology, *route_options);
+  auto product = PrepareProductRoute(view, args.to, start, *lm);
+  if (!product) {
+    if (product.error().code == ErrorCode::kNotFound) {
+      std::cout << "no target: " << product.error().message << "\n";
       return kExitNoRoute;
     }
-    return fail(target.error());
+    return fail(product.error());
   }
-  auto prep = instructions::PrepareRoute(
-      view, start.p_m, start.heading_deg, *target, *lm);
-  if (!prep) return fail(prep.error());
+  const instructions::RouteTarget* target = &product->target;
+  const instructions::PreparedRoute* prep = &product->prep;
   if (!prep->route.ok()) {
     std::cout << routing::FormatRoute(prep->route);
     return kExitNoRoute;
@@ -258,27 +204,7 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
   }
 
   if (args.json) {
-    nlohmann::json lms = nlohmann::json::array();
-    for (const auto& m : prep->landmarks)
-      lms.push_back(instructions::ToJson(m));
-    nlohmann::json j = {
-        {"method", args.method},
-        {"instruction", text},
-        {"target",
-         {{"name", target->name},
-          {"position_m", {target->position_m.x(), target->position_m.y()}},
-          {"zone_estimate", target->zone_estimate},
-          {"zone", target->zone_name},
-          {"reason", target->reason}}},
-        {"start",
-         {{"position_m", {start.p_m.x(), start.p_m.y()}},
-          {"heading_deg",
-           start.heading_deg ? nlohmann::json(*start.heading_deg)
-                             : nlohmann::json()},
-          {"source", start.source}}},
-        {"landmarks", lms},
-        {"route", routing::ToJson(prep->route)}};
-    std::cout << j.dump(1) << "\n";
+    std::cout << ToJson(*product, start, args.method, text).dump(1) << "\n";
     return 0;
   }
   std::cout << StrFormat("target: %s at (%.2f, %.2f) — %s\n",

@@ -15,6 +15,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "map_answers.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
@@ -58,11 +59,13 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
   // bundle has them; without, fallbacks use the mapped products.
   const semantic::ZoneMap* zones = loaded->has_zones ? &loaded->zones : nullptr;
   semantic::ProductSearch search(*ontology, loaded->products, zones);
-  auto answer = search.Search(args.query, options);
-  if (!answer) return fail(answer.error());
-  if (answer->status == semantic::SearchStatus::kInvalidQuery)
-    return fail(
-        Error{ErrorCode::kInvalidArgument, "query: " + answer->message});
+  std::optional<Eigen::Vector2d> from;
+  if (args.from.size() == 2) from = Eigen::Vector2d(args.from[0], args.from[1]);
+  auto reply = SearchAndRoute(*loaded, search, args.query, from, options);
+  if (!reply) return fail(reply.error());
+  if (reply->answer.status == semantic::SearchStatus::kInvalidQuery)
+    return fail(Error{ErrorCode::kInvalidArgument,
+                      "query: " + reply->answer.message});
   if (!loaded->has_products)
     ctx.Info(
         "the map has no products (geometry only): answers are zone estimates "
@@ -71,45 +74,19 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
     ctx.Info(
         "the map has no zones section: zone fallbacks use the mapped products");
 
-  // Route from the start through every target with a position.
-  Eigen::Vector2d from_m = Eigen::Vector2d::Zero();
-  bool has_from = false;
-  if (args.from.size() == 2) {
-    from_m = {args.from[0], args.from[1]};
-    has_from = true;
-  } else if (const int node = semantic::DefaultStartNode(loaded->graph);
-             node >= 0) {
-    from_m = loaded->graph.node(node).position_m;
-    has_from = true;
-  }
-  std::optional<routing::MultiStopResult> plan;
-  std::vector<int> point_target;
-  if (has_from) {
-    auto routed = semantic::RouteToTargets(
-        &*answer, loaded->graph, loaded->grid, from_m, loaded->params.route);
-    if (!routed) return fail(routed.error());
-    plan = std::move(routed->plan);
-    point_target = std::move(routed->point_target);
-  }
-  const int code =
-      answer->status == semantic::SearchStatus::kNotFound ? kExitNoRoute : 0;
-
+  const int code = reply->answer.status == semantic::SearchStatus::kNotFound
+                       ? kExitNoRoute
+                       : 0;
   if (args.json) {
-    nlohmann::json j = semantic::ToJson(*answer);
-    j["from_m"] = {from_m.x(), from_m.y()};
-    if (plan) {
-      nlohmann::json r = routing::ToJson(*plan);
-      // Order as target indices of the answer.
-      nlohmann::json order = nlohmann::json::array();
-      for (int k : plan->order) order.push_back(point_target[k]);
-      r["target_order"] = order;
-      j["route"] = r;
-    }
-    std::cout << j.dump(1) << "\n";
+    std::cout << ToJson(*reply).dump(1) << "\n";
     return code;
   }
+  const Eigen::Vector2d& from_m = reply->from_m;
+  const bool has_from = reply->has_from;
+  const std::optional<routing::MultiStopResult>& plan = reply->plan;
+  const std::vector<int>& point_target = reply->point_target;
 
-  const semantic::SearchAnswer& a = *answer;
+  const semantic::SearchAnswer& a = reply->answer;
   std::string intent(semantic::SearchIntentName(a.intent));
   if (!a.dish.empty()) intent += " " + a.dish;
   if (!a.attributes.empty()) {

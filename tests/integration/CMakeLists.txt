@@ -24,3 +24,9 @@ add_test(NAME cli.localize COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/localize_cli
 set_tests_properties(cli.localize PROPERTIES LABELS integration TIMEOUT 900)
 add_test(NAME cli.route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/route_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.route PROPERTIES LABELS integration TIMEOUT 900)
+
+# gist serve's page in Debian's headless Chromium (tests/web): needs
+# /usr/bin/chromium (install-deps.sh) and tests/web/node_modules
+# (scripts/install-node-deps.sh, which the test runs; fast when present).
+add_test(NAME web.e2e COMMAND bash ${PROJECT_SOURCE_DIR}/tests/web/web_e2e_test.sh $<TARGET_FILE:gist>)
+set_tests_properties(web.e2e PROPERTIES LABELS "web;integration" TIMEOUT 300)
