@@ -25,11 +25,12 @@ set(GIST_WEB_FILES ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html
                    ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
                    ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css)
 set(GIST_WEB_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/gist_web_assets.h)
+string(REPLACE ";" "|" GIST_WEB_FILE_LIST "${GIST_WEB_FILES}")
 add_custom_command(OUTPUT ${GIST_WEB_HEADER}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${GIST_WEB_HEADER} "-DFILES=${GIST_WEB_FILES}"
+  COMMAND ${CMAKE_COMMAND} -DOUT=${GIST_WEB_HEADER} "-DFILES=${GIST_WEB_FILE_LIST}"
           -P ${PROJECT_SOURCE_DIR}/cmake/EmbedWebAssets.cmake
   DEPENDS ${GIST_WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedWebAssets.cmake
-  COMMENT "Embedding the gist serve page")
+  COMMENT "Embedding the gist serve page" VERBATIM)
 target_sources(gist_harness PRIVATE ${GIST_WEB_HEADER})
 target_include_directories(gist_harness PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(gist_harness PUBLIC PkgConfig::CPP_HTTPLIB)

@@ -8,9 +8,6 @@
 // web_app.h for the endpoints and their error answers. Runs until
 // interrupted (SIGINT/SIGTERM stop it cleanly, exit 0). Exit 1 when the map
 // cannot be loaded or the address cannot be bound.
-#include <httplib.h>
-
-#include <csignal>
 #include <cstdio>
 
 #include "commands.h"
@@ -30,12 +27,6 @@ struct ServeArgs {
   WebApp::Options app;
 };
 
-httplib::Server* g_server = nullptr;
-
-void StopOnSignal(int) {
-  if (g_server) g_server->stop();
-}
-
 int RunServe(const ServeArgs& args, CliContext& ctx) {
   auto fail = [&](const Error& e) { return ctx.Fail("serve", e); };
   if (args.port < 0 || args.port > 65535)
@@ -50,40 +41,22 @@ int RunServe(const ServeArgs& args, CliContext& ctx) {
   auto app = WebApp::Create(args.map_dir, args.app, args.ontology);
   if (!app) return fail(app.error());
 
-  httplib::Server server;
   ServerLimits limits;
   limits.max_body_bytes = args.app.max_body_bytes;
   limits.threads = args.threads;
-  MountWebApp(**app, limits, &server);
-  int port = args.port;
-  if (port == 0) {
-    port = server.bind_to_any_port(args.host.c_str());
-    if (port < 0)
-      return fail(Error{ErrorCode::kIo,
-                        "--host " + args.host + ": cannot bind a port"});
-  } else if (!server.bind_to_port(args.host.c_str(), port)) {
-    return fail(Error{ErrorCode::kIo,
-                      StrFormat("--host %s --port %d: cannot bind (in use, "
-                                "or not an address of this machine)",
-                                args.host.c_str(),
-                                port)});
-  }
   // The address on stdout, always (scripts read the port from it).
   const std::string host_text =
       args.host.find(':') != std::string::npos ? "[" + args.host + "]"
                                                : args.host;
-  std::printf("serving %s on http://%s:%d/\n",
-              args.map_dir.c_str(),
-              host_text.c_str(),
-              port);
-  std::fflush(stdout);
-  g_server = &server;
-  std::signal(SIGINT, StopOnSignal);
-  std::signal(SIGTERM, StopOnSignal);
-  const bool ok = server.listen_after_bind();
-  g_server = nullptr;
-  if (!ok && server.is_running())
-    return fail(Error{ErrorCode::kIo, "the server stopped on an error"});
+  auto served = ServeUntilSignal(
+      **app, limits, args.host, args.port, [&](int port) {
+        std::printf("serving %s on http://%s:%d/\n",
+                    args.map_dir.c_str(),
+                    host_text.c_str(),
+                    port);
+        std::fflush(stdout);
+      });
+  if (!served) return fail(served.error());
   ctx.Info("stopped");
   return 0;
 }

@@ -277,7 +277,7 @@ WebResponse WebApp::Handle(const WebRequest& r) const {
     const std::string_view name = std::string_view(r.path).substr(5);
     const bool post = name == "localize";
     if (name != "search" && name != "route" && name != "map" && !post)
-      return JsonError(404, "no such endpoint: " + r.path.substr(0, 64));
+      return JsonError(404, "not found: no endpoint " + r.path.substr(0, 64));
     if (r.method != (post ? "POST" : "GET"))
       return JsonError(405,
                        r.path + " takes " + (post ? "POST" : "GET") + ", not " +
@@ -292,7 +292,8 @@ WebResponse WebApp::Handle(const WebRequest& r) const {
   if (r.path == "/map.png") return {200, "image/png", map_png_};
   const std::string path = r.path == "/" ? "/index.html" : r.path;
   for (const WebAsset& a : kWebAssets)
-    if (path == a.path) return {200, a.content_type, std::string(a.data)};
+    if (path == a.path)
+      return {200, std::string(a.content_type), std::string(a.data)};
   return JsonError(404, "not found");
 }
 

@@ -2,7 +2,10 @@
 
 #include <httplib.h>
 
+#include <csignal>
 #include <exception>
+
+#include "gist/common/strings.h"
 
 namespace gist::harness {
 namespace {
@@ -17,6 +20,12 @@ void Send(const WebResponse& w, httplib::Response& res) {
                  "frame-ancestors 'none'; base-uri 'none'; form-action 'self'");
   if (w.content_type == "application/json")
     res.set_header("Cache-Control", "no-store");
+}
+
+httplib::Server* g_server = nullptr;
+
+void StopOnSignal(int) {
+  if (g_server) g_server->stop();
 }
 
 }  // namespace
@@ -51,7 +60,8 @@ void MountWebApp(const WebApp& app,
   server->Options(".*", handler);
   // httplib's own refusals (a malformed request line, a body or URI too
   // large) get a JSON body too.
-  server->set_error_handler([](const httplib::Request&, httplib::Response& res) {
+  server->set_error_handler(httplib::Server::HandlerWithResponse(
+      [](const httplib::Request&, httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
     const char* message = res.status == 413   ? "request body too large"
                           : res.status == 414 ? "request URI too long"
@@ -60,7 +70,7 @@ void MountWebApp(const WebApp& app,
                                               : "bad request";
     Send(JsonError(res.status, message), res);
     return httplib::Server::HandlerResponse::Handled;
-  });
+  }));
   server->set_exception_handler([](const httplib::Request&,
                                    httplib::Response& res,
                                    std::exception_ptr ep) {
@@ -73,6 +83,36 @@ void MountWebApp(const WebApp& app,
     }
     Send(JsonError(500, what), res);
   });
+}
+
+Status ServeUntilSignal(const WebApp& app,
+                        const ServerLimits& limits,
+                        const std::string& host,
+                        int port,
+                        const std::function<void(int port)>& on_bound) {
+  httplib::Server server;
+  MountWebApp(app, limits, &server);
+  if (port == 0) {
+    port = server.bind_to_any_port(host);
+    if (port < 0)
+      return MakeError(ErrorCode::kIo, "--host " + host + ": cannot bind");
+  } else if (!server.bind_to_port(host, port)) {
+    return MakeError(ErrorCode::kIo,
+                     StrFormat("--host %s --port %d: cannot bind (in use, or "
+                               "not an address of this machine)",
+                               host.c_str(),
+                               port));
+  }
+  on_bound(port);
+  g_server = &server;
+  std::signal(SIGINT, StopOnSignal);
+  std::signal(SIGTERM, StopOnSignal);
+  const bool ok = server.listen_after_bind();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  g_server = nullptr;
+  if (!ok) return MakeError(ErrorCode::kIo, "the server stopped on an error");
+  return {};
 }
 
 }  // namespace gist::harness

@@ -3,12 +3,19 @@
 // WebResponse sent back with security headers (no sniffing, a same-origin
 // content security policy, no caching of API answers).
 //
+//   ServeUntilSignal(*app, limits, "127.0.0.1", 8080, [](int port) {...});
+// or, in-process (tests):
 //   httplib::Server server;
 //   MountWebApp(*app, limits, &server);
-//   server.listen("127.0.0.1", 8080);
+//   int port = server.bind_to_any_port("127.0.0.1");
+//   server.listen_after_bind();
+// (Include <httplib.h> after Eigen: glibc's <resolv.h>, which it includes,
+// defines a macro _res that breaks Eigen's headers.)
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <string>
 
 #include "web_app.h"
 
@@ -31,5 +38,14 @@ struct ServerLimits {
 void MountWebApp(const WebApp& app,
                  const ServerLimits& limits,
                  httplib::Server* server);
+
+// Binds host:port (port 0: any free port), calls on_bound(port), then serves
+// until SIGINT or SIGTERM. Errors: the address cannot be bound, or the
+// server stops on a socket error.
+Status ServeUntilSignal(const WebApp& app,
+                       const ServerLimits& limits,
+                       const std::string& host,
+                       int port,
+                       const std::function<void(int port)>& on_bound);
 
 }  // namespace gist::harness

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <opencv2/imgcodecs.hpp>
 #include <thread>
 
 #include "gist/capture/capture.h"
@@ -61,6 +62,7 @@ class WebAppTest : public ::testing::Test {
       p.height_m = 1.1;
       p.count = 2;
       p.sharp = true;
+      p.id = static_cast<int>(semantic.products.products.size());
       semantic.products.products.push_back(p);
     };
     add("Laxmi Chana Dal", "Laxmi", 2.0);
@@ -68,13 +70,15 @@ class WebAppTest : public ::testing::Test {
     semantic::BindProducts(topology.graph, occupancy.grid, &semantic.products);
     bundle::SemanticPart part{
         &semantic, "classical", "simulated", "simulated", {}};
-    ASSERT_TRUE(bundle::WriteMapBundle(*dir_ / "map",
-                                       (*dir_ / "cap").string(),
-                                       *cap,
-                                       {},
-                                       occupancy,
-                                       topology,
-                                       &part));
+    fs::create_directories(*dir_ / "map");
+    auto written = bundle::WriteMapBundle(*dir_ / "map",
+                                          (*dir_ / "cap").string(),
+                                          *cap,
+                                          {},
+                                          occupancy,
+                                          topology,
+                                          &part);
+    ASSERT_TRUE(written) << written.error().message;
     auto app = WebApp::Create(*dir_ / "map", {});
     ASSERT_TRUE(app.has_value()) << app.error().message;
     app_ = app->release();
@@ -155,7 +159,7 @@ TEST_F(WebAppTest, PathsOutsideThePageAre404) {
                         "//index.html",
                         "/api/../index.html",
                         "/api/nothing"})
-    ExpectError(Get(p), 404, "not");
+    ExpectError(Get(p), 404, "not found");
 }
 
 TEST_F(WebAppTest, SearchAnswersAsGistSearchJson) {
