@@ -16,7 +16,6 @@
 
 #include "backends.h"
 #include "commands.h"
-#include "map_answers.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/capture/capture.h"
 #include "gist/common/json_override.h"
@@ -25,6 +24,7 @@
 #include "gist/generators/simulated_sensors.h"
 #include "gist/localize/localizer.h"
 #include "gist/localize/pose_map.h"
+#include "map_answers.h"
 
 namespace gist::harness {
 namespace {

@@ -12,12 +12,11 @@ namespace gist::harness {
 
 namespace fs = std::filesystem;
 
-Result<SearchReply> SearchAndRoute(
-    const bundle::LoadedMap& map,
-    const semantic::ProductSearch& search,
-    std::string_view query,
-    const std::optional<Eigen::Vector2d>& from_m,
-    const semantic::SearchOptions& options) {
+Result<SearchReply> SearchAndRoute(const bundle::LoadedMap& map,
+                                   const semantic::ProductSearch& search,
+                                   std::string_view query,
+                                   const std::optional<Eigen::Vector2d>& from_m,
+                                   const semantic::SearchOptions& options) {
   SearchReply reply;
   GIST_ASSIGN_OR_RETURN(reply.answer, search.Search(query, options));
   if (reply.answer.status == semantic::SearchStatus::kInvalidQuery)
@@ -94,9 +93,9 @@ Result<RouteStart> FindRouteStart(const fs::path& map_dir,
     GIST_ASSIGN_OR_RETURN(capture::Capture cap,
                           capture::Capture::Open(*start.capture_dir));
     if (cap.frames().empty())
-      return MakeError(ErrorCode::kInvalidArgument,
-                       start.capture_dir->string() +
-                           ": the capture has no frames");
+      return MakeError(
+          ErrorCode::kInvalidArgument,
+          start.capture_dir->string() + ": the capture has no frames");
     const Eigen::Isometry3d& pose = cap.frame(0).world_T_camera;
     start.p_m = {pose.translation().x(), -pose.translation().z()};
     const Eigen::Vector3d f = pose.linear().col(2);

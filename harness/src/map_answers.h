@@ -46,12 +46,11 @@ struct SearchReply {
 // node of the graph's largest component, through every target with a
 // position (semantic::RouteToTargets). An invalid query (no letters) is an
 // answer with status kInvalidQuery and no route. Errors: invalid options.
-Result<SearchReply> SearchAndRoute(
-    const bundle::LoadedMap& map,
-    const semantic::ProductSearch& search,
-    std::string_view query,
-    const std::optional<Eigen::Vector2d>& from_m,
-    const semantic::SearchOptions& options);
+Result<SearchReply> SearchAndRoute(const bundle::LoadedMap& map,
+                                   const semantic::ProductSearch& search,
+                                   std::string_view query,
+                                   const std::optional<Eigen::Vector2d>& from_m,
+                                   const semantic::SearchOptions& options);
 
 // The answer (semantic::ToJson), "from_m", and "route": the plan
 // (routing::ToJson) with "target_order", the stops as target indices.
@@ -76,8 +75,7 @@ struct RouteStart {
 
 // Sets start's capture_dir, and scene_json and scene when the capture has
 // ground_truth/scene.json. Errors: an unreadable scene.
-Status ReadGroundTruth(const std::filesystem::path& map_dir,
-                       RouteStart* start);
+Status ReadGroundTruth(const std::filesystem::path& map_dir, RouteStart* start);
 
 // The entrance: the scene's entrance pose when the map's capture has
 // ground_truth/scene.json (simulated captures), else the capture's first

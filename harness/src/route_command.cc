@@ -19,7 +19,6 @@
 #include <iostream>
 
 #include "commands.h"
-#include "map_answers.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/capture/capture.h"
 #include "gist/common/json_override.h"
@@ -34,6 +33,7 @@
 #include "gist/scenes/scene.h"
 #include "gist/semantic/ontology.h"
 #include "gist/semantic/search_route.h"
+#include "map_answers.h"
 
 namespace gist::harness {
 namespace {

@@ -15,7 +15,6 @@
 #include <iostream>
 
 #include "commands.h"
-#include "map_answers.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
@@ -25,6 +24,7 @@
 #include "gist/semantic/search.h"
 #include "gist/semantic/search_route.h"
 #include "gist/semantic/zones.h"
+#include "map_answers.h"
 
 namespace gist::harness {
 namespace {
@@ -64,8 +64,8 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
   auto reply = SearchAndRoute(*loaded, search, args.query, from, options);
   if (!reply) return fail(reply.error());
   if (reply->answer.status == semantic::SearchStatus::kInvalidQuery)
-    return fail(Error{ErrorCode::kInvalidArgument,
-                      "query: " + reply->answer.message});
+    return fail(
+        Error{ErrorCode::kInvalidArgument, "query: " + reply->answer.message});
   if (!loaded->has_products)
     ctx.Info(
         "the map has no products (geometry only): answers are zone estimates "

@@ -35,9 +35,9 @@ int RunServe(const ServeArgs& args, CliContext& ctx) {
                                 "free port)",
                                 args.port)});
   if (args.threads < 1 || args.threads > 256)
-    return fail(Error{
-        ErrorCode::kInvalidArgument,
-        StrFormat("--threads %d: must be in [1, 256]", args.threads)});
+    return fail(
+        Error{ErrorCode::kInvalidArgument,
+              StrFormat("--threads %d: must be in [1, 256]", args.threads)});
   auto app = WebApp::Create(args.map_dir, args.app, args.ontology);
   if (!app) return fail(app.error());
 
@@ -45,11 +45,11 @@ int RunServe(const ServeArgs& args, CliContext& ctx) {
   limits.max_body_bytes = args.app.max_body_bytes;
   limits.threads = args.threads;
   // The address on stdout, always (scripts read the port from it).
-  const std::string host_text =
-      args.host.find(':') != std::string::npos ? "[" + args.host + "]"
-                                               : args.host;
-  auto served = ServeUntilSignal(
-      **app, limits, args.host, args.port, [&](int port) {
+  const std::string host_text = args.host.find(':') != std::string::npos
+                                    ? "[" + args.host + "]"
+                                    : args.host;
+  auto served =
+      ServeUntilSignal(**app, limits, args.host, args.port, [&](int port) {
         std::printf("serving %s on http://%s:%d/\n",
                     args.map_dir.c_str(),
                     host_text.c_str(),

@@ -138,8 +138,9 @@ std::vector<std::string> Sentences(const std::string& text) {
   for (size_t i = 0; i < text.size(); ++i) {
     current += text[i];
     const bool stop = text[i] == '.' || text[i] == '!' || text[i] == '?';
-    const bool next_starts = i + 2 < text.size() && text[i + 1] == ' ' &&
-                             std::isupper(static_cast<unsigned char>(text[i + 2]));
+    const bool next_starts =
+        i + 2 < text.size() && text[i + 1] == ' ' &&
+        std::isupper(static_cast<unsigned char>(text[i + 2]));
     if (stop && (i + 1 == text.size() || next_starts)) {
       while (!current.empty() && current.front() == ' ') current.erase(0, 1);
       if (!current.empty()) out.push_back(current);
@@ -230,9 +231,8 @@ Result<std::unique_ptr<WebApp>> WebApp::Create(const fs::path& map_dir,
   GIST_ASSIGN_OR_RETURN(app->map_, bundle::ReadMapBundle(map_dir));
   GIST_ASSIGN_OR_RETURN(
       semantic::Ontology onto,
-      semantic::Ontology::Load(ontology.empty()
-                                   ? semantic::Ontology::DefaultPath()
-                                   : ontology));
+      semantic::Ontology::Load(
+          ontology.empty() ? semantic::Ontology::DefaultPath() : ontology));
   app->ontology_ = std::make_unique<semantic::Ontology>(std::move(onto));
   app->search_ = std::make_unique<semantic::ProductSearch>(
       *app->ontology_,
@@ -247,8 +247,9 @@ Result<std::unique_ptr<WebApp>> WebApp::Create(const fs::path& map_dir,
 
   auto loc = std::make_unique<Localization>();
   const std::optional<fs::path> capture_dir =
-      options.capture_dir.empty() ? app->start_.capture_dir
-                                  : std::optional(fs::path(options.capture_dir));
+      options.capture_dir.empty()
+          ? app->start_.capture_dir
+          : std::optional(fs::path(options.capture_dir));
   if (!app->map_.has_products) {
     loc->unavailable =
         "the map has no product map (geometry only); localization needs the "
@@ -262,8 +263,8 @@ Result<std::unique_ptr<WebApp>> WebApp::Create(const fs::path& map_dir,
                                              nlohmann::json::object(),
                                              1));
     if (!loc->sensors.detector || !loc->sensors.labeler)
-      loc->unavailable = capture_dir->string() +
-                         ": no detector or labeller for this capture";
+      loc->unavailable =
+          capture_dir->string() + ": no detector or labeller for this capture";
   }
   loc->encoder =
       std::make_unique<localize::HashedTfIdfEncoder>(loc->options.encoder);
@@ -362,7 +363,8 @@ WebResponse WebApp::Route(const WebRequest& r) const {
   }
   std::string text;
   if (product->prep.route.ok()) {
-    auto t = instructions::TemplateLanguageModel({}).Write(product->prep.prompt);
+    auto t =
+        instructions::TemplateLanguageModel({}).Write(product->prep.prompt);
     if (!t) return JsonError(500, t.error().message);
     text = *t;
   }
@@ -375,10 +377,11 @@ WebResponse WebApp::Localize(const WebRequest& r) const {
   if (!r.params.empty())
     return JsonError(400, "/api/localize takes no parameters, only a body");
   if (static_cast<int64_t>(r.body.size()) > options_.max_body_bytes)
-    return JsonError(413,
-                     StrFormat("body: %zu bytes, at most %lld",
-                               r.body.size(),
-                               static_cast<long long>(options_.max_body_bytes)));
+    return JsonError(
+        413,
+        StrFormat("body: %zu bytes, at most %lld",
+                  r.body.size(),
+                  static_cast<long long>(options_.max_body_bytes)));
   const std::string type = r.content_type.substr(0, r.content_type.find(';'));
   std::string image;
   std::optional<int> frame;
@@ -443,10 +446,11 @@ WebResponse WebApp::Localize(const WebRequest& r) const {
                      "map's capture is not found (start with --capture DIR)");
   if (!loc.unavailable.empty()) return JsonError(503, loc.unavailable);
   if (*frame < 0 || *frame >= loc.capture->size())
-    return JsonError(400,
-                     StrFormat("body.frame = %d: the capture has frames 0 to %d",
-                               *frame,
-                               loc.capture->size() - 1));
+    return JsonError(
+        400,
+        StrFormat("body.frame = %d: the capture has frames 0 to %d",
+                  *frame,
+                  loc.capture->size() - 1));
   if (!loc.pose_map && loc.pose_map_error.empty()) {
     bool rebuilt = false;
     auto pm = localize::LoadOrBuildPoseMap(map_dir_ / "posemap.bin",

@@ -62,15 +62,16 @@ void MountWebApp(const WebApp& app,
   // large) get a JSON body too.
   server->set_error_handler(httplib::Server::HandlerWithResponse(
       [](const httplib::Request&, httplib::Response& res) {
-    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    const char* message = res.status == 413   ? "request body too large"
-                          : res.status == 414 ? "request URI too long"
-                          : res.status == 404 ? "not found"
-                          : res.status == 405 ? "method not allowed"
-                                              : "bad request";
-    Send(JsonError(res.status, message), res);
-    return httplib::Server::HandlerResponse::Handled;
-  }));
+        if (!res.body.empty())
+          return httplib::Server::HandlerResponse::Unhandled;
+        const char* message = res.status == 413   ? "request body too large"
+                              : res.status == 414 ? "request URI too long"
+                              : res.status == 404 ? "not found"
+                              : res.status == 405 ? "method not allowed"
+                                                  : "bad request";
+        Send(JsonError(res.status, message), res);
+        return httplib::Server::HandlerResponse::Handled;
+      }));
   server->set_exception_handler([](const httplib::Request&,
                                    httplib::Response& res,
                                    std::exception_ptr ep) {

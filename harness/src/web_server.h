@@ -43,9 +43,9 @@ void MountWebApp(const WebApp& app,
 // until SIGINT or SIGTERM. Errors: the address cannot be bound, or the
 // server stops on a socket error.
 Status ServeUntilSignal(const WebApp& app,
-                       const ServerLimits& limits,
-                       const std::string& host,
-                       int port,
-                       const std::function<void(int port)>& on_bound);
+                        const ServerLimits& limits,
+                        const std::string& host,
+                        int port,
+                        const std::function<void(int port)>& on_bound);
 
 }  // namespace gist::harness

@@ -30,8 +30,10 @@ class WebAppTest : public ::testing::Test {
     capture::Intrinsics k{700, 700, 480, 360, 960, 720};
     auto writer = capture::CaptureWriter::Create(*dir_ / "cap", k, {});
     ASSERT_TRUE(writer.has_value());
-    cv::Mat depth(
-        capture::kDepthHeight, capture::kDepthWidth, CV_16UC1, cv::Scalar(1500));
+    cv::Mat depth(capture::kDepthHeight,
+                  capture::kDepthWidth,
+                  CV_16UC1,
+                  cv::Scalar(1500));
     ASSERT_TRUE(writer->WriteFrame(0, {}, depth, {}));
     capture::Frame f;
     f.id = capture::FrameId(0);
@@ -41,8 +43,7 @@ class WebAppTest : public ::testing::Test {
     ASSERT_TRUE(cap.has_value());
 
     map::OccupancyBuild occupancy;
-    occupancy.grid =
-        map::OccupancyGrid(80, 40, 0.05, {0, 0}, map::Cell::kFree);
+    occupancy.grid = map::OccupancyGrid(80, 40, 0.05, {0, 0}, map::Cell::kFree);
     occupancy.grid.FillBox({0, 1.6}, {4, 2}, map::Cell::kOccupied);
     topology::Topology topology;
     topology.graph.AddEdge(
@@ -122,16 +123,16 @@ WebApp* WebAppTest::app_ = nullptr;
 TEST(IsValidUtf8, AcceptsWellFormedAndRejectsMalformed) {
   EXPECT_TRUE(IsValidUtf8(""));
   EXPECT_TRUE(IsValidUtf8("basmati rice"));
-  EXPECT_TRUE(IsValidUtf8("d\xc4\x81l"));             // ā
+  EXPECT_TRUE(IsValidUtf8("d\xc4\x81l"));                // ā
   EXPECT_TRUE(IsValidUtf8("\xe0\xa4\xa6\xe0\xa4\xbe"));  // दा
-  EXPECT_TRUE(IsValidUtf8("\xf0\x9f\x8d\x9a"));        // 🍚
+  EXPECT_TRUE(IsValidUtf8("\xf0\x9f\x8d\x9a"));          // 🍚
   EXPECT_FALSE(IsValidUtf8("\xff"));
-  EXPECT_FALSE(IsValidUtf8("\x80"));                  // lone continuation
-  EXPECT_FALSE(IsValidUtf8("\xc0\xaf"));              // overlong '/'
-  EXPECT_FALSE(IsValidUtf8("\xe0\x80\xaf"));          // overlong '/'
-  EXPECT_FALSE(IsValidUtf8("\xed\xa0\x80"));          // surrogate D800
-  EXPECT_FALSE(IsValidUtf8("\xf4\x90\x80\x80"));      // above U+10FFFF
-  EXPECT_FALSE(IsValidUtf8("ab\xe0\xa4"));            // cut short
+  EXPECT_FALSE(IsValidUtf8("\x80"));              // lone continuation
+  EXPECT_FALSE(IsValidUtf8("\xc0\xaf"));          // overlong '/'
+  EXPECT_FALSE(IsValidUtf8("\xe0\x80\xaf"));      // overlong '/'
+  EXPECT_FALSE(IsValidUtf8("\xed\xa0\x80"));      // surrogate D800
+  EXPECT_FALSE(IsValidUtf8("\xf4\x90\x80\x80"));  // above U+10FFFF
+  EXPECT_FALSE(IsValidUtf8("ab\xe0\xa4"));        // cut short
   EXPECT_FALSE(IsValidUtf8("\xc3"));
 }
 
@@ -188,8 +189,8 @@ TEST_F(WebAppTest, RouteGivesInstructionsAsSteps) {
   ASSERT_TRUE(j["steps"].is_array());
   ASSERT_FALSE(j["steps"].empty());
   std::string joined;
-  for (const auto& s : j["steps"]) joined += (joined.empty() ? "" : " ") +
-                                             s.get<std::string>();
+  for (const auto& s : j["steps"])
+    joined += (joined.empty() ? "" : " ") + s.get<std::string>();
   EXPECT_EQ(joined, j["instruction"].get<std::string>());
 }
 
@@ -206,9 +207,8 @@ TEST_F(WebAppTest, MissingUnknownAndRepeatedParametersAre400) {
   ExpectError(Get("/api/search", {{"q", "dal"}, {"x", "1"}}),
               400,
               "unknown parameter 'x'");
-  ExpectError(Get("/api/search", {{"q", "dal"}, {"q", "rice"}}),
-              400,
-              "given twice");
+  ExpectError(
+      Get("/api/search", {{"q", "dal"}, {"q", "rice"}}), 400, "given twice");
   ExpectError(Get("/api/route", {{"to", "dal"}, {"from", "here"}}),
               400,
               "from: must be X,Y");
@@ -329,8 +329,7 @@ TEST_F(WebAppTest, ServerOnLoopbackSurvivesHostileRequests) {
   EXPECT_EQ(status(client.Get("/api/search?q=%ff%fe")), 400);
   EXPECT_EQ(status(client.Get("/api/search")), 400);
   EXPECT_EQ(status(client.Get("/api/route?to=")), 400);
-  EXPECT_EQ(status(client.Get("/api/search?q=" + std::string(2000, 'x'))),
-            400);
+  EXPECT_EQ(status(client.Get("/api/search?q=" + std::string(2000, 'x'))), 400);
   // Longer than httplib's request-line limit (8 kB): refused by httplib.
   const auto huge = client.Get("/api/search?q=" + std::string(20000, 'x'));
   ASSERT_TRUE(huge);
@@ -338,14 +337,15 @@ TEST_F(WebAppTest, ServerOnLoopbackSurvivesHostileRequests) {
   EXPECT_LT(huge->status, 500);
   EXPECT_NE(huge->body.find("\"error\""), std::string::npos);
   // A body over the limit: 413 before it is read.
-  const auto big = client.Post(
-      "/api/localize", std::string(128 * 1024, 'x'), "image/jpeg");
+  const auto big =
+      client.Post("/api/localize", std::string(128 * 1024, 'x'), "image/jpeg");
   ASSERT_TRUE(big);
   EXPECT_EQ(big->status, 413);
   EXPECT_NE(big->body.find("\"error\""), std::string::npos);
 
   // Concurrent clients: every answer equals the single-threaded one.
-  const std::string expected = client.Get("/api/route?to=Laxmi%20Chana%20Dal")->body;
+  const std::string expected =
+      client.Get("/api/route?to=Laxmi%20Chana%20Dal")->body;
   std::atomic<int> mismatches{0};
   std::vector<std::thread> workers;
   for (int t = 0; t < 4; ++t) {

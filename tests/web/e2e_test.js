@@ -147,7 +147,7 @@ async function mouseRun(context) {
   // A dish: the shopping list in walking order, the walk on the map.
   await page.getByLabel('Product, brand, dish or need').fill('biryani ingredients');
   await page.getByRole('button', { name: 'Search', exact: true }).click();
-  await page.waitForFunction(() => /for “biryani ingredients”/.test(document.getElementById('search-status').textContent));
+  await page.waitForFunction(() => /\d+ results? for “biryani ingredients”/.test(document.getElementById('search-status').textContent));
   const stops = await page.locator('#stops-list > li').count();
   check(stops >= 2, `a dish lists its stops: ${stops}`);
   check(/Shopping route ready: \d+ stops/.test(await statusText(page, 'route-status')), 'the shopping route is announced');
@@ -161,7 +161,7 @@ async function mouseRun(context) {
   // Nothing found: said so in words.
   await page.getByLabel('Product, brand, dish or need').fill('xqzvbnm wqrtp');
   await page.keyboard.press('Enter');
-  await page.waitForFunction(() => /for “xqzvbnm wqrtp”/.test(document.getElementById('search-status').textContent));
+  await page.waitForFunction(() => /\d+ results? for “xqzvbnm wqrtp”/.test(document.getElementById('search-status').textContent));
   check(/Nothing found/.test(await statusText(page, 'search-status')), 'nothing found is announced');
   await axe(page, 'nothing found');
 
@@ -219,13 +219,13 @@ async function keyboardRun(context) {
   for (let i = 0; i < 10 && !reached; ++i) {
     await page.keyboard.press('Tab');
     f = await focused();
-    reached = f.text === 'Next step' || f.text === 'Repeat step';
+    reached = f.text === 'Next step';
   }
-  check(reached, `Tab reaches the step controls ("${f.text}")`);
-  if (f.text === 'Next step') {
+  if (stepCount >= 2) {
+    check(reached, `Tab reaches Next step ("${f.text}")`);
     await page.keyboard.press(' ');
     await page.waitForFunction(() => /^Step 2 of/.test(document.getElementById('step-status').textContent));
-    check(true, 'Space on Next step moves to step 2');
+    check(await page.locator('#step-1[aria-current="step"]').count() === 1, 'Space on Next step moves to step 2');
   }
   // Target size: every button and input at least 24 × 24 CSS px (aim 44).
   const small = await page.evaluate(() => Array.from(document.querySelectorAll('button, input, a'))
