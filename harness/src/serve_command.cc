@@ -22,7 +22,7 @@ struct ServeArgs {
   std::string map_dir;
   std::string host = "127.0.0.1";
   int port = 8080;
-  int threads = 8;
+  int threads = 32;
   std::string ontology;
   WebApp::Options app;
 };
@@ -77,7 +77,9 @@ void AddServeCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option(
       "--port", args->port, "TCP port (default 8080; 0: any free port)");
   cmd->add_option(
-      "--threads", args->threads, "Worker threads (1..256, default 8)");
+      "--threads",
+      args->threads,
+      "Worker threads, one per open connection (1..256, default 32)");
   cmd->add_option(
       "--ontology", args->ontology, "Ontology file (default: the shipped one)");
   cmd->add_option("--max-param-bytes",

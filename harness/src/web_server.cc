@@ -39,7 +39,14 @@ void MountWebApp(const WebApp& app,
   };
   server->set_payload_max_length(static_cast<size_t>(limits.max_body_bytes));
   server->set_read_timeout(limits.read_timeout_s, 0);
-  server->set_keep_alive_max_count(1000);
+  // httplib gives a keep-alive connection its worker thread until it closes:
+  // a bounded number of requests and a short idle time keep connections
+  // beyond the pool's size from starving.
+  server->set_keep_alive_max_count(100);
+  server->set_keep_alive_timeout(2);
+  // Without it, Nagle's algorithm meets the client's delayed ACK and every
+  // keep-alive answer after the first waits ~40 ms.
+  server->set_tcp_nodelay(true);
   const auto handler = [&app](const httplib::Request& req,
                               httplib::Response& res) {
     WebRequest w;

@@ -28,8 +28,10 @@ namespace gist::harness {
 struct ServerLimits {
   // Request bodies above this are refused (413) before they are read.
   int64_t max_body_bytes = 16 << 20;
-  // Worker threads of httplib's pool. Range [1, 256].
-  int threads = 8;
+  // Worker threads of httplib's pool; each serves one connection at a time
+  // (for its keep-alive requests), so more connections than threads wait.
+  // Range [1, 256].
+  int threads = 32;
   // Seconds a connection may idle or take to send a request.
   int read_timeout_s = 5;
 };
