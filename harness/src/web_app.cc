@@ -238,6 +238,8 @@ Result<std::unique_ptr<WebApp>> WebApp::Create(const fs::path& map_dir,
       *app->ontology_,
       app->map_.products,
       app->map_.has_zones ? &app->map_.zones : nullptr);
+  app->landmark_categories_ =
+      instructions::LandmarkCategories(app->map_.products, *app->ontology_);
   GIST_ASSIGN_OR_RETURN(app->start_, FindRouteStart(map_dir, app->map_.graph));
   std::vector<uchar> png;
   if (!cv::imencode(".png", app->map_.grid.ToImage(), png))
@@ -351,8 +353,9 @@ WebResponse WebApp::Route(const WebRequest& r) const {
     start.heading_deg.reset();
     start.source = "from";
   }
-  const instructions::MapView view =
-      MakeMapView(map_, *ontology_, map_.params.route);
+  instructions::MapView view = MakeMapView(map_, *ontology_, map_.params.route);
+  view.search = search_.get();
+  view.landmark_categories = &landmark_categories_;
   auto product = PrepareProductRoute(view, *to, start, {});
   if (!product) {
     const ErrorCode c = product.error().code;

@@ -122,6 +122,7 @@ class WebApp {
   bundle::LoadedMap map_;
   std::unique_ptr<semantic::Ontology> ontology_;
   std::unique_ptr<semantic::ProductSearch> search_;
+  std::vector<std::string> landmark_categories_;
   RouteStart start_;
   std::string map_png_;
   std::unique_ptr<Localization> localization_;

@@ -1,6 +1,7 @@
 #include "gist/instructions/route_instructions.h"
 
 #include <algorithm>
+#include <optional>
 
 #include "gist/semantic/search.h"
 #include "gist/semantic/search_route.h"
@@ -13,7 +14,9 @@ Result<RouteTarget> FindRouteTarget(
     const std::optional<Eigen::Vector2d>& from_m) {
   if (!view.ontology || !view.products)
     return InvalidArgument("FindRouteTarget: no ontology or products");
-  semantic::ProductSearch search(*view.ontology, *view.products, view.zones);
+  std::optional<semantic::ProductSearch> own;
+  if (!view.search) own.emplace(*view.ontology, *view.products, view.zones);
+  const semantic::ProductSearch& search = view.search ? *view.search : *own;
   GIST_ASSIGN_OR_RETURN(semantic::SearchAnswer a, search.Search(query));
   if (a.status == semantic::SearchStatus::kInvalidQuery)
     return InvalidArgument("query \"" + query + "\": " + a.message);
@@ -88,7 +91,9 @@ Result<PreparedRoute> PrepareRoute(const MapView& view,
         FindLandmarks(out.route,
                       *view.grid,
                       *view.products,
-                      LandmarkCategories(*view.products, *view.ontology),
+                      view.landmark_categories
+                          ? *view.landmark_categories
+                          : LandmarkCategories(*view.products, *view.ontology),
                       landmarks));
   }
   out.prompt.route = out.route;

@@ -23,6 +23,7 @@
 #include "gist/routing/route.h"
 #include "gist/semantic/ontology.h"
 #include "gist/semantic/product_map.h"
+#include "gist/semantic/search.h"
 #include "gist/semantic/zones.h"
 #include "gist/topology/graph.h"
 
@@ -37,6 +38,11 @@ struct MapView {
   const semantic::ZoneMap* zones = nullptr;  // may be null
   const semantic::Ontology* ontology = nullptr;
   routing::RouteOptions route;
+  // Optional, for many calls on one map (a server): the search over
+  // `products` and `zones`, and LandmarkCategories(products, ontology),
+  // prepared once. Null: built per call (O(products) each).
+  const semantic::ProductSearch* search = nullptr;
+  const std::vector<std::string>* landmark_categories = nullptr;
 };
 
 struct RouteTarget {
