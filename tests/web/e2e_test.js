@@ -247,6 +247,14 @@ async function main() {
   const alive = await rawGet('/api/search?q=rice');
   check(alive.status === 200, 'the server still answers after hostile requests');
 
+  // Localization of a frame of the map's own (rendered) capture: top-k poses.
+  const loc = await fetch(new URL('/api/localize', base), {
+    method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ frame: 3 }),
+  });
+  const locBody = await loc.json();
+  check(loc.status === 200 && locBody.hypotheses.length >= 1 && locBody.labels >= 1,
+    `POST /api/localize {frame: 3}: ${loc.status}, ${locBody.labels} labels, ${(locBody.hypotheses || []).length} poses`);
+
   const userData = fs.mkdtempSync(path.join(os.tmpdir(), 'gist-chromium-'));
   const context = await chromium.launchPersistentContext(userData, {
     executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
