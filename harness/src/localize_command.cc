@@ -171,10 +171,7 @@ int RunLocalize(const LocalizeArgs& args, CliContext& ctx) {
   std::printf("top %zu of %d poses:\n", q.top.size(), pose_map->size());
   for (size_t i = 0; i < q.top.size(); ++i) {
     const auto& h = q.top[i];
-    const std::string zone =
-        loaded->has_zones && loaded->zones.ZoneAt(loaded->grid, h.p_m) >= 0
-            ? loaded->zones.zone_ids[loaded->zones.ZoneAt(loaded->grid, h.p_m)]
-            : std::string();
+    const std::string zone = ZoneIdAt(*loaded, h.p_m);
     std::printf("  %zu. (%.2f, %.2f) m heading %3.0f°  cosine %.3f%s%s\n",
                 i + 1,
                 h.p_m.x(),

@@ -169,17 +169,18 @@ nlohmann::json ToJson(const ProductRoute& route,
       {"route", routing::ToJson(route.prep.route)}};
 }
 
+std::string ZoneIdAt(const bundle::LoadedMap& map, const Eigen::Vector2d& p_m) {
+  if (!map.has_zones) return {};
+  const int z = map.zones.ZoneAt(map.grid, p_m);
+  return z >= 0 ? map.zones.zone_ids[z] : std::string();
+}
+
 nlohmann::json HypothesesJson(const localize::QueryResult& q,
                               const localize::PoseMap& pose_map,
                               const bundle::LoadedMap& map) {
   auto degrees = [](double rad) {
     double d = std::fmod(rad * 180.0 / std::numbers::pi, 360.0);
     return d < 0 ? d + 360.0 : d;
-  };
-  auto zone_of = [&](const Eigen::Vector2d& p) -> std::string {
-    if (!map.has_zones) return {};
-    const int z = map.zones.ZoneAt(map.grid, p);
-    return z >= 0 ? map.zones.zone_ids[z] : std::string();
   };
   nlohmann::json hyps = nlohmann::json::array();
   for (const auto& h : q.top) {
@@ -188,7 +189,7 @@ nlohmann::json HypothesesJson(const localize::QueryResult& q,
                     {"y_m", h.p_m.y()},
                     {"heading_deg", degrees(h.heading_rad)},
                     {"score", h.score},
-                    {"zone", zone_of(h.p_m)},
+                    {"zone", ZoneIdAt(map, h.p_m)},
                     {"sees", pose_map.Text(h.pose)}});
   }
   return hyps;

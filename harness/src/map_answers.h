@@ -112,6 +112,9 @@ nlohmann::json ToJson(const ProductRoute& route,
                       const std::string& method,
                       const std::string& instruction);
 
+// The id of the zone at map point p ("" without zones, or outside them).
+std::string ZoneIdAt(const bundle::LoadedMap& map, const Eigen::Vector2d& p_m);
+
 // The localizer's top poses as `gist localize --json` lists them: pose,
 // x_m, y_m, heading_deg in [0, 360), score, zone ("" none), sees (the pose's
 // text).

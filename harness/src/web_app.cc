@@ -302,10 +302,14 @@ WebResponse WebApp::Handle(const WebRequest& r) const {
 
 WebResponse WebApp::MapInfo() const {
   const map::OccupancyGrid& g = map_.grid;
-  nlohmann::json zones = nlohmann::json::array();
-  if (map_.has_zones)
-    for (size_t i = 0; i < map_.zones.zone_ids.size(); ++i)
-      zones.push_back(map_.zones.zone_ids[i]);
+  // Zone ids with their display names (the ontology's), for the page.
+  nlohmann::json zones = nlohmann::json::object();
+  if (map_.has_zones) {
+    for (const std::string& id : map_.zones.zone_ids) {
+      const int z = ontology_->FindZone(id);
+      zones[id] = z >= 0 ? ontology_->zones()[z].name : id;
+    }
+  }
   return Json({{"width", g.width()},
                {"height", g.height()},
                {"resolution_m", g.resolution_m()},

@@ -13,7 +13,8 @@
 // Endpoints (GET unless said):
 //   /, /index.html, /app.js, /style.css  the page (embedded in the binary)
 //   /map.png                             the occupancy map as a PNG
-//   /api/map                             the map's size, frame and start
+//   /api/map                             the map's size, frame, start and
+//                                        zones (id → display name)
 //   /api/search?q=Q[&from=X,Y]           gist search --json, routed from
 //                                        the start (default: the entrance)
 //   /api/route?to=PRODUCT[&from=X,Y]     gist route --to PRODUCT --json,

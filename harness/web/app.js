@@ -175,7 +175,7 @@ function hitItem(hit) {
   li.appendChild(line);
   let why = hit.reason;
   if (hit.ingredient) why += ` — for ${hit.ingredient}`;
-  if (hit.zone) why += `; zone: ${hit.zone}`;
+  if (hit.zone) why += `; aisle area: ${(mapInfo && mapInfo.zones[hit.zone]) || hit.zone}`;
   li.appendChild(el('p', { class: 'reason' }, why));
   const b = el('button', { type: 'button', class: 'route-button' }, `Route to ${hit.name}`);
   b.addEventListener('click', () => routeTo(hit.name, hit.name));

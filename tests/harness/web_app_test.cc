@@ -179,6 +179,18 @@ TEST_F(WebAppTest, SearchAnswersAsGistSearchJson) {
   EXPECT_NEAR(j["from_m"][1].get<double>(), 0.8, 1e-9);
 }
 
+TEST_F(WebAppTest, MapInfoGivesTheGridFrameAndStart) {
+  const WebResponse r = Get("/api/map");
+  ASSERT_EQ(r.status, 200) << r.body;
+  const nlohmann::json j = Body(r);
+  EXPECT_EQ(j["width"], 80);
+  EXPECT_EQ(j["height"], 40);
+  EXPECT_DOUBLE_EQ(j["resolution_m"].get<double>(), 0.05);
+  EXPECT_EQ(j["products"], 2);
+  EXPECT_NE(j["start"]["source"].get<std::string>().find("first pose"),
+            std::string::npos);
+}
+
 TEST_F(WebAppTest, RouteGivesInstructionsAsSteps) {
   const WebResponse r = Get("/api/route", {{"to", "Swad Basmati Rice"}});
   ASSERT_EQ(r.status, 200) << r.body;
