@@ -1,6 +1,7 @@
 #include "web_server.h"
 
 #include <httplib.h>
+#include <sys/socket.h>
 
 #include <csignal>
 #include <exception>
@@ -47,6 +48,12 @@ void MountWebApp(const WebApp& app,
   // Without it, Nagle's algorithm meets the client's delayed ACK and every
   // keep-alive answer after the first waits ~40 ms.
   server->set_tcp_nodelay(true);
+  // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, which lets
+  // a second process bind the same port and take half of its connections.
+  server->set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   const auto handler = [&app](const httplib::Request& req,
                               httplib::Response& res) {
     WebRequest w;

@@ -328,6 +328,13 @@ TEST_F(WebAppTest, ServerOnLoopbackSurvivesHostileRequests) {
   while (!server.is_running())
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
 
+  // The port is this server's alone (no SO_REUSEPORT).
+  {
+    httplib::Server second;
+    MountWebApp(*app_, limits, &second);
+    EXPECT_FALSE(second.bind_to_port("127.0.0.1", port));
+  }
+
   httplib::Client client("127.0.0.1", port);
   client.set_read_timeout(10, 0);
   auto ok = client.Get("/api/search?q=basmati%20rice");
