@@ -15,6 +15,8 @@ packages=(
   python3-onnx python3-numpy
   # models/: the OpenAI-compatible endpoint client.
   libcurl4-openssl-dev
+  # gist serve (cpp-httplib) and its browser test (tests/web: Chromium, Node.js).
+  libcpp-httplib-dev chromium nodejs
 )
 
 # One dpkg-query for all packages; anything not "install ok installed" is missing.

@@ -39,5 +39,7 @@ if(NOT GIST_CORE_ONLY)
   endif()
   gist_test_binary(models_tests models gist_models Threads::Threads)
   gist_test_binary(harness_tests harness gist_harness)
+  # gist serve's handlers are the harness's own (harness/src/web_app.h).
+  target_include_directories(harness_tests PRIVATE ${PROJECT_SOURCE_DIR}/harness/src)
   add_subdirectory(integration)
 endif()
