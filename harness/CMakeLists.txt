@@ -4,7 +4,7 @@
 file(GLOB_RECURSE GIST_HARNESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
 list(REMOVE_ITEM GIST_HARNESS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cc)
 add_library(gist_harness STATIC ${GIST_HARNESS_SOURCES})
-set_source_files_properties(src/bench_command.cc PROPERTIES COMPILE_DEFINITIONS GIST_VERSION="${PROJECT_VERSION}")
+set_source_files_properties(src/bench_command.cc src/sweep_command.cc PROPERTIES COMPILE_DEFINITIONS GIST_VERSION="${PROJECT_VERSION}")
 target_include_directories(gist_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(gist_harness PUBLIC gist_core gist_generators gist_metrics gist_reports CLI11::CLI11)

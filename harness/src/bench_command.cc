@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <system_error>
 
+#include "bench/bench_config.h"
 #include "bench/bench_results.h"
 #include "bench/stage_cache.h"
 #include "commands.h"
@@ -42,114 +43,19 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Bumped when a stage's output for equal parameters changes meaning (a new
-// file layout), so old cache entries are not reused.
-constexpr int kCacheVersion = 1;
-
 struct BenchArgs {
-  std::string preset = "paper-grocery";
+  bench::ConfigRequest request;
   uint64_t seed = 1;
   std::string out;
-  std::string config;
-  std::vector<std::string> overrides;
-  int frames = 0;
-  int every = 0;
-  int threads = 0;
+  std::string cache;       // --cache DIR ("" = OUT/cache)
+  std::string stop_after;  // --stop-after generate|render|map ("" = report)
+  bool print_config = false;
   std::vector<std::string> compare;
 };
 
 double Since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
       .count();
-}
-
-// The effective configuration: {"generate": spec, "render": options, "map":
-// map options + simulated sensors}, from the preset, --config, --set and the
-// shorthand flags, validated by the strict readers of each stage.
-struct Config {
-  json doc;
-  generators::StoreSpec spec;
-  generators::RenderOptions render;
-};
-
-// Which section an unprefixed --set key belongs to: map first (the pipeline
-// parameters people tune), then render, then the store spec.
-Result<std::string> SectionOf(const json& config, const std::string& key) {
-  const std::string head = key.substr(0, key.find_first_of(".="));
-  for (const char* section : {"map", "render", "generate"}) {
-    if (config[section].contains(head)) return std::string(section);
-  }
-  return InvalidArgument("--set " + key + ": unknown key " + head +
-                         " (not a generate, render or map option; prefix "
-                         "generate., render. or map. to be explicit)");
-}
-
-Result<Config> MakeConfig(const BenchArgs& args) {
-  Config c;
-  GIST_ASSIGN_OR_RETURN(generators::StoreSpec preset,
-                        generators::LoadStoreSpec(args.preset));
-  json map = bundle::DefaultMapConfig();
-  map["simulated_detector"] =
-      generators::ToJson(generators::SimulatedDetectorOptions{});
-  map["simulated_labeler"] =
-      generators::ToJson(generators::SimulatedLabelerOptions{});
-  c.doc = {{"generate", generators::ToJson(preset)},
-           {"render", generators::ToJson(generators::RenderOptions{})},
-           {"map", std::move(map)}};
-  if (!args.config.empty()) {
-    GIST_ASSIGN_OR_RETURN(json file, ReadJsonFile(args.config));
-    if (!file.is_object())
-      return InvalidArgument(args.config + ": must be a JSON object");
-    for (auto it = file.begin(); it != file.end(); ++it) {
-      if (!c.doc.contains(it.key()))
-        return InvalidArgument(
-            args.config + ": " + it.key() +
-            ": unknown key (expected generate, render, map)");
-      if (!it.value().is_object())
-        return InvalidArgument(args.config + ": " + it.key() +
-                               ": must be an object");
-      c.doc[it.key()].merge_patch(it.value());
-    }
-  }
-  for (const std::string& o : args.overrides) {
-    std::string section, rest;
-    for (const char* s : {"generate.", "render.", "map."}) {
-      if (o.starts_with(s)) {
-        section = std::string(s, std::strlen(s) - 1);
-        rest = o.substr(section.size() + 1);
-      }
-    }
-    if (section.empty()) {
-      GIST_ASSIGN_OR_RETURN(section, SectionOf(c.doc, o));
-      rest = o;
-    }
-    if (auto s = ApplyOverride(c.doc[section], rest); !s)
-      return std::unexpected(s.error().WithContext("--set " + o));
-  }
-  if (args.frames > 0) c.doc["render"]["max_frames"] = args.frames;
-  if (args.every > 0) c.doc["render"]["trajectory"]["frame_every"] = args.every;
-  if (args.threads > 0) {
-    c.doc["render"]["threads"] = args.threads;
-    c.doc["map"]["occupancy"]["threads"] = args.threads;
-    c.doc["map"]["semantic"]["keyframes"]["threads"] = args.threads;
-  }
-  const std::string src = args.config.empty() ? "bench config" : args.config;
-  GIST_ASSIGN_OR_RETURN(
-      c.spec,
-      generators::StoreSpecFromJson(c.doc["generate"], src + ": generate"));
-  GIST_ASSIGN_OR_RETURN(
-      c.render, generators::RenderOptionsFromJson(c.doc["render"], "render"));
-  json core = c.doc["map"];
-  const json detector = core["simulated_detector"];
-  const json labeler = core["simulated_labeler"];
-  core.erase("simulated_detector");
-  core.erase("simulated_labeler");
-  GIST_RETURN_IF_ERROR(bundle::MapParametersFromJson(core, "map options"));
-  GIST_RETURN_IF_ERROR(generators::SimulatedDetectorOptionsFromJson(
-      detector, "simulated_detector"));
-  GIST_RETURN_IF_ERROR(generators::SimulatedLabelerOptionsFromJson(
-      labeler, "simulated_labeler"));
-  return c;
 }
 
 // Runs `gist map` in-process through its own command code (flags and
@@ -216,8 +122,21 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   if (!args.compare.empty()) return RunCompare(args, ctx);
   const auto t_start = std::chrono::steady_clock::now();
   auto fail = [&](const Error& e) { return ctx.Fail("bench", e); };
-  auto config = MakeConfig(args);
+  auto config = bench::ResolveBenchConfig(args.request);
   if (!config) return fail(config.error());
+  const bench::StageKeys keys =
+      bench::MakeStageKeys(config->doc, args.seed, GIST_VERSION);
+  if (args.print_config) {
+    const json doc = {{"preset", config->spec.name},
+                      {"seed", args.seed},
+                      {"config", config->doc},
+                      {"stages",
+                       {{"generate", bench::StageHash(keys.generate)},
+                        {"render", bench::StageHash(keys.render)},
+                        {"map", bench::StageHash(keys.map)}}}};
+    std::fputs((doc.dump(1) + "\n").c_str(), stdout);
+    return 0;
+  }
   const fs::path out =
       args.out.empty()
           ? fs::path(StrFormat("out/bench-%s-seed%llu",
@@ -226,8 +145,17 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
           : fs::path(args.out);
   std::error_code ec;
   // A failed run must not leave an earlier run's results looking current.
-  fs::remove(out / "results.json", ec);
-  const bench::StageCache cache(out / "cache");
+  if (args.stop_after.empty()) fs::remove(out / "results.json", ec);
+  const bench::StageCache cache(args.cache.empty() ? out / "cache"
+                                                   : fs::path(args.cache));
+  // Holds a stage's lock from its look-up to its commit (stage_cache.h).
+  auto lock = [&](const char* stage, const json& key) {
+    return cache.Lock(stage, key, [&] {
+      ctx.Info(StrFormat(
+          "%s: waiting for another run building it in %s", stage,
+          Shorten(cache.root()).c_str()));
+    });
+  };
   const std::string name =
       StrFormat("%s-seed%llu",
                 config->spec.name.c_str(),
@@ -235,11 +163,9 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   json timings = json::object();
 
   // generate
-  const json gen_key = {{"stage", "generate"},
-                        {"cache_version", kCacheVersion},
-                        {"gist_version", GIST_VERSION},
-                        {"spec", config->doc["generate"]},
-                        {"seed", args.seed}};
+  const json& gen_key = keys.generate;
+  auto gen_lock = lock("generate", gen_key);
+  if (!gen_lock) return fail(gen_lock.error());
   bench::StageCache::Entry gen = cache.Find("generate", gen_key);
   const fs::path store_dir = gen.dir / name;
   const bool gen_hit = gen.hit;
@@ -259,16 +185,14 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
         "generate: %.1f s → %s", seconds, Shorten(store_dir).c_str()));
   }
   timings["generate"] = gen.record.value("seconds", 0.0);
+  gen_lock->Release();
 
-  // render (the thread count does not change the capture)
-  json render_params = config->doc["render"];
-  render_params.erase("threads");
-  const json render_key = {{"stage", "render"},
-                           {"cache_version", kCacheVersion},
-                           {"gist_version", GIST_VERSION},
-                           {"upstream", gen.hash},
-                           {"options", render_params},
-                           {"seed", args.seed}};
+  if (args.stop_after == "generate") return 0;
+
+  // render
+  const json& render_key = keys.render;
+  auto render_lock = lock("render", render_key);
+  if (!render_lock) return fail(render_lock.error());
   bench::StageCache::Entry render = cache.Find("render", render_key);
   const fs::path capture_dir = render.dir / name;
   const bool render_hit = render.hit;
@@ -296,14 +220,14 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
                   Shorten(capture_dir).c_str()));
   }
   timings["render"] = render.record.value("seconds", 0.0);
+  render_lock->Release();
 
   // map (+ the map command's scoring against ground truth)
-  const json map_key = {{"stage", "map"},
-                        {"cache_version", kCacheVersion},
-                        {"gist_version", GIST_VERSION},
-                        {"upstream", render.hash},
-                        {"config", config->doc["map"]},
-                        {"sensor_seed", args.seed}};
+  if (args.stop_after == "render") return 0;
+
+  const json& map_key = keys.map;
+  auto map_lock = lock("map", map_key);
+  if (!map_lock) return fail(map_lock.error());
   bench::StageCache::Entry map = cache.Find("map", map_key);
   const fs::path map_dir = map.dir / "map";
   const bool map_hit = map.hit;
@@ -344,6 +268,8 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   }
   timings["map"] = map.record.value("seconds", 0.0);
   timings["map_stages"] = map.record.value("stages", json::object());
+  map_lock->Release();
+  if (args.stop_after == "map") return 0;
 
   // evaluate
   const auto t_eval = std::chrono::steady_clock::now();
@@ -509,7 +435,7 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       "Generate → render → map → evaluate → report: the paper's tables and "
       "figures from one command (stages cached by their parameters)");
   cmd->add_option("--preset",
-                  args->preset,
+                  args->request.preset,
                   "Store preset (gist generate --list-presets)")
       ->capture_default_str();
   cmd->add_option(
@@ -518,28 +444,42 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option("--out",
                   args->out,
                   "Output folder (default out/bench-<preset>-seed<N>); stage "
-                  "caches go to OUT/cache/");
+                  "caches go to OUT/cache/ unless --cache");
+  cmd->add_option("--cache",
+                  args->cache,
+                  "Stage cache folder (default OUT/cache); runs may share one "
+                  "at once: a stage is built by one run, the others wait and "
+                  "reuse it");
+  cmd->add_option("--stop-after",
+                  args->stop_after,
+                  "Stop after this stage, writing only the cache (a sweep's "
+                  "prepare step renders once for many maps)")
+      ->check(CLI::IsMember({"generate", "render", "map"}));
+  cmd->add_flag("--print-config",
+                args->print_config,
+                "Print the effective configuration and the stage hashes as "
+                "JSON and exit (validates --config and --set)");
   cmd->add_option("--config",
-                  args->config,
+                  args->request.config,
                   "JSON file {\"generate\": {spec fields}, \"render\": {...}, "
                   "\"map\": {...}} merged over the defaults (see results.json "
                   "→ config)");
   cmd->add_option(
       "--set",
-      args->overrides,
+      args->request.overrides,
       "Override a parameter, e.g. --set topology.turn_threshold_deg=45, "
       "render.lidar.max_range_m=4, generate.aisles.width_min_m=1.2 "
       "(repeatable; unprefixed keys are looked up in map, render, "
       "generate)");
   cmd->add_option("--frames",
-                  args->frames,
+                  args->request.frames,
                   "Render only the first N frames (default: all)");
   cmd->add_option(
       "--every",
-      args->every,
+      args->request.every,
       "Render a frame every K poses (default 6: 10 fps; CI uses 60)");
   cmd->add_option("--threads",
-                  args->threads,
+                  args->request.threads,
                   "Worker threads for render and map (default: every core for "
                   "render, 2 for map)");
   cmd->add_option("--compare",

@@ -16,6 +16,7 @@ void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddLocalizeCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddSweepCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 
 // Exit code of a command whose answer is a named "no" (gist route: no route;
 // gist localize: the frame showed no labels).

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   gist::harness::AddSearchCommand(app, ctx, &exit_code);
   gist::harness::AddLocalizeCommand(app, ctx, &exit_code);
   gist::harness::AddBenchCommand(app, ctx, &exit_code);
+  gist::harness::AddSweepCommand(app, ctx, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,7 +1,14 @@
 #include "bench/stage_cache.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdint>
+#include <cstring>
 #include <system_error>
+#include <utility>
 
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
@@ -22,7 +29,50 @@ std::string HashHex(std::string_view bytes) {
 
 std::string StageHash(const nlohmann::json& key) { return HashHex(key.dump()); }
 
+StageLock::StageLock(StageLock&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)), waited_(other.waited_) {}
+
+StageLock::~StageLock() { Release(); }
+
+void StageLock::Release() {
+  if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the flock
+  fd_ = -1;
+}
+
 StageCache::StageCache(fs::path root) : root_(std::move(root)) {}
+
+Result<StageLock> StageCache::Lock(const std::string& stage,
+                                   const nlohmann::json& key,
+                                   const std::function<void()>& on_wait) const {
+  std::error_code ec;
+  fs::create_directories(root_, ec);
+  if (ec)
+    return IoError(root_.string() + ": cannot create folder: " + ec.message());
+  const fs::path path = root_ / (stage + "-" + StageHash(key) + ".lock");
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0)
+    return IoError(path.string() + ": cannot open the lock file: " +
+                   std::strerror(errno));
+  bool waited = false;
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (errno != EWOULDBLOCK) {
+      const int err = errno;
+      ::close(fd);
+      return IoError(path.string() + ": cannot lock: " + std::strerror(err));
+    }
+    waited = true;
+    if (on_wait) on_wait();
+    int rc;
+    while ((rc = ::flock(fd, LOCK_EX)) != 0 && errno == EINTR) {
+    }
+    if (rc != 0) {
+      const int err = errno;
+      ::close(fd);
+      return IoError(path.string() + ": cannot lock: " + std::strerror(err));
+    }
+  }
+  return StageLock(fd, waited);
+}
 
 StageCache::Entry StageCache::Find(const std::string& stage,
                                    const nlohmann::json& key) const {

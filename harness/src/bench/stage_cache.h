@@ -10,12 +10,19 @@
 // (io::StagedDirectory), so a crash leaves either nothing, or a complete
 // folder without a marker, which the next run rebuilds.
 //
+// Runs that share one cache folder (the jobs of a sweep, `--cache DIR`) take
+// the stage's lock around the look-up, the build and the commit: a second run
+// needing the same stage waits for the first and then finds it cached, so a
+// stage is never built twice at once and never replaced while read.
+//
 //   StageCache cache(out / "cache");
+//   GIST_ASSIGN_OR_RETURN(StageLock lock, cache.Lock("render", key));
 //   StageCache::Entry e = cache.Find("render", key);
 //   if (!e.hit) { ...render into e.dir...; cache.Commit(e, record); }
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -32,6 +39,27 @@ std::string HashHex(std::string_view bytes);
 // they were written in.
 std::string StageHash(const nlohmann::json& key);
 
+// An exclusive flock(2) on root/<stage>-<hash>.lock, released when destroyed
+// (or when the process dies). The lock file itself stays.
+class StageLock {
+ public:
+  StageLock(StageLock&& other) noexcept;
+  StageLock& operator=(StageLock&&) = delete;
+  StageLock(const StageLock&) = delete;
+  ~StageLock();
+
+  // Whether another process held the lock when it was asked for.
+  bool waited() const { return waited_; }
+  // Releases the lock now (the destructor then does nothing).
+  void Release();
+
+ private:
+  friend class StageCache;
+  StageLock(int fd, bool waited) : fd_(fd), waited_(waited) {}
+  int fd_ = -1;
+  bool waited_ = false;
+};
+
 class StageCache {
  public:
   // `root` is DIR/cache; it is created on the first Commit().
@@ -45,6 +73,13 @@ class StageCache {
     // What Commit() recorded (timings, summaries) when `hit`; else empty.
     nlohmann::json record;
   };
+
+  // Blocks until this process holds the stage's lock. `on_wait` is called
+  // once before blocking when another process holds it. Fails when the cache
+  // folder or the lock file cannot be created.
+  Result<StageLock> Lock(const std::string& stage,
+                         const nlohmann::json& key,
+                         const std::function<void()>& on_wait = {}) const;
 
   // Looks the stage up; never fails (an unreadable marker is a miss).
   Entry Find(const std::string& stage, const nlohmann::json& key) const;

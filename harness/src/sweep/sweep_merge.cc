@@ -1,0 +1,358 @@
+#include "sweep/sweep_merge.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "bench/bench_results.h"
+#include "gist/common/strings.h"
+
+namespace gist::harness::sweep {
+namespace {
+
+using nlohmann::json;
+
+constexpr size_t kMaxSeries = 6;
+constexpr size_t kSummaryMetrics = 12;
+
+std::string Number(double v) { return StrFormat("%.10g", v); }
+
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// File-name-safe text: [A-Za-z0-9._-], anything else as '_'.
+std::string Safe(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                    (c >= '0' && c <= '9') || c == '.' || c == '_' || c == '-';
+    out += ok ? c : '_';
+  }
+  return out;
+}
+
+struct Stats {
+  double mean = 0, low = 0, high = 0;
+  int n = 0;
+};
+
+Stats Of(const std::vector<double>& v) {
+  Stats s;
+  s.n = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  s.low = *std::min_element(v.begin(), v.end());
+  s.high = *std::max_element(v.begin(), v.end());
+  double sum = 0;
+  for (double x : v) sum += x;
+  s.mean = sum / v.size();
+  return s;
+}
+
+// A parameter's values in plot order: numbers ascending, else as first seen
+// in the plan (categories).
+struct Axis {
+  std::vector<json> values;
+  bool numeric = true;
+  size_t IndexOf(const json& v) const {
+    for (size_t i = 0; i < values.size(); ++i)
+      if (values[i] == v) return i;
+    return values.size();
+  }
+};
+
+Axis AxisOf(const MergedSweep& m, size_t p) {
+  Axis a;
+  for (const auto& row : m.rows) {
+    if (a.IndexOf(row.values[p]) == a.values.size())
+      a.values.push_back(row.values[p]);
+    if (!row.values[p].is_number()) a.numeric = false;
+  }
+  if (a.numeric) {
+    std::sort(a.values.begin(), a.values.end(), [](const json& x, const json& y) {
+      return x.get<double>() < y.get<double>();
+    });
+  }
+  return a;
+}
+
+size_t MetricIndex(const MergedSweep& m, const std::string& metric) {
+  return static_cast<size_t>(
+      std::lower_bound(m.metrics.begin(), m.metrics.end(), metric) -
+      m.metrics.begin());
+}
+
+}  // namespace
+
+bool IsMetricSection(const std::string& key) {
+  static const std::set<std::string> kNot = {"format_version",
+                                             "preset",
+                                             "seed",
+                                             "config",
+                                             "provenance",
+                                             "timings_s",
+                                             "run",
+                                             "pending"};
+  return !kNot.contains(key);
+}
+
+Result<MergedSweep> MergeSweep(const SweepPlan& plan,
+                               const std::map<int, json>& results) {
+  MergedSweep m;
+  m.name = plan.spec.name;
+  m.description = plan.spec.description;
+  m.parameters = plan.parameters;
+  m.jobs = plan.jobs.size();
+  std::vector<std::map<std::string, double>> leaves;
+  std::set<std::string> metrics;
+  for (const SweepJob& job : plan.jobs) {
+    auto it = results.find(job.id);
+    if (it == results.end()) {
+      m.missing.push_back(job.id);
+      continue;
+    }
+    const json& r = it->second;
+    const std::string where = "jobs/" + JobFolderName(job.id) + "/results.json";
+    if (!r.is_object() || r.value("preset", "") != job.preset ||
+        !r.contains("seed") || !r["seed"].is_number_unsigned() ||
+        r["seed"].get<uint64_t>() != job.seed)
+      return InvalidArgument(where + ": preset or seed is not the job's (" +
+                             job.preset + ", seed " +
+                             std::to_string(job.seed) + ")");
+    std::map<std::string, double> values;
+    for (auto s = r.begin(); s != r.end(); ++s) {
+      if (!IsMetricSection(s.key())) continue;
+      json section = {{s.key(), s.value()}};
+      for (const auto& [k, v] : bench::NumericLeaves(section)) {
+        values[k] = v;
+        metrics.insert(k);
+      }
+    }
+    MergedSweep::Row row;
+    row.job = job.id;
+    row.preset = job.preset;
+    row.seed = job.seed;
+    row.values = job.values;
+    m.rows.push_back(std::move(row));
+    leaves.push_back(std::move(values));
+  }
+  m.metrics.assign(metrics.begin(), metrics.end());
+  for (size_t i = 0; i < m.rows.size(); ++i) {
+    for (const std::string& k : m.metrics) {
+      auto it = leaves[i].find(k);
+      m.rows[i].metrics.push_back(it == leaves[i].end()
+                                      ? std::nullopt
+                                      : std::optional<double>(it->second));
+    }
+  }
+  // Moved: two jobs of one preset and seed disagree.
+  for (size_t k = 0; k < m.metrics.size(); ++k) {
+    if (m.metrics[k].find('[') != std::string::npos) continue;
+    std::map<std::pair<std::string, uint64_t>, std::set<double>> seen;
+    bool moved = false;
+    for (const auto& row : m.rows) {
+      if (!row.metrics[k]) continue;
+      auto& s = seen[{row.preset, row.seed}];
+      s.insert(*row.metrics[k]);
+      if (s.size() > 1) {
+        moved = true;
+        break;
+      }
+    }
+    if (moved) m.moved.push_back(m.metrics[k]);
+  }
+  return m;
+}
+
+std::string MergedCsv(const MergedSweep& m) {
+  std::string out = "job,preset,seed";
+  for (const auto& p : m.parameters) out += "," + CsvField(p);
+  for (const auto& k : m.metrics) out += "," + CsvField(k);
+  out += "\n";
+  for (const auto& row : m.rows) {
+    out += std::to_string(row.job) + "," + CsvField(row.preset) + "," +
+           std::to_string(row.seed);
+    for (const auto& v : row.values) out += "," + CsvField(ValueText(v));
+    for (const auto& v : row.metrics) out += "," + (v ? Number(*v) : "");
+    out += "\n";
+  }
+  return out;
+}
+
+std::vector<SweepFigure> SweepFigures(const MergedSweep& m) {
+  std::vector<SweepFigure> out;
+  std::set<std::string> presets;
+  std::set<uint64_t> seeds;
+  for (const auto& row : m.rows) {
+    presets.insert(row.preset);
+    seeds.insert(row.seed);
+  }
+  for (size_t p = 0; p < m.parameters.size(); ++p) {
+    const Axis axis = AxisOf(m, p);
+    // Series keys: preset + the other parameters' values.
+    auto full_key = [&](const MergedSweep::Row& row) {
+      std::string key = presets.size() > 1 ? row.preset : "";
+      for (size_t q = 0; q < m.parameters.size(); ++q) {
+        if (q == p) continue;
+        if (!key.empty()) key += ", ";
+        key += m.parameters[q] + "=" + ValueText(row.values[q]);
+      }
+      return key;
+    };
+    std::set<std::string> keys;
+    for (const auto& row : m.rows) keys.insert(full_key(row));
+    const bool collapse = keys.size() > kMaxSeries;
+    auto series_key = [&](const MergedSweep::Row& row) {
+      return collapse ? row.preset : full_key(row);
+    };
+    for (const std::string& metric : m.moved) {
+      const size_t k = MetricIndex(m, metric);
+      // series key → x index → values
+      std::map<std::string, std::map<size_t, std::vector<double>>> groups;
+      for (const auto& row : m.rows) {
+        if (!row.metrics[k]) continue;
+        groups[series_key(row)][axis.IndexOf(row.values[p])].push_back(
+            *row.metrics[k]);
+      }
+      SweepFigure f;
+      f.metric = metric;
+      f.parameter = m.parameters[p];
+      f.file = Safe(metric) + "--" + Safe(m.parameters[p]) + ".png";
+      f.axes.title = metric;
+      f.axes.subtitle = StrFormat(
+          "%s: mean over %zu seed%s, bar min-max%s",
+          m.name.c_str(),
+          seeds.size(),
+          seeds.size() == 1 ? "" : "s",
+          collapse ? " (over the other parameters too)" : "");
+      f.axes.x_label = m.parameters[p];
+      f.axes.y_label = metric.substr(metric.rfind('.') + 1);
+      if (!axis.numeric)
+        for (const auto& v : axis.values)
+          f.axes.x_categories.push_back(ValueText(v));
+      for (const auto& [key, points] : groups) {
+        reports::PlotSeries s;
+        s.label = key.empty() ? *presets.begin() : key;
+        for (const auto& [xi, values] : points) {
+          const Stats st = Of(values);
+          s.x.push_back(axis.numeric ? axis.values[xi].get<double>()
+                                     : static_cast<double>(xi));
+          s.mean.push_back(st.mean);
+          s.low.push_back(st.low);
+          s.high.push_back(st.high);
+        }
+        f.series.push_back(std::move(s));
+      }
+      out.push_back(std::move(f));
+    }
+  }
+  return out;
+}
+
+std::string SweepSummaryMarkdown(const MergedSweep& m,
+                                 const std::vector<SweepFigure>& figures) {
+  std::set<std::string> presets;
+  std::set<uint64_t> seeds;
+  for (const auto& row : m.rows) {
+    presets.insert(row.preset);
+    seeds.insert(row.seed);
+  }
+  std::string out = "# Sweep " + m.name + "\n\n";
+  if (!m.description.empty()) out += m.description + "\n\n";
+  out += StrFormat("%zu of %zu jobs have results", m.rows.size(), m.jobs);
+  if (!m.missing.empty()) {
+    out += "; missing: jobs";
+    for (size_t i = 0; i < m.missing.size(); ++i)
+      out += (i ? ", " : " ") + std::to_string(m.missing[i]);
+  }
+  out += ".\nPresets:";
+  for (const auto& p : presets) out += " " + p;
+  out += "; seeds:";
+  for (uint64_t s : seeds) out += " " + std::to_string(s);
+  out += StrFormat(
+      ".\n%zu metrics in `results.csv`, %zu of them moved by the swept "
+      "parameters (differ between jobs of one preset and seed).\n",
+      m.metrics.size(),
+      m.moved.size());
+  for (size_t p = 0; p < m.parameters.size(); ++p) {
+    const Axis axis = AxisOf(m, p);
+    out += "\n## " + m.parameters[p] + "\n\n";
+    // Mean per value over every other parameter and seed; metrics ranked by
+    // how far apart their means are, relative to the largest magnitude.
+    struct Line {
+      std::string metric;
+      std::vector<std::optional<double>> means;
+      double effect = 0;
+    };
+    std::vector<Line> lines;
+    for (const std::string& metric : m.moved) {
+      const size_t k = MetricIndex(m, metric);
+      std::vector<std::vector<double>> by_value(axis.values.size());
+      for (const auto& row : m.rows)
+        if (row.metrics[k])
+          by_value[axis.IndexOf(row.values[p])].push_back(*row.metrics[k]);
+      Line line{metric, {}, 0};
+      double lo = INFINITY, hi = -INFINITY, scale = 0;
+      for (const auto& v : by_value) {
+        if (v.empty()) {
+          line.means.push_back(std::nullopt);
+          continue;
+        }
+        const double mean = Of(v).mean;
+        line.means.push_back(mean);
+        lo = std::min(lo, mean);
+        hi = std::max(hi, mean);
+        scale = std::max(scale, std::abs(mean));
+      }
+      line.effect = hi > lo ? (hi - lo) / std::max(scale, 1e-12) : 0.0;
+      lines.push_back(std::move(line));
+    }
+    std::stable_sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) {
+      return a.effect > b.effect;
+    });
+    size_t shown = 0;
+    std::string table = "| metric |";
+    for (const auto& v : axis.values) table += " " + ValueText(v) + " |";
+    table += " relative range |\n|---|";
+    for (size_t i = 0; i < axis.values.size(); ++i) table += "---:|";
+    table += "---:|\n";
+    for (const Line& line : lines) {
+      if (line.effect <= 0 || shown == kSummaryMetrics) continue;
+      ++shown;
+      table += "| `" + line.metric + "` |";
+      for (const auto& mean : line.means)
+        table += " " + (mean ? StrFormat("%.4g", *mean) : std::string("—")) +
+                 " |";
+      table += StrFormat(" %.1f %% |\n", 100.0 * line.effect);
+    }
+    if (shown == 0) {
+      out += "No metric's mean changes with this parameter.\n";
+    } else {
+      out += StrFormat(
+          "The %zu metrics whose mean (over seeds and the other parameters) "
+          "changes most with it; relative range = (max − min) / max |mean|.\n\n",
+          shown);
+      out += table;
+    }
+    std::set<std::string> listed;
+    for (const Line& line : lines)
+      if (line.effect > 0 && listed.size() < kSummaryMetrics)
+        listed.insert(line.metric);
+    std::string links;
+    for (const auto& f : figures)
+      if (f.parameter == m.parameters[p] && listed.contains(f.metric))
+        links += (links.empty() ? "" : ", ") +
+                 ("[" + f.metric + "](plots/" + f.file + ")");
+    if (!links.empty())
+      out += "\nFigures: " + links + "; every moved metric in `plots/`.\n";
+  }
+  return out;
+}
+
+}  // namespace gist::harness::sweep
