@@ -13,6 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   # onnx_models_test writes its tiny ONNX models with these.
   python3-onnx python3-numpy
+  # gist sweep's runners and their tests: GNU parallel, a single-node Slurm.
+  parallel slurm-wlm munge
 )
 
 # One dpkg-query for all packages; anything not "install ok installed" is missing.

@@ -40,3 +40,8 @@ if(NOT GIST_CORE_ONLY)
   gist_test_binary(harness_tests harness gist_harness)
   add_subdirectory(integration)
 endif()
+
+# The harness tests reach the harness's own headers (bench/, sweep/).
+if(TARGET harness_tests)
+  target_include_directories(harness_tests PRIVATE ${PROJECT_SOURCE_DIR}/harness/src)
+endif()

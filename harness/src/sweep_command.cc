@@ -23,6 +23,7 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
+#include "gist/scenes/embedded_data.h"
 #include "sweep/sweep_merge.h"
 #include "sweep/sweep_plan.h"
 #include "sweep/sweep_runners.h"
@@ -74,14 +75,29 @@ std::string JobsTsv(const sweep::SweepPlan& plan) {
 
 int RunPlan(const SweepArgs& args, CliContext& ctx) {
   auto fail = [&](const Error& e) { return ctx.Fail("sweep plan", e); };
-  auto spec_json = ReadJsonFile(args.spec);
+  auto fail_with = [&](std::unexpected<Error> e) { return fail(e.error()); };
+  // A file, or the name of a shipped spec (scenes/data/sweeps/NAME.json).
+  std::error_code ec;
+  Result<json> spec_json = json();
+  if (fs::is_regular_file(args.spec, ec)) {
+    spec_json = ReadJsonFile(args.spec);
+  } else if (auto text = scenes::EmbeddedFile("sweeps/" + args.spec + ".json")) {
+    spec_json = ParseJson(*text, "sweeps/" + args.spec + ".json");
+  } else {
+    std::string names;
+    for (const auto& f : scenes::EmbeddedFiles())
+      if (f.starts_with("sweeps/") && f.ends_with(".json"))
+        names += (names.empty() ? "" : ", ") + f.substr(7, f.size() - 12);
+    return fail_with(InvalidArgument(args.spec +
+                                     ": no such file, nor a shipped sweep (" +
+                                     names + ")"));
+  }
   if (!spec_json) return fail(spec_json.error());
   auto spec = sweep::SweepSpecFromJson(*spec_json, args.spec);
   if (!spec) return fail(spec.error());
   auto plan = sweep::PlanSweep(*spec, *spec_json, args.spec, GIST_VERSION);
   if (!plan) return fail(plan.error());
 
-  std::error_code ec;
   const fs::path dir = fs::absolute(args.dir, ec);
   const std::string cache =
       args.cache.empty() ? "cache" : fs::absolute(args.cache, ec).string();
@@ -90,7 +106,7 @@ int RunPlan(const SweepArgs& args, CliContext& ctx) {
   if (fs::exists(plan_file, ec)) {
     auto old = ReadJsonFile(plan_file.string());
     if (!old || *old != doc)
-      return fail(InvalidArgument(
+      return fail_with(InvalidArgument(
           plan_file.string() +
           ": the folder holds another sweep's plan (plan into a new folder, "
           "or remove it)"));
@@ -98,13 +114,13 @@ int RunPlan(const SweepArgs& args, CliContext& ctx) {
   std::string gist = args.gist;
   if (gist.empty()) {
     gist = fs::read_symlink("/proc/self/exe", ec).string();
-    if (ec) return fail(IoError("/proc/self/exe: " + ec.message()));
+    if (ec) return fail_with(IoError("/proc/self/exe: " + ec.message()));
   }
   gist = fs::absolute(gist, ec).string();
   for (const char* sub : {"logs", "jobs"}) {
     fs::create_directories(dir / sub, ec);
     if (ec)
-      return fail(IoError((dir / sub).string() +
+      return fail_with(IoError((dir / sub).string() +
                           ": cannot create folder: " + ec.message()));
   }
   if (auto s = io::WriteFileAtomic(plan_file, doc.dump(1) + "\n"); !s)
@@ -187,6 +203,7 @@ std::string CommandLine(const std::vector<std::string>& args) {
 int RunOne(const SweepArgs& args, CliContext& ctx, const std::string& what) {
   const std::string command = "sweep " + what;
   auto fail = [&](const Error& e) { return ctx.Fail(command, e); };
+  auto fail_with = [&](std::unexpected<Error> e) { return fail(e.error()); };
   const fs::path dir(args.dir);
   auto stored = LoadPlan(dir);
   if (!stored) return fail(stored.error());
@@ -194,7 +211,7 @@ int RunOne(const SweepArgs& args, CliContext& ctx, const std::string& what) {
   const size_t count =
       what == "job" ? plan.jobs.size() : plan.prepare.size();
   if (args.id < 0 || static_cast<size_t>(args.id) >= count)
-    return fail(InvalidArgument(StrFormat(
+    return fail_with(InvalidArgument(StrFormat(
         "%s: %s %d: the plan has %s 0-%zu",
         (dir / kPlanFile).c_str(),
         what.c_str(),
@@ -223,6 +240,7 @@ int RunOne(const SweepArgs& args, CliContext& ctx, const std::string& what) {
 
 int RunMerge(const SweepArgs& args, CliContext& ctx) {
   auto fail = [&](const Error& e) { return ctx.Fail("sweep merge", e); };
+  auto fail_with = [&](std::unexpected<Error> e) { return fail(e.error()); };
   const fs::path dir(args.dir);
   auto stored = LoadPlan(dir);
   if (!stored) return fail(stored.error());
@@ -238,7 +256,7 @@ int RunMerge(const SweepArgs& args, CliContext& ctx) {
     results.emplace(job.id, std::move(*doc));
   }
   if (results.empty())
-    return fail(FailedPrecondition(
+    return fail_with(FailedPrecondition(
         dir.string() + ": no job has a results.json yet (run the jobs first)"));
   auto merged = sweep::MergeSweep(plan, results);
   if (!merged) return fail(merged.error());
@@ -301,9 +319,11 @@ void AddSweepCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       "plan",
       "Expand a sweep spec into jobs (validated as gist bench would) and "
       "write DIR/jobs.json, jobs.tsv and the runner scripts");
-  plan->add_option("spec", args->spec, "Sweep spec (JSON)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  plan->add_option("spec",
+                   args->spec,
+                   "Sweep spec (JSON file), or a shipped one: paper-ablation, "
+                   "ci-small")
+      ->required();
   plan->add_option("--out", args->dir, "Sweep folder")->required();
   plan->add_option("--cache",
                    args->cache,

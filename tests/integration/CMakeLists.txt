@@ -24,3 +24,10 @@ add_test(NAME cli.localize COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/localize_cli
 set_tests_properties(cli.localize PROPERTIES LABELS integration TIMEOUT 900)
 add_test(NAME cli.route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/route_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.route PROPERTIES LABELS integration TIMEOUT 900)
+# Sweeps: GNU parallel (cli.sweep), then the same sweep as a Slurm job array
+# on a single-node Slurm the test starts (cli.sweep_slurm); they share one
+# rendered ci-small capture.
+add_test(NAME cli.sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_BINARY_DIR}/sweep_ci)
+set_tests_properties(cli.sweep PROPERTIES LABELS integration TIMEOUT 600 FIXTURES_SETUP sweep_ci)
+add_test(NAME cli.sweep_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_slurm_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_BINARY_DIR}/sweep_ci)
+set_tests_properties(cli.sweep_slurm PROPERTIES LABELS integration TIMEOUT 300 FIXTURES_REQUIRED sweep_ci RUN_SERIAL TRUE)
