@@ -151,9 +151,9 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   // Holds a stage's lock from its look-up to its commit (stage_cache.h).
   auto lock = [&](const char* stage, const json& key) {
     return cache.Lock(stage, key, [&] {
-      ctx.Info(StrFormat(
-          "%s: waiting for another run building it in %s", stage,
-          Shorten(cache.root()).c_str()));
+      ctx.Info(StrFormat("%s: waiting for another run building it in %s",
+                         stage,
+                         Shorten(cache.root()).c_str()));
     });
   };
   const std::string name =

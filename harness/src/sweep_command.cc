@@ -3,8 +3,9 @@
 // schedules.
 //
 //   gist sweep plan scenes/data/sweeps/ci-small.json --out out/sweep
-//   bash out/sweep/run-parallel.sh           # or: bash out/sweep/submit-slurm.sh
-//   gist sweep merge out/sweep               # → out/sweep/merge/
+//   bash out/sweep/run-parallel.sh           # or: bash
+//   out/sweep/submit-slurm.sh gist sweep merge out/sweep               # →
+//   out/sweep/merge/
 //
 // `plan` validates every job's overrides as bench would and writes jobs.json,
 // jobs.tsv and the runner scripts (sweep/sweep_runners.h); `job DIR K` and
@@ -81,16 +82,16 @@ int RunPlan(const SweepArgs& args, CliContext& ctx) {
   Result<json> spec_json = json();
   if (fs::is_regular_file(args.spec, ec)) {
     spec_json = ReadJsonFile(args.spec);
-  } else if (auto text = scenes::EmbeddedFile("sweeps/" + args.spec + ".json")) {
+  } else if (auto text =
+                 scenes::EmbeddedFile("sweeps/" + args.spec + ".json")) {
     spec_json = ParseJson(*text, "sweeps/" + args.spec + ".json");
   } else {
     std::string names;
     for (const auto& f : scenes::EmbeddedFiles())
       if (f.starts_with("sweeps/") && f.ends_with(".json"))
         names += (names.empty() ? "" : ", ") + f.substr(7, f.size() - 12);
-    return fail_with(InvalidArgument(args.spec +
-                                     ": no such file, nor a shipped sweep (" +
-                                     names + ")"));
+    return fail_with(InvalidArgument(
+        args.spec + ": no such file, nor a shipped sweep (" + names + ")"));
   }
   if (!spec_json) return fail(spec_json.error());
   auto spec = sweep::SweepSpecFromJson(*spec_json, args.spec);
@@ -121,7 +122,7 @@ int RunPlan(const SweepArgs& args, CliContext& ctx) {
     fs::create_directories(dir / sub, ec);
     if (ec)
       return fail_with(IoError((dir / sub).string() +
-                          ": cannot create folder: " + ec.message()));
+                               ": cannot create folder: " + ec.message()));
   }
   if (auto s = io::WriteFileAtomic(plan_file, doc.dump(1) + "\n"); !s)
     return fail(s.error());
@@ -208,22 +209,20 @@ int RunOne(const SweepArgs& args, CliContext& ctx, const std::string& what) {
   auto stored = LoadPlan(dir);
   if (!stored) return fail(stored.error());
   const sweep::SweepPlan& plan = stored->plan;
-  const size_t count =
-      what == "job" ? plan.jobs.size() : plan.prepare.size();
+  const size_t count = what == "job" ? plan.jobs.size() : plan.prepare.size();
   if (args.id < 0 || static_cast<size_t>(args.id) >= count)
-    return fail_with(InvalidArgument(StrFormat(
-        "%s: %s %d: the plan has %s 0-%zu",
-        (dir / kPlanFile).c_str(),
-        what.c_str(),
-        args.id,
-        what == "job" ? "jobs" : "prepare jobs",
-        count - 1)));
-  std::vector<std::string> bench_args =
-      what == "job" ? plan.jobs[args.id].bench_args
-                    : plan.prepare[args.id].bench_args;
-  const fs::path out =
-      dir / (what == "job" ? "jobs" : "prepare") /
-      sweep::JobFolderName(args.id);
+    return fail_with(
+        InvalidArgument(StrFormat("%s: %s %d: the plan has %s 0-%zu",
+                                  (dir / kPlanFile).c_str(),
+                                  what.c_str(),
+                                  args.id,
+                                  what == "job" ? "jobs" : "prepare jobs",
+                                  count - 1)));
+  std::vector<std::string> bench_args = what == "job"
+                                            ? plan.jobs[args.id].bench_args
+                                            : plan.prepare[args.id].bench_args;
+  const fs::path out = dir / (what == "job" ? "jobs" : "prepare") /
+                       sweep::JobFolderName(args.id);
   bench_args.insert(bench_args.end(),
                     {"--out",
                      out.string(),
@@ -293,15 +292,15 @@ int RunMerge(const SweepArgs& args, CliContext& ctx) {
                  merged->jobs,
                  ids.c_str());
   }
-  ctx.Info(StrFormat(
-      "sweep merge: %zu of %zu jobs, %zu metrics (%zu moved by the "
-      "parameters), %zu figures → %s",
-      merged->rows.size(),
-      merged->jobs,
-      merged->metrics.size(),
-      merged->moved.size(),
-      figures.size(),
-      Shorten(out).c_str()));
+  ctx.Info(
+      StrFormat("sweep merge: %zu of %zu jobs, %zu metrics (%zu moved by the "
+                "parameters), %zu figures → %s",
+                merged->rows.size(),
+                merged->jobs,
+                merged->metrics.size(),
+                merged->moved.size(),
+                figures.size(),
+                Shorten(out).c_str()));
   return 0;
 }
 
@@ -329,16 +328,14 @@ void AddSweepCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                    args->cache,
                    "Stage cache shared by the jobs (default DIR/cache); "
                    "another sweep's cache reuses its stores and captures");
-  plan->add_option("--gist",
-                   args->gist,
-                   "gist binary the scripts run (default: this one)");
+  plan->add_option(
+      "--gist", args->gist, "gist binary the scripts run (default: this one)");
   plan->add_option("--sbatch",
                    args->sbatch,
                    "Extra #SBATCH option for both arrays, e.g. "
                    "cpus-per-task=2, partition=batch, time=01:00:00 "
                    "(repeatable)");
-  plan->callback(
-      [args, &ctx, exit_code] { *exit_code = RunPlan(*args, ctx); });
+  plan->callback([args, &ctx, exit_code] { *exit_code = RunPlan(*args, ctx); });
 
   for (const char* what : {"job", "prepare"}) {
     const bool job = std::string(what) == "job";

@@ -12,10 +12,10 @@ namespace {
 
 constexpr int kWidthPx = 760;
 constexpr int kHeightPx = 460;
-constexpr int kLeftPx = 78;     // y tick labels and the y label
-constexpr int kRightPx = 190;   // legend panel
-constexpr int kTopPx = 52;      // title and subtitle
-constexpr int kBottomPx = 56;   // x tick labels and the x label
+constexpr int kLeftPx = 78;    // y tick labels and the y label
+constexpr int kRightPx = 190;  // legend panel
+constexpr int kTopPx = 52;     // title and subtitle
+constexpr int kBottomPx = 56;  // x tick labels and the x label
 const cv::Scalar kInk(20, 20, 20);
 const cv::Scalar kGrid(225, 225, 225);
 
@@ -151,16 +151,14 @@ cv::Mat DrawSweepPlot(const PlotAxes& axes,
     if (s.x.empty()) continue;
     const cv::Scalar colour = kColours[k % std::size(kColours)];
     // Series sharing x values are nudged apart so their bars stay visible.
-    const int nudge =
-        static_cast<int>((k - (series.size() - 1) / 2.0) * 4.0);
+    const int nudge = static_cast<int>((k - (series.size() - 1) / 2.0) * 4.0);
     for (size_t i = 0; i < s.x.size(); ++i) {
       const int x = X(s.x[i]) + nudge;
       if (s.high[i] > s.low[i]) {
-        cv::line(img, {x, Y(s.low[i])}, {x, Y(s.high[i])}, colour, 1,
-                 cv::LINE_AA);
+        cv::line(
+            img, {x, Y(s.low[i])}, {x, Y(s.high[i])}, colour, 1, cv::LINE_AA);
         cv::line(img, {x - 4, Y(s.low[i])}, {x + 4, Y(s.low[i])}, colour, 1);
-        cv::line(img, {x - 4, Y(s.high[i])}, {x + 4, Y(s.high[i])}, colour,
-                 1);
+        cv::line(img, {x - 4, Y(s.high[i])}, {x + 4, Y(s.high[i])}, colour, 1);
       }
       if (i > 0) {
         cv::line(img,
@@ -172,8 +170,12 @@ cv::Mat DrawSweepPlot(const PlotAxes& axes,
       }
     }
     for (size_t i = 0; i < s.x.size(); ++i)
-      cv::circle(img, {X(s.x[i]) + nudge, Y(s.mean[i])}, 4, colour,
-                 cv::FILLED, cv::LINE_AA);
+      cv::circle(img,
+                 {X(s.x[i]) + nudge, Y(s.mean[i])},
+                 4,
+                 colour,
+                 cv::FILLED,
+                 cv::LINE_AA);
     // Legend row.
     const int ly = py0 + 10 + 20 * shown;
     if (ly < py1) {

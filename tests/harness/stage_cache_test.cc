@@ -1,13 +1,12 @@
 #include "bench/stage_cache.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <thread>
-
-#include <unistd.h>
 
 namespace gist::harness::bench {
 namespace {

@@ -77,8 +77,9 @@ TEST(SweepMerge, MovedMetricsAreThoseTheParametersChange) {
   auto m = MergeSweep(plan, AllResults(plan));
   ASSERT_TRUE(m.has_value());
   // store.skus changes with the seed only; arrays are not plotted.
-  EXPECT_EQ(m->moved, (std::vector<std::string>{"keyframes.keyframes",
-                                                "topology.turns"}));
+  EXPECT_EQ(
+      m->moved,
+      (std::vector<std::string>{"keyframes.keyframes", "topology.turns"}));
   const auto figures = SweepFigures(*m);
   ASSERT_EQ(figures.size(), 4u);  // 2 moved metrics × 2 parameters
   const SweepFigure& f = figures[0];
@@ -92,8 +93,7 @@ TEST(SweepMerge, MovedMetricsAreThoseTheParametersChange) {
   EXPECT_DOUBLE_EQ(f.series[0].high[1], 42);
   const std::string md = SweepSummaryMarkdown(*m, figures);
   EXPECT_NE(md.find("8 of 8 jobs have results"), std::string::npos) << md;
-  EXPECT_NE(md.find("| `keyframes.keyframes` | 20 | 41.5 |"),
-            std::string::npos)
+  EXPECT_NE(md.find("| `keyframes.keyframes` | 20 | 41.5 |"), std::string::npos)
       << md;
 }
 

@@ -38,10 +38,18 @@ TEST(SweepPlan, GridTimesSeedsInKeyOrderLastKeyFastest) {
   EXPECT_EQ(plan->jobs[4].seed, 2u);
   EXPECT_EQ(plan->jobs[4].values, (std::vector<json>{0.75, 30}));
   const std::vector<std::string> want = {
-      "--preset", "ci-small", "--seed", "1", "--every", "60",
-      "--set", "semantic.zones.k=5",
-      "--set", "semantic.keyframes.similarity_threshold=0.75",
-      "--set", "topology.turn_threshold_deg=90"};
+      "--preset",
+      "ci-small",
+      "--seed",
+      "1",
+      "--every",
+      "60",
+      "--set",
+      "semantic.zones.k=5",
+      "--set",
+      "semantic.keyframes.similarity_threshold=0.75",
+      "--set",
+      "topology.turn_threshold_deg=90"};
   EXPECT_EQ(j1.bench_args, want);
 }
 
@@ -160,7 +168,8 @@ TEST(SweepPlan, RoundTripsThroughJobsJson) {
 TEST(SweepRunners, SlurmArraysCoverEveryJobAndParallelResumes) {
   auto plan = Plan(TwoByTwo());
   ASSERT_TRUE(plan.has_value());
-  const auto scripts = RunnerScripts(*plan, {"/opt/gist", "/data/sw", {"time=01:00:00"}});
+  const auto scripts =
+      RunnerScripts(*plan, {"/opt/gist", "/data/sw", {"time=01:00:00"}});
   std::map<std::string, std::string> by_name;
   for (const auto& s : scripts) by_name[s.file] = s.text;
   ASSERT_EQ(by_name.size(), 4u);

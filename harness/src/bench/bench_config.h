@@ -4,9 +4,10 @@
 // validates every job's overrides with it (a typo fails at plan time, not in
 // job 37) and groups the jobs that share a rendered capture.
 //
-//   ConfigRequest req{.preset = "ci-small", .overrides = {"topology.turn_threshold_deg=45"}};
-//   GIST_ASSIGN_OR_RETURN(BenchConfig c, ResolveBenchConfig(req));
-//   StageKeys keys = MakeStageKeys(c.doc, /*seed=*/1, "0.1.0");
+//   ConfigRequest req{.preset = "ci-small", .overrides =
+//   {"topology.turn_threshold_deg=45"}}; GIST_ASSIGN_OR_RETURN(BenchConfig c,
+//   ResolveBenchConfig(req)); StageKeys keys = MakeStageKeys(c.doc, /*seed=*/1,
+//   "0.1.0");
 #pragma once
 
 #include <cstdint>

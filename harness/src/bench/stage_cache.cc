@@ -51,8 +51,8 @@ Result<StageLock> StageCache::Lock(const std::string& stage,
   const fs::path path = root_ / (stage + "-" + StageHash(key) + ".lock");
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0)
-    return IoError(path.string() + ": cannot open the lock file: " +
-                   std::strerror(errno));
+    return IoError(path.string() +
+                   ": cannot open the lock file: " + std::strerror(errno));
   bool waited = false;
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     if (errno != EWOULDBLOCK) {

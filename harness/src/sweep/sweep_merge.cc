@@ -75,9 +75,10 @@ Axis AxisOf(const MergedSweep& m, size_t p) {
     if (!row.values[p].is_number()) a.numeric = false;
   }
   if (a.numeric) {
-    std::sort(a.values.begin(), a.values.end(), [](const json& x, const json& y) {
-      return x.get<double>() < y.get<double>();
-    });
+    std::sort(
+        a.values.begin(), a.values.end(), [](const json& x, const json& y) {
+          return x.get<double>() < y.get<double>();
+        });
   }
   return a;
 }
@@ -123,8 +124,8 @@ Result<MergedSweep> MergeSweep(const SweepPlan& plan,
         !r.contains("seed") || !r["seed"].is_number_unsigned() ||
         r["seed"].get<uint64_t>() != job.seed)
       return InvalidArgument(where + ": preset or seed is not the job's (" +
-                             job.preset + ", seed " +
-                             std::to_string(job.seed) + ")");
+                             job.preset + ", seed " + std::to_string(job.seed) +
+                             ")");
     std::map<std::string, double> values;
     for (auto s = r.begin(); s != r.end(); ++s) {
       if (!IsMetricSection(s.key())) continue;
@@ -225,12 +226,12 @@ std::vector<SweepFigure> SweepFigures(const MergedSweep& m) {
       f.parameter = m.parameters[p];
       f.file = Safe(metric) + "--" + Safe(m.parameters[p]) + ".png";
       f.axes.title = metric;
-      f.axes.subtitle = StrFormat(
-          "%s: mean over %zu seed%s, bar min-max%s",
-          m.name.c_str(),
-          seeds.size(),
-          seeds.size() == 1 ? "" : "s",
-          collapse ? " (over the other parameters too)" : "");
+      f.axes.subtitle =
+          StrFormat("%s: mean over %zu seed%s, bar min-max%s",
+                    m.name.c_str(),
+                    seeds.size(),
+                    seeds.size() == 1 ? "" : "s",
+                    collapse ? " (over the other parameters too)" : "");
       f.axes.x_label = m.parameters[p];
       f.axes.y_label = metric.substr(metric.rfind('.') + 1);
       if (!axis.numeric)
@@ -313,9 +314,10 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
       line.effect = hi > lo ? (hi - lo) / std::max(scale, 1e-12) : 0.0;
       lines.push_back(std::move(line));
     }
-    std::stable_sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) {
-      return a.effect > b.effect;
-    });
+    std::stable_sort(
+        lines.begin(), lines.end(), [](const Line& a, const Line& b) {
+          return a.effect > b.effect;
+        });
     size_t shown = 0;
     std::string table = "| metric |";
     for (const auto& v : axis.values) table += " " + ValueText(v) + " |";
@@ -327,8 +329,8 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
       ++shown;
       table += "| `" + line.metric + "` |";
       for (const auto& mean : line.means)
-        table += " " + (mean ? StrFormat("%.4g", *mean) : std::string("—")) +
-                 " |";
+        table +=
+            " " + (mean ? StrFormat("%.4g", *mean) : std::string("—")) + " |";
       table += StrFormat(" %.1f %% |\n", 100.0 * line.effect);
     }
     if (shown == 0) {
@@ -336,7 +338,8 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
     } else {
       out += StrFormat(
           "The %zu metrics whose mean (over seeds and the other parameters) "
-          "changes most with it; relative range = (max − min) / max |mean|.\n\n",
+          "changes most with it; relative range = (max − min) / max "
+          "|mean|.\n\n",
           shown);
       out += table;
     }

@@ -33,12 +33,12 @@ struct MergedSweep {
     int job = 0;
     std::string preset;
     uint64_t seed = 1;
-    std::vector<nlohmann::json> values;            // per parameter
-    std::vector<std::optional<double>> metrics;    // per metric; null: empty
+    std::vector<nlohmann::json> values;          // per parameter
+    std::vector<std::optional<double>> metrics;  // per metric; null: empty
   };
-  std::vector<Row> rows;         // jobs with a results.json, by id
-  std::vector<int> missing;      // jobs without one
-  size_t jobs = 0;               // in the plan
+  std::vector<Row> rows;     // jobs with a results.json, by id
+  std::vector<int> missing;  // jobs without one
+  size_t jobs = 0;           // in the plan
   // Metrics outside arrays that differ between two jobs of one preset and
   // seed: the ones the swept parameters move (plotted and summarised).
   std::vector<std::string> moved;
@@ -53,7 +53,8 @@ Result<MergedSweep> MergeSweep(const SweepPlan& plan,
 std::string MergedCsv(const MergedSweep& m);
 
 struct SweepFigure {
-  std::string file;  // "semantic_map.sku_recall--topology.turn_threshold_deg.png"
+  std::string
+      file;  // "semantic_map.sku_recall--topology.turn_threshold_deg.png"
   std::string metric, parameter;
   reports::PlotAxes axes;
   std::vector<reports::PlotSeries> series;

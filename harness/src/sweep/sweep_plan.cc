@@ -91,18 +91,18 @@ double Unit(std::mt19937_64& rng) {
 json Draw(const RandomParameter& p, std::mt19937_64& rng) {
   const double u = Unit(rng);
   if (!p.values.empty()) {
-    const size_t i = std::min(p.values.size() - 1,
-                              static_cast<size_t>(u * p.values.size()));
+    const size_t i =
+        std::min(p.values.size() - 1, static_cast<size_t>(u * p.values.size()));
     return p.values[i];
   }
   if (p.integer) {
     const double span = p.max - p.min + 1;
-    return static_cast<int64_t>(
-        std::min(p.max, p.min + std::floor(u * span)));
+    return static_cast<int64_t>(std::min(p.max, p.min + std::floor(u * span)));
   }
-  const double v = p.log ? std::exp(std::log(p.min) +
-                                    u * (std::log(p.max) - std::log(p.min)))
-                         : p.min + u * (p.max - p.min);
+  const double v =
+      p.log
+          ? std::exp(std::log(p.min) + u * (std::log(p.max) - std::log(p.min)))
+          : p.min + u * (p.max - p.min);
   // Six significant digits: readable in the CSV and on a --set.
   return std::stod(StrFormat("%.6g", v));
 }
@@ -191,9 +191,8 @@ Result<SweepSpec> SweepSpecFromJson(const json& j, const std::string& source) {
     for (auto it = params.begin(); it != params.end(); ++it) {
       GIST_ASSIGN_OR_RETURN(
           RandomParameter p,
-          RandomParameterFromJson(it.key(),
-                                  it.value(),
-                                  source + ".random.parameters." + it.key()));
+          RandomParameterFromJson(
+              it.key(), it.value(), source + ".random.parameters." + it.key()));
       s.random.push_back(std::move(p));
     }
   }
@@ -207,7 +206,8 @@ Result<SweepSpec> SweepSpecFromJson(const json& j, const std::string& source) {
                              ": the key is also set or swept elsewhere");
     return Ok();
   };
-  for (const auto& [key, value] : s.set) GIST_RETURN_IF_ERROR(claim(key, "set"));
+  for (const auto& [key, value] : s.set)
+    GIST_RETURN_IF_ERROR(claim(key, "set"));
   for (const auto& p : s.grid) GIST_RETURN_IF_ERROR(claim(p.key, "grid"));
   for (const auto& p : s.random)
     GIST_RETURN_IF_ERROR(claim(p.key, "random.parameters"));
@@ -258,11 +258,11 @@ Result<SweepPlan> PlanSweep(const SweepSpec& spec,
   }
   constexpr size_t kMaxJobs = 100000;
   if (spec.presets.size() * spec.seeds.size() * points.size() > kMaxJobs)
-    return InvalidArgument(StrFormat("%s: %zu jobs: more than %zu",
-                                     source.c_str(),
-                                     spec.presets.size() * spec.seeds.size() *
-                                         points.size(),
-                                     kMaxJobs));
+    return InvalidArgument(
+        StrFormat("%s: %zu jobs: more than %zu",
+                  source.c_str(),
+                  spec.presets.size() * spec.seeds.size() * points.size(),
+                  kMaxJobs));
 
   std::map<std::string, int> prepare_of_hash;
   for (const std::string& preset : spec.presets) {

@@ -5,9 +5,11 @@
 // and store/render parameters) name one "prepare" job that renders it once,
 // so mapping parameters sweep without re-rendering.
 //
-//   GIST_ASSIGN_OR_RETURN(SweepSpec spec, ReadSweepSpec("sweeps/ci-small.json"));
-//   GIST_ASSIGN_OR_RETURN(SweepPlan plan, PlanSweep(spec, "sweeps/ci-small.json", "0.1.0"));
-//   plan.jobs[3].bench_args  // {"--preset", "ci-small", "--seed", "1", "--set", ...}
+//   GIST_ASSIGN_OR_RETURN(SweepSpec spec,
+//   ReadSweepSpec("sweeps/ci-small.json")); GIST_ASSIGN_OR_RETURN(SweepPlan
+//   plan, PlanSweep(spec, "sweeps/ci-small.json", "0.1.0"));
+//   plan.jobs[3].bench_args  // {"--preset", "ci-small", "--seed", "1",
+//   "--set", ...}
 //
 // Spec (format_version 1; unknown keys are errors):
 //   {"format_version": 1, "name": "ci-small-2x2", "description": "...",

@@ -40,9 +40,8 @@ std::string Sbatch(const SweepPlan& plan,
                  plan.spec.name.c_str(),
                  std::string(what) == "job" ? "sweep" : "prepare");
   s += StrFormat("#SBATCH --array=0-%zu\n", count - 1);
-  s += StrFormat("#SBATCH --output=%s/logs/slurm-%s-%%a.log\n",
-                 o.sweep_dir.c_str(),
-                 what);
+  s += StrFormat(
+      "#SBATCH --output=%s/logs/slurm-%s-%%a.log\n", o.sweep_dir.c_str(), what);
   for (const std::string& opt : o.sbatch_options)
     s += "#SBATCH --" + opt + "\n";
   s += Header(plan, o);
@@ -110,7 +109,8 @@ std::vector<RunnerScript> RunnerScripts(const SweepPlan& plan,
       "mkdir -p \"$dir/logs\"\n"
       "prepare=$(sbatch --parsable \"$@\" \"$dir/prepare.sbatch\")\n"
       "prepare=${prepare%%;*}\n"
-      "sweep=$(sbatch --parsable --dependency=afterok:\"$prepare\" \"$@\" "
+      "sweep=$(sbatch --parsable --dependency=afterok:\"$prepare\" "
+      "--kill-on-invalid-dep=yes \"$@\" "
       "\"$dir/sweep.sbatch\")\n"
       "echo \"submit-slurm.sh: prepare array $prepare, sweep array "
       "${sweep%%;*}\"\n";

@@ -3,8 +3,8 @@
 // mean over seeds, with a bar from the lowest to the highest value at each
 // point. BGR, 760×460 px, deterministic (same data → same pixels).
 //
-//   PlotSeries s{"ci-small", {30, 60}, {0.81, 0.84}, {0.80, 0.82}, {0.83, 0.86}};
-//   cv::Mat png = DrawSweepPlot({"sku_recall", "ci-small, 3 seeds",
+//   PlotSeries s{"ci-small", {30, 60}, {0.81, 0.84}, {0.80, 0.82}, {0.83,
+//   0.86}}; cv::Mat png = DrawSweepPlot({"sku_recall", "ci-small, 3 seeds",
 //                                "turn_threshold_deg", "sku_recall"}, {s});
 #pragma once
 
