@@ -60,7 +60,7 @@ std::string Shorten(const fs::path& p) {
 
 std::string JobsTsv(const sweep::SweepPlan& plan) {
   std::string out = "job\tpreset\tseed\tprepare";
-  for (const auto& p : plan.parameters) out += "\t" + p;
+  for (const auto& p : plan.parameters) out.append("\t").append(p);
   out += "\n";
   for (const auto& job : plan.jobs) {
     out += StrFormat("%d\t%s\t%llu\t%d",
@@ -68,7 +68,8 @@ std::string JobsTsv(const sweep::SweepPlan& plan) {
                      job.preset.c_str(),
                      static_cast<unsigned long long>(job.seed),
                      job.prepare);
-    for (const auto& v : job.values) out += "\t" + sweep::ValueText(v);
+    for (const auto& v : job.values)
+      out.append("\t").append(sweep::ValueText(v));
     out += "\n";
   }
   return out;
@@ -195,7 +196,7 @@ std::string CommandLine(const std::vector<std::string>& args) {
   for (const auto& a : args) {
     const bool plain =
         a.find_first_of(" \t\"'\\$`*?[]{}()<>|&;!#~") == std::string::npos;
-    s += " " + (plain ? a : sweep::ShellQuote(a));
+    s.append(" ").append((plain ? a : sweep::ShellQuote(a)));
   }
   return s;
 }

@@ -173,14 +173,20 @@ Result<MergedSweep> MergeSweep(const SweepPlan& plan,
 
 std::string MergedCsv(const MergedSweep& m) {
   std::string out = "job,preset,seed";
-  for (const auto& p : m.parameters) out += "," + CsvField(p);
-  for (const auto& k : m.metrics) out += "," + CsvField(k);
+  // Appended piecewise: GCC 12's -Wrestrict misfires on "," + string.
+  for (const auto& p : m.parameters) out.append(",").append(CsvField(p));
+  for (const auto& k : m.metrics) out.append(",").append(CsvField(k));
   out += "\n";
   for (const auto& row : m.rows) {
-    out += std::to_string(row.job) + "," + CsvField(row.preset) + "," +
-           std::to_string(row.seed);
-    for (const auto& v : row.values) out += "," + CsvField(ValueText(v));
-    for (const auto& v : row.metrics) out += "," + (v ? Number(*v) : "");
+    out.append(std::to_string(row.job))
+        .append(",")
+        .append(CsvField(row.preset))
+        .append(",")
+        .append(std::to_string(row.seed));
+    for (const auto& v : row.values)
+      out.append(",").append(CsvField(ValueText(v)));
+    for (const auto& v : row.metrics)
+      out.append(",").append(v ? Number(*v) : std::string());
     out += "\n";
   }
   return out;
@@ -273,9 +279,9 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
       out += (i ? ", " : " ") + std::to_string(m.missing[i]);
   }
   out += ".\nPresets:";
-  for (const auto& p : presets) out += " " + p;
+  for (const auto& p : presets) out.append(" ").append(p);
   out += "; seeds:";
-  for (uint64_t s : seeds) out += " " + std::to_string(s);
+  for (uint64_t s : seeds) out.append(" ").append(std::to_string(s));
   out += StrFormat(
       ".\n%zu metrics in `results.csv`, %zu of them moved by the swept "
       "parameters (differ between jobs of one preset and seed).\n",
@@ -283,7 +289,7 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
       m.moved.size());
   for (size_t p = 0; p < m.parameters.size(); ++p) {
     const Axis axis = AxisOf(m, p);
-    out += "\n## " + m.parameters[p] + "\n\n";
+    out.append("\n## ").append(m.parameters[p]).append("\n\n");
     // Mean per value over every other parameter and seed; metrics ranked by
     // how far apart their means are, relative to the largest magnitude.
     struct Line {
@@ -320,17 +326,19 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
         });
     size_t shown = 0;
     std::string table = "| metric |";
-    for (const auto& v : axis.values) table += " " + ValueText(v) + " |";
+    for (const auto& v : axis.values)
+      table.append(" ").append(ValueText(v)).append(" |");
     table += " relative range |\n|---|";
     for (size_t i = 0; i < axis.values.size(); ++i) table += "---:|";
     table += "---:|\n";
     for (const Line& line : lines) {
       if (line.effect <= 0 || shown == kSummaryMetrics) continue;
       ++shown;
-      table += "| `" + line.metric + "` |";
+      table.append("| `").append(line.metric).append("` |");
       for (const auto& mean : line.means)
-        table +=
-            " " + (mean ? StrFormat("%.4g", *mean) : std::string("—")) + " |";
+        table.append(" ")
+            .append(mean ? StrFormat("%.4g", *mean) : std::string("—"))
+            .append(" |");
       table += StrFormat(" %.1f %% |\n", 100.0 * line.effect);
     }
     if (shown == 0) {
@@ -353,7 +361,9 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
         links += (links.empty() ? "" : ", ") +
                  ("[" + f.metric + "](plots/" + f.file + ")");
     if (!links.empty())
-      out += "\nFigures: " + links + "; every moved metric in `plots/`.\n";
+      out.append("\nFigures: ")
+          .append(links)
+          .append("; every moved metric in `plots/`.\n");
   }
   return out;
 }

@@ -114,7 +114,8 @@ std::string JobLabel(const SweepJob& job,
                             job.preset.c_str(),
                             static_cast<unsigned long long>(job.seed));
   for (size_t i = 0; i < params.size(); ++i)
-    s += ", " + params[i] + "=" + ValueText(job.values[i]);
+    s.append(", ").append(params[i]).append("=").append(
+        ValueText(job.values[i]));
   return s + ")";
 }
 

@@ -43,7 +43,7 @@ std::string Sbatch(const SweepPlan& plan,
   s += StrFormat(
       "#SBATCH --output=%s/logs/slurm-%s-%%a.log\n", o.sweep_dir.c_str(), what);
   for (const std::string& opt : o.sbatch_options)
-    s += "#SBATCH --" + opt + "\n";
+    s.append("#SBATCH --").append(opt).append("\n");
   s += Header(plan, o);
   s += StrFormat(
       "# Task K runs %s K; rerun one alone: sbatch --array=K %s\n"
