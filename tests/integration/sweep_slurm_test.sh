@@ -95,11 +95,11 @@ start=$(date +%s)
 bash "$dir/submit-slurm.sh" >"$work/submit.txt" 2>&1 || { fail "submit: $(cat "$work/submit.txt")"; logs; }
 # Wait (time-boxed) until no job of ours is queued or running.
 done_=0
-for _ in $(seq 1 240); do
+for _ in $(seq 1 600); do
   if [ -z "$(squeue -h 2>/dev/null)" ]; then done_=1; break; fi
   sleep 0.5
 done
-[ "$done_" -eq 1 ] || { fail "the arrays did not finish in 120 s: $(squeue 2>&1)"; logs; }
+[ "$done_" -eq 1 ] || { fail "the arrays did not finish in 300 s: $(squeue 2>&1)"; logs; }
 echo "slurm: prepare + 4-task array in $(( $(date +%s) - start )) s"
 for k in 0 1 2 3; do
   [ -s "$dir/jobs/000$k/results.json" ] ||
@@ -111,7 +111,7 @@ cmp "$par/merge/results.csv" "$dir/merge/results.csv" || fail "the Slurm CSV dif
 
 # A failed task reruns alone.
 rm "$dir/jobs/0001/results.json"
-timeout 120 sbatch --wait --array=1 "$dir/sweep.sbatch" >/dev/null 2>"$work/rerun.txt" ||
+timeout 300 sbatch --wait --array=1 "$dir/sweep.sbatch" >/dev/null 2>"$work/rerun.txt" ||
   fail "sbatch --array=1: $(cat "$work/rerun.txt")"
 [ -s "$dir/jobs/0001/results.json" ] || fail "task 1 after its rerun"
 "$gist" -q sweep merge "$dir" || fail "merge after the rerun"

@@ -21,8 +21,8 @@ namespace {
 std::string Header(const SweepPlan& plan, const RunnerOptions& o) {
   return StrFormat(
       "# Sweep %s: %zu jobs, %zu prepare jobs (written by gist sweep plan).\n"
-      "gist=\"${GIST:-%s}\"\n"
-      "dir=\"${SWEEP_DIR:-%s}\"\n",
+      "gist=${GIST:-%s}\n"
+      "dir=${SWEEP_DIR:-%s}\n",
       plan.spec.name.c_str(),
       plan.jobs.size(),
       plan.prepare.size(),
