@@ -36,7 +36,7 @@ json FakeResults(const SweepJob& job) {
           {"keyframes", {{"keyframes", threshold > 0.8 ? 40 + job.seed : 20}}},
           {"topology", {{"turns", turn / 10 + job.seed}, {"ok", true}}},
           {"store", {{"skus", 100 * job.seed}}},
-          {"search", nullptr},
+          {"search", {{"query_p99_ms", 0.1 * job.id}, {"queries", nullptr}}},
           {"semantic_map", {{"recall_by_level", {{{"recall", 0.25}}}}}}};
 }
 
@@ -70,6 +70,7 @@ TEST(SweepMerge, OneRowPerJobMetricColumnsInKeyOrder) {
   // Timings and wall times differ between runners: not in the table.
   EXPECT_EQ(csv.find("timings"), std::string::npos);
   EXPECT_EQ(csv.find("wall"), std::string::npos);
+  EXPECT_EQ(csv.find("query_p99_ms"), std::string::npos);
 }
 
 TEST(SweepMerge, MovedMetricsAreThoseTheParametersChange) {

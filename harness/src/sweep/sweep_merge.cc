@@ -103,6 +103,12 @@ bool IsMetricSection(const std::string& key) {
   return !kNot.contains(key);
 }
 
+bool IsWallClock(const std::string& key) {
+  const size_t dot = key.rfind('.');
+  const std::string leaf = dot == std::string::npos ? key : key.substr(dot + 1);
+  return leaf.ends_with("_ms");
+}
+
 Result<MergedSweep> MergeSweep(const SweepPlan& plan,
                                const std::map<int, json>& results) {
   MergedSweep m;
@@ -131,6 +137,7 @@ Result<MergedSweep> MergeSweep(const SweepPlan& plan,
       if (!IsMetricSection(s.key())) continue;
       json section = {{s.key(), s.value()}};
       for (const auto& [k, v] : bench::NumericLeaves(section)) {
+        if (IsWallClock(k)) continue;
         values[k] = v;
         metrics.insert(k);
       }

@@ -23,6 +23,10 @@ namespace gist::harness::sweep {
 // and how the run went (timings differ between equal runs).
 bool IsMetricSection(const std::string& key);
 
+// A latency measured on the wall clock (a leaf named *_ms, e.g.
+// search.query_p99_ms): differs between equal runs, so not merged.
+bool IsWallClock(const std::string& dotted_key);
+
 struct MergedSweep {
   std::string name, description;
   std::vector<std::string> parameters;
