@@ -11,6 +11,7 @@ set -uo pipefail
 gist=$1
 shared=$2
 work=$(mktemp -d)
+chmod 755 "$work"  # munged wants its socket's folders searchable by all
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 for tool in munged slurmctld slurmd sbatch squeue scontrol; do
