@@ -182,8 +182,9 @@ cv::Mat DrawSweepPlot(const PlotAxes& axes,
       cv::line(img, {px1 + 14, ly}, {px1 + 38, ly}, colour, 2, cv::LINE_AA);
       cv::circle(img, {px1 + 26, ly}, 4, colour, cv::FILLED, cv::LINE_AA);
       std::string label = s.label;
+      // Too long: keep the end, where the values are.
       while (label.size() > 4 && TextWidth(label, 0.4) > kRightPx - 52)
-        label = label.substr(0, label.size() - 4) + "...";
+        label = std::string("...").append(label.substr(4));
       Text(img, label, {px1 + 44, ly + 4}, 0.4);
     }
     ++shown;

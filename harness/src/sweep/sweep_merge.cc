@@ -215,7 +215,11 @@ std::vector<SweepFigure> SweepFigures(const MergedSweep& m) {
       for (size_t q = 0; q < m.parameters.size(); ++q) {
         if (q == p) continue;
         if (!key.empty()) key += ", ";
-        key += m.parameters[q] + "=" + ValueText(row.values[q]);
+        // The key's last part: "turn_threshold_deg=30" fits a legend.
+        const std::string& name = m.parameters[q];
+        key.append(name.substr(name.rfind('.') + 1))
+            .append("=")
+            .append(ValueText(row.values[q]));
       }
       return key;
     };
