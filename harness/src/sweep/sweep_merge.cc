@@ -13,6 +13,19 @@ namespace {
 using nlohmann::json;
 
 constexpr size_t kMaxSeries = 6;
+
+// The bench report's headline figures (reports/bench_report.cc), shown for
+// every parameter in summary.md when the results have them.
+const char* const kHeadline[] = {"scenarios.within_tolerance",
+                                 "occupancy.iou_occupied",
+                                 "topology.gt_aisle_coverage",
+                                 "reach.virtual_median_m",
+                                 "semantic_map.sku_recall",
+                                 "semantic_map.position_error_median_m",
+                                 "zones.pixel_accuracy",
+                                 "search.success_rate",
+                                 "keyframes.keyframes",
+                                 "keyframes.mosaics"};
 constexpr size_t kSummaryMetrics = 12;
 
 std::string Number(double v) { return StrFormat("%.10g", v); }
@@ -301,6 +314,43 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
   for (size_t p = 0; p < m.parameters.size(); ++p) {
     const Axis axis = AxisOf(m, p);
     out.append("\n## ").append(m.parameters[p]).append("\n\n");
+    // The headline figures: mean (min–max) per value.
+    {
+      std::string table = "| headline |";
+      for (const auto& v : axis.values)
+        table.append(" ").append(ValueText(v)).append(" |");
+      table += "\n|---|";
+      for (size_t i = 0; i < axis.values.size(); ++i) table += "---:|";
+      table += "\n";
+      int rows = 0;
+      for (const char* metric : kHeadline) {
+        const size_t k = MetricIndex(m, metric);
+        if (k == m.metrics.size() || m.metrics[k] != metric) continue;
+        std::vector<std::vector<double>> by_value(axis.values.size());
+        for (const auto& row : m.rows)
+          if (row.metrics[k])
+            by_value[axis.IndexOf(row.values[p])].push_back(*row.metrics[k]);
+        table.append("| `").append(metric).append("` |");
+        for (const auto& v : by_value) {
+          const Stats st = Of(v);
+          table.append(" ")
+              .append(
+                  st.n == 0 ? std::string("—")
+                  : st.low == st.high
+                      ? StrFormat("%.4g", st.mean)
+                      : StrFormat("%.4g (%.4g–%.4g)", st.mean, st.low, st.high))
+              .append(" |");
+        }
+        table += "\n";
+        ++rows;
+      }
+      if (rows > 0)
+        out.append(
+               "Headline figures: mean (min–max) over seeds and the "
+               "other parameters.\n\n")
+            .append(table)
+            .append("\n");
+    }
     // Mean per value over every other parameter and seed; metrics ranked by
     // how far apart their means are, relative to the largest magnitude.
     struct Line {
