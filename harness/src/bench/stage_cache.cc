@@ -48,7 +48,9 @@ Result<StageLock> StageCache::Lock(const std::string& stage,
   fs::create_directories(root_, ec);
   if (ec)
     return IoError(root_.string() + ": cannot create folder: " + ec.message());
-  const fs::path path = root_ / (stage + "-" + StageHash(key) + ".lock");
+  // Hidden, so that a listing of the stage folders (render-*) shows none.
+  const fs::path path =
+      root_ / StrFormat(".%s-%s.lock", stage.c_str(), StageHash(key).c_str());
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0)
     return IoError(path.string() +

@@ -39,7 +39,7 @@ std::string HashHex(std::string_view bytes);
 // they were written in.
 std::string StageHash(const nlohmann::json& key);
 
-// An exclusive flock(2) on root/<stage>-<hash>.lock, released when destroyed
+// An exclusive flock(2) on root/.<stage>-<hash>.lock, released when destroyed
 // (or when the process dies). The lock file itself stays.
 class StageLock {
  public:
