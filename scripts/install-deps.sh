@@ -17,6 +17,8 @@ packages=(
   libcurl4-openssl-dev
   # gist serve (cpp-httplib) and its browser test (tests/web: Chromium, Node.js).
   libcpp-httplib-dev chromium nodejs
+  # gist sweep's runners and their tests: GNU parallel, a single-node Slurm.
+  parallel slurm-wlm munge
 )
 
 # One dpkg-query for all packages; anything not "install ok installed" is missing.

@@ -43,3 +43,8 @@ if(NOT GIST_CORE_ONLY)
   target_include_directories(harness_tests PRIVATE ${PROJECT_SOURCE_DIR}/harness/src)
   add_subdirectory(integration)
 endif()
+
+# The harness tests reach the harness's own headers (bench/, sweep/).
+if(TARGET harness_tests)
+  target_include_directories(harness_tests PRIVATE ${PROJECT_SOURCE_DIR}/harness/src)
+endif()

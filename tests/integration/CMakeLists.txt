@@ -32,3 +32,10 @@ set_tests_properties(cli.llm PROPERTIES LABELS integration TIMEOUT 900)
 # (scripts/install-node-deps.sh, which the test runs; fast when present).
 add_test(NAME web.e2e COMMAND bash ${PROJECT_SOURCE_DIR}/tests/web/web_e2e_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(web.e2e PROPERTIES LABELS "web;integration" TIMEOUT 300)
+# Sweeps: GNU parallel (cli.sweep), then the same sweep as a Slurm job array
+# on a single-node Slurm the test starts (cli.sweep_slurm); they share one
+# rendered ci-small capture.
+add_test(NAME cli.sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_BINARY_DIR}/sweep_ci)
+set_tests_properties(cli.sweep PROPERTIES LABELS integration TIMEOUT 600 FIXTURES_SETUP sweep_ci)
+add_test(NAME cli.sweep_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_slurm_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_BINARY_DIR}/sweep_ci)
+set_tests_properties(cli.sweep_slurm PROPERTIES LABELS integration TIMEOUT 300 FIXTURES_REQUIRED sweep_ci RUN_SERIAL TRUE)
