@@ -39,12 +39,8 @@ if(NOT GIST_CORE_ONLY)
   endif()
   gist_test_binary(models_tests models gist_models Threads::Threads)
   gist_test_binary(harness_tests harness gist_harness)
-  # gist serve's handlers are the harness's own (harness/src/web_app.h).
+  # gist serve's handlers and the bench/sweep code are the harness's own
+  # (harness/src/web_app.h, bench/, sweep/).
   target_include_directories(harness_tests PRIVATE ${PROJECT_SOURCE_DIR}/harness/src)
   add_subdirectory(integration)
-endif()
-
-# The harness tests reach the harness's own headers (bench/, sweep/).
-if(TARGET harness_tests)
-  target_include_directories(harness_tests PRIVATE ${PROJECT_SOURCE_DIR}/harness/src)
 endif()
