@@ -322,11 +322,19 @@ Result<RenderSummary> RenderCapture(const fs::path& scene_dir,
     if (!first_error) first_error = e;
     failed = true;
   };
+  // One colour renderer (OSMesa context) per worker, all made before the
+  // workers start and destroyed after every worker has joined: a context
+  // torn down while another thread still renders with its own (a worker
+  // that finished first) crashed Debian 12's Mesa now and then under load.
+  std::vector<std::unique_ptr<ColorRenderer>> colors;
+  for (int t = 0; t < threads; ++t) {
+    auto color = ColorRenderer::Create(mesh, rgb_k, options.color);
+    if (!color) return std::unexpected(color.error());
+    colors.push_back(*std::move(color));
+  }
   progress.Begin("render", frames);
   const auto render_start = std::chrono::steady_clock::now();
-  auto worker = [&]() {
-    auto color = ColorRenderer::Create(mesh, rgb_k, options.color);
-    if (!color) return fail(color.error());
+  auto worker = [&](ColorRenderer* color) {
     cv::Mat rgb, ids, depth_mm, confidence,
         instances(rgb_k.height, rgb_k.width, CV_16UC1);
     for (int k = next++; k < frames && !failed; k = next++) {
@@ -341,7 +349,7 @@ Result<RenderSummary> RenderCapture(const fs::path& scene_dir,
                         depth_k.height,
                         &depth_mm,
                         &confidence);
-      if (auto s = (*color)->Render(previous, world_T_camera, &rgb, &ids); !s)
+      if (auto s = color->Render(previous, world_T_camera, &rgb, &ids); !s)
         return fail(s.error());
       for (int v = 0; v < ids.rows; ++v) {
         const int32_t* in = ids.ptr<int32_t>(v);
@@ -364,8 +372,9 @@ Result<RenderSummary> RenderCapture(const fs::path& scene_dir,
     }
   };
   std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker, colors[t].get());
   for (auto& t : pool) t.join();
+  colors.clear();
   progress.End();
   if (first_error) return std::unexpected(*first_error);
   const double render_s = std::chrono::duration<double>(

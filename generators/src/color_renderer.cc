@@ -1181,6 +1181,10 @@ Result<std::unique_ptr<ColorRenderer>> ColorRenderer::Create(
     // Released before `renderer` can be destroyed (its destructor locks too).
     std::lock_guard lock(MesaGlobalMutex());
     init = renderer->Init(mesh);
+    // Not left current on the creating thread: Render makes it current on
+    // whichever thread renders (a renderer may be made on one thread and
+    // used on another, never on two at once).
+    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
   }
   GIST_RETURN_IF_ERROR(init);
   return std::unique_ptr<ColorRenderer>(std::move(renderer));
