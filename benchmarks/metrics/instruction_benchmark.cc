@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "common/cached_store.h"
+#include "common/truth_world.h"
 #include "gist/common/strings.h"
 #include "gist/metrics/follower.h"
 #include "gist/metrics/instruction_judge.h"
@@ -23,14 +23,7 @@
 namespace gist::metrics {
 namespace {
 
-struct World {
-  const generators::GeneratedStore& store =
-      test_support::CachedStore("paper-grocery", 1);
-  semantic::Ontology ontology =
-      *semantic::Ontology::Load(semantic::Ontology::DefaultPath());
-  JudgeConfig judge = *JudgeConfig::Load(JudgeConfig::DefaultPath());
-  TruthStore truth =
-      MakeTruthStore(store.scene, store.catalogue, store.occupancy);
+struct World : test_support::TruthWorld {
   struct Case {
     std::string target, text;
     TruthRoute route;
@@ -40,12 +33,7 @@ struct World {
     for (const auto& s : store.scene.scenarios) {
       Case c;
       c.target = s.target;
-      c.route = MakeTruthRoute(truth,
-                               store.scene.entrance,
-                               s.route_m,
-                               s.goal_m,
-                               s.sku_id,
-                               store.catalogue);
+      c.route = RouteOf(s);
       for (const auto& seg : c.route.segments) {
         if (!seg.turn.empty()) c.text += "Turn " + seg.turn + ". ";
         c.text += StrFormat("Walk about %.0f meters. ", seg.length_m);
@@ -68,8 +56,8 @@ void BM_ParseAndJudge(benchmark::State& state) {
   for (auto _ : state) {
     const auto& c = w.cases[i++ % w.cases.size()];
     const ParsedInstruction ir =
-        ParseInstruction(c.text, w.judge, w.ontology, c.target);
-    benchmark::DoNotOptimize(Judge(ir, c.route, w.truth, w.judge));
+        ParseInstruction(c.text, w.config, w.ontology, c.target);
+    benchmark::DoNotOptimize(Judge(ir, c.route, w.truth, w.config));
   }
 }
 BENCHMARK(BM_ParseAndJudge)->Unit(benchmark::kMicrosecond);
@@ -81,7 +69,7 @@ void BM_Follow100(benchmark::State& state) {
   size_t i = 0;
   for (auto _ : state) {
     const auto& c = w.cases[i++ % w.cases.size()];
-    FollowTask task{ParseInstruction(c.text, w.judge, w.ontology, c.target),
+    FollowTask task{ParseInstruction(c.text, w.config, w.ontology, c.target),
                     w.store.scene.entrance,
                     c.route,
                     SeedOf(c.target)};
@@ -102,7 +90,7 @@ void BM_AllScenarios(benchmark::State& state) {
                                                    c.route,
                                                    w.truth,
                                                    w.ontology,
-                                                   w.judge,
+                                                   w.config,
                                                    p,
                                                    SeedOf(c.target)));
   }

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "common/cached_store.h"
+#include "common/truth_world.h"
 #include "gist/common/strings.h"
 
 namespace gist::metrics {
@@ -29,15 +29,7 @@ TEST(PathMetrics, DtwAndNdtwGolden) {
   EXPECT_NEAR((s.back() - Vector2d(1, 1.2)).norm(), 0.0, 1e-12);
 }
 
-struct World {
-  const generators::GeneratedStore& store =
-      test_support::CachedStore("paper-grocery", 1);
-  semantic::Ontology ontology =
-      *semantic::Ontology::Load(semantic::Ontology::DefaultPath());
-  JudgeConfig config = *JudgeConfig::Load(JudgeConfig::DefaultPath());
-  TruthStore truth =
-      MakeTruthStore(store.scene, store.catalogue, store.occupancy);
-};
+using World = test_support::TruthWorld;
 World& W() {
   static World* w = new World();
   return *w;

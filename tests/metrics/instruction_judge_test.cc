@@ -8,30 +8,15 @@
 #include <cctype>
 #include <cmath>
 
-#include "common/cached_store.h"
+#include "common/truth_world.h"
 #include "gist/common/strings.h"
 #include "gist/metrics/instruction_metrics.h"
 
 namespace gist::metrics {
 namespace {
 
-struct World {
-  explicit World(uint64_t seed = 1)
-      : store(test_support::CachedStore("paper-grocery", seed)) {}
-  const generators::GeneratedStore& store;
-  semantic::Ontology ontology =
-      *semantic::Ontology::Load(semantic::Ontology::DefaultPath());
-  JudgeConfig config = *JudgeConfig::Load(JudgeConfig::DefaultPath());
-  TruthStore truth =
-      MakeTruthStore(store.scene, store.catalogue, store.occupancy);
-  TruthRoute RouteOf(const scenes::Scenario& s) const {
-    return MakeTruthRoute(truth,
-                          store.scene.entrance,
-                          s.route_m,
-                          s.goal_m,
-                          s.sku_id,
-                          store.catalogue);
-  }
+struct World : test_support::TruthWorld {
+  using TruthWorld::TruthWorld;
   const scenes::Scenario* Find(const std::string& id) const {
     for (const auto& s : store.scene.scenarios)
       if (s.id == id) return &s;
