@@ -284,12 +284,6 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   bench::MarkPending(results);
   timings["evaluate"] =
       map.record.value("metrics_seconds", 0.0) + Since(t_eval);
-  // Where the scoring's time went (the map stage's timings.json).
-  if (const fs::path tp = map_dir / "timings.json"; fs::exists(tp)) {
-    if (auto tj = ReadJsonFile(tp.string());
-        tj && tj->contains("scoring_s") && (*tj)["scoring_s"].is_object())
-      timings["evaluate_parts"] = (*tj)["scoring_s"];
-  }
   ctx.Info(
       StrFormat("evaluate: %.1f s (scoring in the map stage%s + collecting)",
                 timings["evaluate"].get<double>(),
@@ -372,7 +366,9 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   timings["total"] =
       timings["generate"].get<double>() + timings["render"].get<double>() +
       timings["map"].get<double>() + timings["evaluate"].get<double>();
-  results["timings_s"] = timings;
+  // Over what CollectResults put there (evaluate_parts).
+  if (!results["timings_s"].is_object()) results["timings_s"] = json::object();
+  results["timings_s"].update(timings);
   if (render.record.contains("seconds_rendering")) {
     results["run"]["render_frames_per_s"] =
         render.record.value("frames", 0) /

@@ -293,6 +293,14 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
   GIST_ASSIGN_OR_RETURN(json map, ReadJsonFile(map_path.string()));
   GIST_ASSIGN_OR_RETURN(json scene,
                         ReadJsonFile((in.store_dir / "scene.json").string()));
+  // The map stage's wall-clock figures (absent on maps without ground truth).
+  json timings;
+  if (const fs::path tp = in.map_dir / "timings.json"; fs::exists(tp)) {
+    GIST_ASSIGN_OR_RETURN(timings, ReadJsonFile(tp.string()));
+  }
+  // Where the scoring's time went.
+  if (At(timings, "scoring_s").is_object())
+    r["timings_s"]["evaluate_parts"] = At(timings, "scoring_s");
   auto require = [&](const json& doc,
                      const fs::path& file,
                      std::string_view key) -> Result<json> {
@@ -504,9 +512,7 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
                    {"mean_route_m", At(sr, "mean_route_m")},
                    {"failures", At(sr, "failures")},
                    {"by_type", std::move(by_type)}};
-    const fs::path timings_path = in.map_dir / "timings.json";
-    if (fs::exists(timings_path)) {
-      GIST_ASSIGN_OR_RETURN(json timings, ReadJsonFile(timings_path.string()));
+    if (!timings.is_null()) {
       r["search"]["query_median_ms"] = At(timings, "search.query_median_ms");
       r["search"]["query_p99_ms"] = At(timings, "search.query_p99_ms");
     }

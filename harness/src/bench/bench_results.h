@@ -31,7 +31,8 @@ struct CollectInput {
 };
 
 // Fills occupancy, topology, scenarios, reach, keyframes, semantic_map (and
-// store) of `results` from the stage outputs. Errors name the file and key.
+// store, timings_s.evaluate_parts) of `results` from the stage outputs.
+// Errors name the file and key.
 Status CollectResults(const CollectInput& in, nlohmann::json& results);
 
 // Adds every key of a capability not built yet (zones.pixel_accuracy,
