@@ -740,14 +740,54 @@ TEST(RouteOutcome, StartInAnObstacleButGoalOnAShelfIsFine) {
   const Graph g = LGraph();
   map::OccupancyGrid grid = FreeGrid();
   grid.FillBox({1.5, 1.0}, {3.5, 2.0}, map::Cell::kOccupied);  // a shelf
-  auto start = Route(g, grid, {2.5, 1.5}, {8, 0});
+  // 0.5 m from the shelf's nearest face: beyond a 0.4 m snap radius.
+  RouteOptions strict;
+  strict.start_snap_radius_m = 0.4;
+  auto start = Route(g, grid, {2.5, 1.5}, {8, 0}, strict);
   ASSERT_TRUE(start.has_value());
   EXPECT_EQ(start->status, RouteStatus::kStartInObstacle);
   EXPECT_NE(start->message.find("occupied"), std::string::npos);
+  EXPECT_NE(start->message.find("within 0.40 m"), std::string::npos)
+      << start->message;
   auto goal = Route(g, grid, {8, 0}, {2.5, 1.5});
   ASSERT_TRUE(goal.has_value());
   EXPECT_EQ(goal->status, RouteStatus::kOk) << goal->message;
   EXPECT_EQ(goal->goal_side, GoalSide::kRight);  // walking −x, +y is right
+}
+
+TEST(RouteOutcome, StartInASmearedWallMovesToTheNearestFreeCell) {
+  const Graph g = LGraph();
+  map::OccupancyGrid grid = FreeGrid();
+  // A wall smeared 0.4 m into the aisle below the x axis; the start is 0.25 m
+  // inside it. The nearest free cell is above it (rows at y >= 0.0), not the
+  // unknown cells further down.
+  grid.FillBox({-1.0, -0.4}, {10.0, 0.0}, map::Cell::kOccupied);
+  grid.FillBox({-1.0, -1.0}, {10.0, -0.4}, map::Cell::kUnknown);
+  auto r = Route(g, grid, {1.02, -0.25}, {8, 0});
+  ASSERT_TRUE(r.has_value());
+  ASSERT_EQ(r->status, RouteStatus::kOk) << r->message;
+  EXPECT_NEAR(r->start_moved_m, 0.30, 0.06);
+  EXPECT_NE(r->message.find("was in an occupied cell, moved 0.30 m"),
+            std::string::npos)
+      << r->message;
+  ASSERT_FALSE(r->path_m.empty());
+  const Eigen::Vector2i first = grid.CellOf(r->path_m.front());
+  EXPECT_EQ(grid.at(first.x(), first.y()), map::Cell::kFree);
+  EXPECT_EQ(ToJson(*r).at("start_moved_m").get<double>(), r->start_moved_m);
+
+  // A walkable start does not move; radius 0 keeps the strict check.
+  EXPECT_EQ(Route(g, grid, {1.0, 0.5}, {8, 0})->start_moved_m, 0.0);
+  RouteOptions strict;
+  strict.start_snap_radius_m = 0.0;
+  EXPECT_EQ(Route(g, grid, {1.02, -0.25}, {8, 0}, strict)->status,
+            RouteStatus::kStartInObstacle);
+  // Only unknown cells within reach: the start moves onto unscanned floor.
+  map::OccupancyGrid dark = FreeGrid();
+  dark.FillBox({-1.0, -1.0}, {10.0, 0.6}, map::Cell::kUnknown);
+  dark.FillBox({0.5, -0.5}, {1.5, 0.0}, map::Cell::kOccupied);
+  auto onto_unknown = Route(g, dark, {1.0, -0.2}, {8, 0});
+  ASSERT_EQ(onto_unknown->status, RouteStatus::kOk) << onto_unknown->message;
+  EXPECT_NEAR(onto_unknown->start_moved_m, 0.25, 0.03);
 }
 
 TEST(RouteOutcome, UnknownStartCellIsWalkable) {
@@ -835,6 +875,7 @@ TEST(RouteOptions, JsonRoundTripKeepsEveryField) {
   o.around_threshold_deg = 160;
   o.min_segment_length_m = 0.5;
   o.ahead_distance_m = 0.3;
+  o.start_snap_radius_m = 0.9;
   auto back = RouteOptionsFromJson(ToJson(o), "route");
   ASSERT_TRUE(back.has_value()) << back.error().message;
   EXPECT_EQ(ToJson(*back), ToJson(o));
@@ -865,6 +906,10 @@ TEST(RouteOptions, WrongTypesAndRangesAreNamed) {
   ASSERT_FALSE(length.has_value());
   EXPECT_EQ(length.error().message,
             "route.min_segment_length_m = -1: must be in [0, 10]");
+  auto snap = RouteOptionsFromJson({{"start_snap_radius_m", 6}}, "route");
+  ASSERT_FALSE(snap.has_value());
+  EXPECT_EQ(snap.error().message,
+            "route.start_snap_radius_m = 6: must be in [0, 5]");
 }
 
 TEST(RouteJson, CarriesStatusLengthsSegmentsAndSide) {

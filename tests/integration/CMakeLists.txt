@@ -12,26 +12,32 @@ set_tests_properties(core_builds_alone PROPERTIES LABELS integration TIMEOUT 600
 add_test(NAME cli.render COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.render PROPERTIES LABELS integration TIMEOUT 600)
 
-add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/map_cli_test.sh $<TARGET_FILE:gist>)
-set_tests_properties(cli.map PROPERTIES LABELS integration TIMEOUT 900)
+# cli.map generates, renders (every 60th frame) and maps ci-small seed 1 into
+# ci_small/{store,cap,map} and keeps them: the ci_small_map fixture, which
+# cli.route, cli.search, cli.localize and web.e2e read (never write) instead
+# of each making the same bundle again.
+set(GIST_CI_SMALL ${CMAKE_CURRENT_BINARY_DIR}/ci_small)
+add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/map_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL})
+set_tests_properties(cli.map PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_SETUP ci_small_map)
 
 add_test(NAME cli.bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_SOURCE_DIR}/bench_ci_small_bounds.json)
 set_tests_properties(cli.bench PROPERTIES LABELS integration TIMEOUT 900)
 
-add_test(NAME cli.search COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/search_cli_test.sh $<TARGET_FILE:gist>)
-set_tests_properties(cli.search PROPERTIES LABELS integration TIMEOUT 900)
-add_test(NAME cli.localize COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/localize_cli_test.sh $<TARGET_FILE:gist>)
-set_tests_properties(cli.localize PROPERTIES LABELS integration TIMEOUT 900)
-add_test(NAME cli.route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/route_cli_test.sh $<TARGET_FILE:gist>)
-set_tests_properties(cli.route PROPERTIES LABELS integration TIMEOUT 900)
+add_test(NAME cli.search COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/search_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL}/map)
+set_tests_properties(cli.search PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_map)
+add_test(NAME cli.localize COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/localize_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL}/map ${GIST_CI_SMALL}/cap)
+set_tests_properties(cli.localize PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_map)
+add_test(NAME cli.route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/route_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL}/map)
+set_tests_properties(cli.route PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_map)
 add_test(NAME cli.llm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/llm_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.llm PROPERTIES LABELS integration TIMEOUT 900)
 
 # gist serve's page in Debian's headless Chromium (tests/web): needs
 # /usr/bin/chromium (install-deps.sh) and tests/web/node_modules
 # (scripts/install-node-deps.sh, which the test runs; fast when present).
-add_test(NAME web.e2e COMMAND bash ${PROJECT_SOURCE_DIR}/tests/web/web_e2e_test.sh $<TARGET_FILE:gist>)
-set_tests_properties(web.e2e PROPERTIES LABELS "web;integration" TIMEOUT 300)
+add_test(NAME web.e2e COMMAND bash ${PROJECT_SOURCE_DIR}/tests/web/web_e2e_test.sh $<TARGET_FILE:gist>
+                                    ${CMAKE_CURRENT_BINARY_DIR}/web_shots ${GIST_CI_SMALL}/map)
+set_tests_properties(web.e2e PROPERTIES LABELS "web;integration" TIMEOUT 300 FIXTURES_REQUIRED ci_small_map)
 # Sweeps: GNU parallel (cli.sweep), then the same sweep as a Slurm job array
 # on a single-node Slurm the test starts (cli.sweep_slurm); they share one
 # rendered ci-small capture.

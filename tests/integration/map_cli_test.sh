@@ -2,20 +2,33 @@
 # `gist map` and `gist route` end to end on ci-small: the bundle's files, the
 # metrics of a simulated capture, determinism, a capture with no RGB (as real
 # scans may be), named route outcomes, and clear errors that leave nothing.
+#   map_cli_test.sh GIST [KEEP_DIR]
+# KEEP_DIR: the store, capture and map are made there and kept (KEEP_DIR/
+# {store,cap,map}): the ci_small_map fixture the route, search, localize and
+# web tests then read instead of each rendering and mapping ci-small again.
 set -uo pipefail
 gist=$1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+made=$work
+if [ $# -ge 2 ]; then
+  made=$2
+  rm -rf "$made"
+  mkdir -p "$made"
+fi
 
 "$gist" map --help | grep -q -- '--no-metrics' || fail "map --help"
 "$gist" route --help | grep -q -- '--from' || fail "route --help"
-"$gist" -q generate --preset ci-small --seed 1 --out "$work/store" || fail "generate"
+"$gist" -q generate --preset ci-small --seed 1 --out "$made/store" || fail "generate"
 # Every 60th pose (1 frame/s) over the whole walk: enough to map the store.
-"$gist" -q render "$work/store" --out "$work/cap" --every 60 || fail "render"
+"$gist" -q render "$made/store" --out "$made/cap" --every 60 || fail "render"
 
-"$gist" -q map "$work/cap" --out "$work/map" || fail "map"
+"$gist" -q map "$made/cap" --out "$made/map" || fail "map"
+ln -s "$made/store" "$work/store"
+ln -s "$made/cap" "$work/cap"
+ln -s "$made/map" "$work/map"
 for f in map.json occupancy.pgm occupancy.yaml graph.geojson graph.graphml \
          occupancy.png topology.png metrics.json routes.png products.png \
          mosaics/mosaic_000.jpg; do
@@ -31,7 +44,7 @@ grep -q 'edgedefault="undirected"' "$work/map/graph.graphml" || fail "graphml"
 grep -q '"startid"' "$work/map/graph.geojson" || fail "geojson edges"
 
 # Same capture and options: byte-identical bundle.
-"$gist" -q map "$work/cap" --out "$work/map2" || fail "map again"
+"$gist" -q map "$made/cap" --out "$work/map2" || fail "map again"
 for f in map.json occupancy.pgm graph.geojson graph.graphml metrics.json \
          mosaics/mosaic_000.jpg; do
   cmp -s "$work/map/$f" "$work/map2/$f" || fail "$f differs between runs"
@@ -86,4 +99,7 @@ expect_error simulated-needs-truth "ground_truth" map "$work/scan" --out "$work/
 expect_error not-a-map "map.json" route "$work/cap" --from 0,0 --to 1,1
 expect_error bad-route-option "route.turn_threshold_deg" route "$work/map" --from "$from" --to "$to" \
   --set route.turn_threshold_deg=500
-if [ $failures -eq 0 ]; then echo "map CLI: all checks passed"; else exit 1; fi
+if [ $failures -eq 0 ]; then echo "map CLI: all checks passed"; else
+  [ "$made" != "$work" ] && rm -rf "$made"  # no half-made fixture for the tests that read it
+  exit 1
+fi

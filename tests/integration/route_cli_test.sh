@@ -3,6 +3,7 @@
 # NavComposer-style instructions from the entrance, JSON, determinism, the
 # X,Y form still working, and clear errors (unknown method, navcomposer
 # without the capture's ground truth, nothing found).
+#   route_cli_test.sh GIST [MAP_DIR]   (MAP_DIR: an existing ci-small bundle)
 set -uo pipefail
 gist=$1
 work=$(mktemp -d)
@@ -11,9 +12,13 @@ failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 "$gist" route --help | grep -q -- '--method' || fail "route --help has no --method"
-"$gist" -q generate --preset ci-small --seed 1 --out "$work/store" || fail "generate"
-"$gist" -q render "$work/store" --out "$work/cap" --every 60 || fail "render"
-"$gist" -q map "$work/cap" --out "$work/map" || fail "map"
+if [ $# -ge 2 ]; then
+  ln -s "$2" "$work/map"  # an existing bundle (the ci_small_map fixture)
+else
+  "$gist" -q generate --preset ci-small --seed 1 --out "$work/store" || fail "generate"
+  "$gist" -q render "$work/store" --out "$work/cap" --every 60 || fail "render"
+  "$gist" -q map "$work/cap" --out "$work/map" || fail "map"
+fi
 grep -q '"instructions"' "$work/map/metrics.json" || fail "metrics.json has no instructions block"
 
 # The first mapped product's name.
@@ -56,7 +61,7 @@ expect_error bad-instruction-option "instructions.fine_round_m" route "$work/map
   --set instructions.fine_round_m=0
 # A map whose capture (and so its ground truth) cannot be found.
 mkdir -p "$work/moved"
-cp -r "$work/map" "$work/moved/map"
+cp -rL "$work/map" "$work/moved/map"
 sed -i "s#\"path\": \"[^\"]*\"#\"path\": \"$work/nowhere\"#" "$work/moved/map/map.json"
 expect_error navcomposer-no-truth "ground truth" route "$work/moved/map" --to "$name" --method navcomposer
 "$gist" route "$work/moved/map" --to "$name" >/dev/null || fail "gist route without the capture"

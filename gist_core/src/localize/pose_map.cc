@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "gist/common/json_reader.h"
+#include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 
 namespace gist::localize {
@@ -53,14 +54,9 @@ Status ValidateFields(std::string_view prefix, const LocalizerOptions& o) {
   return Ok();
 }
 
-int ThreadCount(int requested) {
-  if (requested > 0) return requested;
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-}
-
 // Runs fn(begin, end) over [0, n) split into `threads` contiguous parts.
 template <typename Fn>
-void ParallelFor(int n, int threads, Fn&& fn) {
+void ParallelRanges(int n, int threads, Fn&& fn) {
   threads = std::max(1, std::min(threads, n));
   if (threads == 1) {
     fn(0, n);
@@ -338,7 +334,7 @@ Result<PoseMap> BuildPoseMap(const map::OccupancyGrid& grid,
   const int n = pm.size();
   const int threads = ThreadCount(options.threads);
   std::vector<std::vector<uint32_t>> seen(n);
-  ParallelFor(n, threads, [&](int b, int e) {
+  ParallelRanges(n, threads, [&](int b, int e) {
     for (int i = b; i < e; ++i) {
       seen[i] = VisibleProducts(
           grid, raster, pm.poses[i].p_m, pm.poses[i].heading_rad, options);
@@ -355,7 +351,7 @@ Result<PoseMap> BuildPoseMap(const map::OccupancyGrid& grid,
   GIST_RETURN_IF_ERROR(encoder.Fit(docs));
   pm.encoder_state = encoder.SaveState();
   pm.embeddings.assign(static_cast<size_t>(n) * pm.dim, 0.0f);
-  ParallelFor(n, threads, [&](int b, int e) {
+  ParallelRanges(n, threads, [&](int b, int e) {
     for (int i = b; i < e; ++i) {
       // Neighbouring poses often see the same products: encode a document
       // once per run of equal documents.

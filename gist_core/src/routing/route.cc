@@ -81,6 +81,10 @@ Status ValidateFields(std::string_view prefix, const RouteOptions& o) {
     return InvalidArgument(Field(prefix, "ahead_distance_m") + " = " +
                            Num(o.ahead_distance_m) + ": must be in [0, 5]");
   }
+  if (!(o.start_snap_radius_m >= 0.0 && o.start_snap_radius_m <= 5.0)) {
+    return InvalidArgument(Field(prefix, "start_snap_radius_m") + " = " +
+                           Num(o.start_snap_radius_m) + ": must be in [0, 5]");
+  }
   return Ok();
 }
 
@@ -91,6 +95,35 @@ Side SideOf(const Vector2d& direction, const Vector2d& offset) {
   if (lateral_m > kSameM) return Side::kLeft;
   if (lateral_m < -kSameM) return Side::kRight;
   return Side::kOn;
+}
+
+// The centre of the walkable cell nearest to p_m within radius_m: the
+// nearest free cell, or when there is none the nearest unknown one (unscanned
+// floor); equal distances go to the lowest row, then column. nullopt when
+// every cell within the radius is occupied or off the grid.
+std::optional<Vector2d> NearestWalkableCell(const map::OccupancyGrid& grid,
+                                            const Vector2d& p_m,
+                                            double radius_m) {
+  const Eigen::Vector2i c = grid.CellOf(p_m);
+  const int reach = static_cast<int>(std::ceil(radius_m / grid.resolution_m()));
+  std::optional<Vector2d> best[2];  // [0] free, [1] unknown
+  double best_d2[2] = {kInf, kInf};
+  for (int row = c.y() - reach; row <= c.y() + reach; ++row) {
+    for (int col = c.x() - reach; col <= c.x() + reach; ++col) {
+      if (!grid.Contains(col, row)) continue;
+      const map::Cell cell = grid.at(col, row);
+      if (cell == map::Cell::kOccupied) continue;
+      const Vector2d centre = grid.CenterOf(col, row);
+      const double d2 = (centre - p_m).squaredNorm();
+      if (d2 > radius_m * radius_m) continue;
+      const int k = cell == map::Cell::kFree ? 0 : 1;
+      if (d2 < best_d2[k]) {
+        best_d2[k] = d2;
+        best[k] = centre;
+      }
+    }
+  }
+  return best[0] ? best[0] : best[1];
 }
 
 // Nearest node that has at least one edge (the snapping ablation).
@@ -286,6 +319,7 @@ nlohmann::json ToJson(const RouteOptions& o) {
       {"around_threshold_deg", o.around_threshold_deg},
       {"min_segment_length_m", o.min_segment_length_m},
       {"ahead_distance_m", o.ahead_distance_m},
+      {"start_snap_radius_m", o.start_snap_radius_m},
   };
 }
 
@@ -298,6 +332,7 @@ Result<RouteOptions> RouteOptionsFromJson(const nlohmann::json& j,
   r.Optional("around_threshold_deg", o.around_threshold_deg);
   r.Optional("min_segment_length_m", o.min_segment_length_m);
   r.Optional("ahead_distance_m", o.ahead_distance_m);
+  r.Optional("start_snap_radius_m", o.start_snap_radius_m);
   GIST_RETURN_IF_ERROR(r.Finish());
   GIST_RETURN_IF_ERROR(ValidateFields(source, o));
   return o;
@@ -448,13 +483,22 @@ Result<RouteResult> Router::Route(const topology::Graph& graph,
         "goal " + Point(to_m) + " is outside the map " + MapBounds(grid));
   }
   const Eigen::Vector2i start_cell = grid.CellOf(from_m);
+  Vector2d start_m = from_m;
   if (grid.at(start_cell.x(), start_cell.y()) == map::Cell::kOccupied) {
-    return outcome(RouteStatus::kStartInObstacle,
-                   "start " + Point(from_m) + " is in occupied cell (" +
-                       std::to_string(start_cell.x()) + ", " +
-                       std::to_string(start_cell.y()) + ")");
+    const std::optional<Vector2d> walkable =
+        NearestWalkableCell(grid, from_m, options.start_snap_radius_m);
+    if (!walkable) {
+      return outcome(RouteStatus::kStartInObstacle,
+                     "start " + Point(from_m) + " is in occupied cell (" +
+                         std::to_string(start_cell.x()) + ", " +
+                         std::to_string(start_cell.y()) +
+                         ") with no walkable cell within " +
+                         Fixed(options.start_snap_radius_m, 2) + " m");
+    }
+    start_m = *walkable;
+    r.start_moved_m = (start_m - from_m).norm();
   }
-  r.start_binding = BindToGraph(graph, from_m);
+  r.start_binding = BindToGraph(graph, start_m);
   r.goal_binding = BindToGraph(graph, to_m);
   GIST_CHECK(r.start_binding && r.goal_binding, "a graph with edges binds");
   const EdgeBinding& sb = *r.start_binding;
@@ -465,7 +509,7 @@ Result<RouteResult> Router::Route(const topology::Graph& graph,
   const int kS = n;
   const int kG = n + 1;
   const bool virtual_nodes = options.use_virtual_nodes;
-  const int source = virtual_nodes ? kS : NearestConnectedNode(graph, from_m);
+  const int source = virtual_nodes ? kS : NearestConnectedNode(graph, start_m);
   const int target = virtual_nodes ? kG : NearestConnectedNode(graph, to_m);
   const topology::Edge& s_edge = graph.edge(sb.edge_id);
   const topology::Edge& g_edge = graph.edge(gb.edge_id);
@@ -557,7 +601,7 @@ Result<RouteResult> Router::Route(const topology::Graph& graph,
       r.path_m.push_back(p);
     }
   };
-  append(from_m);
+  append(start_m);
   for (int v : search_path) {
     append(position(v));
     if (v < n) r.node_ids.push_back(v);
@@ -576,6 +620,11 @@ Result<RouteResult> Router::Route(const topology::Graph& graph,
               std::to_string(r.turn_count) +
               (r.turn_count == 1 ? " turn" : " turns") + ", ending " +
               Fixed(r.reach_distance_m, 2) + " m from the goal";
+  if (r.start_moved_m > 0.0) {
+    r.message += "; the start " + Point(from_m) +
+                 " was in an occupied cell, moved " +
+                 Fixed(r.start_moved_m, 2) + " m to " + Point(start_m);
+  }
   return r;
 }
 
@@ -611,6 +660,7 @@ nlohmann::json ToJson(const RouteResult& r) {
       {"message", r.message},
       {"start_m", r.start_m},
       {"goal_m", r.goal_m},
+      {"start_moved_m", r.start_moved_m},
       {"start_binding", BindingJson(r.start_binding)},
       {"goal_binding", BindingJson(r.goal_binding)},
       {"length_m", r.length_m},

@@ -1,13 +1,10 @@
 #include "gist/semantic/semantic_map.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <mutex>
-#include <optional>
-#include <thread>
 
 #include "gist/common/json_reader.h"
+#include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 
 namespace gist::semantic {
@@ -16,11 +13,6 @@ namespace {
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
       .count();
-}
-
-int ThreadCount(int requested) {
-  if (requested > 0) return requested;
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 }  // namespace
@@ -75,42 +67,21 @@ Result<CropStage> DetectAndCrop(const capture::Capture& capture,
     std::vector<Crop> crops;
   };
   std::vector<PerFrame> results(keyframes.size());
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
-  std::mutex error_mu;
-  std::optional<Error> first_error;  // of the lowest failing keyframe
-  int first_error_at = n;
-  auto fail = [&](int k, const Error& e) {
-    std::lock_guard lock(error_mu);
-    if (k < first_error_at) {
-      first_error_at = k;
-      first_error = e;
-    }
-    failed = true;
-  };
   progress.Begin("detect", n);
-  auto worker = [&] {
-    for (int k = next++; k < n && !failed; k = next++) {
-      const int frame = keyframes[k];
-      auto rgb = capture.LoadRgb(frame);
-      if (!rgb) return fail(k, rgb.error());
-      auto detections = detector.Detect(frame, *rgb);
-      if (!detections) return fail(k, detections.error());
-      PerFrame& r = results[k];
-      for (const Detection& d : *detections)
-        (d.pass == DetectionPass::kShelf ? r.shelf : r.produce) += 1;
-      auto crops = SelectCrops(frame, *rgb, *detections, embedder, options);
-      if (!crops) return fail(k, crops.error());
-      r.crops = *std::move(crops);
-      progress.Advance();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < std::min(ThreadCount(threads), std::max(n, 1)); ++t)
-    pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  const Status done = ParallelFor(n, threads, [&](int, int k) -> Status {
+    const int frame = keyframes[k];
+    GIST_ASSIGN_OR_RETURN(cv::Mat rgb, capture.LoadRgb(frame));
+    GIST_ASSIGN_OR_RETURN(auto detections, detector.Detect(frame, rgb));
+    PerFrame& r = results[k];
+    for (const Detection& d : detections)
+      (d.pass == DetectionPass::kShelf ? r.shelf : r.produce) += 1;
+    GIST_ASSIGN_OR_RETURN(
+        r.crops, SelectCrops(frame, rgb, detections, embedder, options));
+    progress.Advance();
+    return Ok();
+  });
   progress.End();
-  if (first_error) return std::unexpected(*first_error);
+  GIST_RETURN_IF_ERROR(done);
   CropStage out;
   for (PerFrame& r : results) {
     out.detections_shelf += r.shelf;

@@ -13,6 +13,7 @@
 #include "gist/common/json_eigen.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/kd_tree_2d.h"
+#include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
 
@@ -46,11 +47,6 @@ Status ValidateFields(std::string_view prefix, const ZoneOptions& o) {
   GIST_RETURN_IF_ERROR(range("max_distance_m", o.max_distance_m, 0, 100, true));
   GIST_RETURN_IF_ERROR(range("threads", o.threads, 0, 256, false));
   return Ok();
-}
-
-int ThreadCount(int requested) {
-  if (requested > 0) return requested;
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 double SecondsSince(std::chrono::steady_clock::time_point t0) {

@@ -24,6 +24,7 @@
 
 #include "backends.h"
 #include "gist/common/json_reader.h"
+#include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 #include "gist/generators/capture_renderer.h"
 #include "gist/generators/inventory_drift.h"
@@ -69,11 +70,30 @@ struct Scored {
   std::vector<localize::QueryResult> queries;  // parallel to rows
 };
 
-// Perceives and localizes each frame, and scores it against the truth.
+// One set of simulated sensors per worker: a labeller is not thread-safe.
+// Their outputs depend only on (seed, frame, detection), never on which
+// worker perceives a frame, so the scores are the same on any thread count.
+Result<std::vector<SensorBackends>> SensorsPerWorker(
+    const fs::path& capture_dir, const ScoringContext& ctx, int workers) {
+  std::vector<SensorBackends> out;
+  for (int w = 0; w < workers; ++w) {
+    GIST_ASSIGN_OR_RETURN(SensorBackends s,
+                          MakeSensorBackends(capture_dir,
+                                             "simulated",
+                                             "simulated",
+                                             ctx.sensors,
+                                             ctx.sensor_seed));
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+// Perceives and localizes each frame, and scores it against the truth, one
+// worker per sensor set.
 Result<Scored> ScoreFrames(const std::vector<int>& frames,
                            const capture::Capture& capture,
                            const std::vector<localize::Pose2d>& truth,
-                           SensorBackends& sensors,
+                           std::vector<SensorBackends>& sensors,
                            const localize::Localizer& localizer,
                            const map::OccupancyGrid& built,
                            const localize::ProductRaster& raster,
@@ -81,12 +101,17 @@ Result<Scored> ScoreFrames(const std::vector<int>& frames,
                            const std::vector<std::string>& zone_ids,
                            const LocalizationEval& eval) {
   Scored out;
+  out.rows.resize(frames.size());
+  out.queries.resize(frames.size());
   const localize::PoseMap& pm = localizer.map();
-  for (int f : frames) {
-    GIST_ASSIGN_OR_RETURN(
-        auto labels,
-        localize::PerceiveFrame(
-            capture, f, *sensors.detector, *sensors.labeler, eval.localizer));
+  const auto score = [&](int worker, int i) -> Status {
+    const int f = frames[i];
+    GIST_ASSIGN_OR_RETURN(auto labels,
+                          localize::PerceiveFrame(capture,
+                                                  f,
+                                                  *sensors[worker].detector,
+                                                  *sensors[worker].labeler,
+                                                  eval.localizer));
     localize::QueryResult q = localizer.Query(labels, eval.localizer.k);
     const localize::Pose2d& t = truth[f];
     const std::string true_zone = metrics::TrueZoneAt(store.occupancy,
@@ -107,17 +132,21 @@ Result<Scored> ScoreFrames(const std::vector<int>& frames,
       const auto s = pm.products_of(q.top[0].pose);
       seen_top1.assign(s.begin(), s.end());
     }
-    out.rows.push_back(metrics::ScoreQuery(f,
-                                           t,
-                                           q.top,
-                                           static_cast<int>(labels.size()),
-                                           true_zone,
-                                           pred_zone,
-                                           seen_true,
-                                           seen_top1,
-                                           eval.score));
-    out.queries.push_back(std::move(q));
-  }
+    out.rows[i] = metrics::ScoreQuery(f,
+                                      t,
+                                      q.top,
+                                      static_cast<int>(labels.size()),
+                                      true_zone,
+                                      pred_zone,
+                                      seen_true,
+                                      seen_top1,
+                                      eval.score);
+    out.queries[i] = std::move(q);
+    return Ok();
+  };
+  GIST_RETURN_IF_ERROR(ParallelFor(static_cast<int>(frames.size()),
+                                   static_cast<int>(sensors.size()),
+                                   score));
   return out;
 }
 
@@ -181,12 +210,9 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
       metrics::SampleFrames(candidates, eval.paper_frames, eval.seed);
   const std::vector<int> many =
       metrics::SampleFrames(candidates, eval.many_frames, eval.seed + 1);
-  GIST_ASSIGN_OR_RETURN(SensorBackends sensors,
-                        MakeSensorBackends(ctx.capture_dir,
-                                           "simulated",
-                                           "simulated",
-                                           ctx.sensors,
-                                           ctx.sensor_seed));
+  const int workers = WorkerCount(0, static_cast<int>(many.size()));
+  GIST_ASSIGN_OR_RETURN(std::vector<SensorBackends> sensors,
+                        SensorsPerWorker(ctx.capture_dir, ctx, workers));
   GIST_ASSIGN_OR_RETURN(Scored paper_scored,
                         ScoreFrames(paper,
                                     *ctx.capture,
@@ -235,12 +261,8 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
                         capture::Capture::Open(tmp.path / "capture"));
   GIST_ASSIGN_OR_RETURN(metrics::TruePoses walk_truth,
                         metrics::ReadTruePoses(tmp.path / "capture"));
-  GIST_ASSIGN_OR_RETURN(SensorBackends walk_sensors,
-                        MakeSensorBackends(tmp.path / "capture",
-                                           "simulated",
-                                           "simulated",
-                                           ctx.sensors,
-                                           ctx.sensor_seed));
+  GIST_ASSIGN_OR_RETURN(std::vector<SensorBackends> walk_sensors,
+                        SensorsPerWorker(tmp.path / "capture", ctx, workers));
   std::vector<int> all_walk(walk_capture.size());
   for (int i = 0; i < walk_capture.size(); ++i) all_walk[i] = i;
   GIST_ASSIGN_OR_RETURN(Scored walk_scored,

@@ -26,7 +26,10 @@
 // graph, a start or goal outside the map, a start inside an obstacle, start
 // and goal in different components. A goal inside an occupied cell is *not*
 // an outcome: products sit on shelves, which the map marks occupied. Unknown
-// cells are walkable for the start (unscanned floor is still floor).
+// cells are walkable for the start (unscanned floor is still floor). A start
+// in an occupied cell moves to the nearest walkable cell within
+// RouteOptions::start_snap_radius_m (a wall or shelf face smeared by pose
+// drift); only beyond that radius is it kStartInObstacle.
 #pragma once
 
 #include <Eigen/Core>
@@ -112,6 +115,18 @@ struct RouteOptions {
   // real side. Metres, range [0, 5].
   double ahead_distance_m = 0.2;
 
+  // A start whose cell is occupied moves to the nearest cell within this
+  // radius that is not: the nearest free cell, or failing one the nearest
+  // unknown cell; the route starts at that cell's centre
+  // (RouteResult::start_moved_m says how far it moved). A map built from a
+  // drifting scan smears walls and shelf faces by a few decimetres into the
+  // aisle, while the user (at the entrance, or where the localizer puts them)
+  // stands on floor. 0.6 m is the width of the smear seen on paper-grocery
+  // maps and about one stride; a start deeper inside an obstacle is a
+  // localization error, kStartInObstacle. Metres, range [0, 5]; 0 keeps the
+  // strict check.
+  double start_snap_radius_m = 0.6;
+
   // InvalidArgument naming the field, e.g.
   // "route.turn_threshold_deg = 200: must be in (0, 180)".
   Status Validate() const;
@@ -182,6 +197,10 @@ struct RouteResult {
 
   Eigen::Vector2d start_m = Eigen::Vector2d::Zero();  // as queried
   Eigen::Vector2d goal_m = Eigen::Vector2d::Zero();
+  // How far a start in an occupied cell was moved to the nearest walkable
+  // cell (RouteOptions::start_snap_radius_m); 0 when its cell was walkable.
+  // The path begins at the moved start.
+  double start_moved_m = 0.0;
   // Nearest-edge bindings of start and goal; set once the graph has edges
   // (also when snapping to nodes, where they are informational: the goal's
   // side of its aisle).
