@@ -5,10 +5,14 @@ set -euo pipefail
 src=$1
 build=$2
 rm -rf "$build"
-# Without optimisation or debug info: what is proved (every core source compiles
-# against only the three packages; gist_core/CMakeLists.txt works alone) does not
-# depend on -O, and the main build compiles the same sources at -O3 with -Werror.
-cmake -S "$src/gist_core" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O0 >/dev/null
+# Without optimisation or debug info, and as a unity build (the sources in
+# batches of 21, one compiler run per batch: a third of the time): what is
+# proved (every core source compiles against only the three packages;
+# gist_core/CMakeLists.txt works alone) depends on neither, and the main build
+# compiles each source on its own at -O3 with -Werror, which proves each
+# includes what it uses.
+cmake -S "$src/gist_core" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-O0 \
+  -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=21 >/dev/null
 cmake --build "$build" -j "$(nproc)" >/dev/null
 echo "core builds alone: ok"
 

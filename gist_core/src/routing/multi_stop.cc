@@ -9,7 +9,7 @@
 namespace gist::routing {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kUnreached = std::numeric_limits<double>::infinity();
 
 double PathCost(const std::vector<std::vector<double>>& cost,
                 const std::vector<int>& order,
@@ -30,14 +30,14 @@ VisitOrder HeldKarp(const std::vector<std::vector<double>>& cost,
   const size_t full = (size_t{1} << n) - 1;
   // dp[mask * n + last]: cheapest walk from the start through `mask` ending
   // at stop `last` (0-based stop index; stop k is matrix index k + 1).
-  std::vector<double> dp((full + 1) * n, kInf);
+  std::vector<double> dp((full + 1) * n, kUnreached);
   std::vector<int> parent((full + 1) * n, -1);
   for (int k = 0; k < n; ++k) dp[(size_t{1} << k) * n + k] = cost[0][k + 1];
   for (size_t mask = 1; mask <= full; ++mask) {
     for (int last = 0; last < n; ++last) {
       if (!(mask >> last & 1)) continue;
       const double here = dp[mask * n + last];
-      if (here == kInf) continue;
+      if (here == kUnreached) continue;
       for (int next = 0; next < n; ++next) {
         if (mask >> next & 1) continue;
         const size_t m2 = mask | (size_t{1} << next);
@@ -51,7 +51,7 @@ VisitOrder HeldKarp(const std::vector<std::vector<double>>& cost,
   }
   VisitOrder best;
   best.exact = true;
-  best.cost = kInf;
+  best.cost = kUnreached;
   int last = -1;
   for (int k = 0; k < n; ++k) {
     const double c =
@@ -206,14 +206,15 @@ Result<MultiStopResult> PlanMultiStop(
       // point the router rejects (an occupied projection cell): the pair is
       // priced out below rather than dropped.
       cost[i + 1][j + 1] =
-          legs[i + 1][j + 1].ok() ? legs[i + 1][j + 1].length_m : kInf;
+          legs[i + 1][j + 1].ok() ? legs[i + 1][j + 1].length_m : kUnreached;
     }
     if (options.return_to_start) {
       GIST_ASSIGN_OR_RETURN(
           legs[i + 1][0],
           router.Route(graph, grid, stand[i], start_m, options.route));
       ++result.routes_computed;
-      cost[i + 1][0] = legs[i + 1][0].ok() ? legs[i + 1][0].length_m : kInf;
+      cost[i + 1][0] =
+          legs[i + 1][0].ok() ? legs[i + 1][0].length_m : kUnreached;
     }
   }
   // An infinite pair would poison the DP; make it very expensive instead.

@@ -16,6 +16,7 @@ namespace {
 
 using internal::Field;
 using internal::InRange;
+using internal::OptionalInt;
 
 Status ValidateFields(std::string_view p, const ClassicalEmbedderOptions& o) {
   GIST_RETURN_IF_ERROR(InRange(p, "work_width", o.work_width, 16, 1024));
@@ -28,15 +29,6 @@ Status ValidateFields(std::string_view p, const ClassicalEmbedderOptions& o) {
   GIST_RETURN_IF_ERROR(
       InRange(p, "orientation_bins", o.orientation_bins, 2, 36));
   return Ok();
-}
-
-// Reads an integer key wide and range-checks it before narrowing.
-void OptionalInt(
-    JsonReader& r, std::string_view key, int& out, int lo, int hi) {
-  int64_t v = out;
-  r.Optional(key, v);
-  r.CheckRange(key, static_cast<double>(v), lo, hi);
-  if (r.ok()) out = static_cast<int>(v);
 }
 
 // Square root of the L1-normalised histogram (Hellinger kernel: the dot

@@ -11,6 +11,7 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "option_checks.h"
 
 // Calibration of the default KeyframeOptions::similarity_threshold (0.781)
 // for the classical descriptor with its default options (frames decoded at
@@ -27,10 +28,8 @@
 namespace gist::semantic {
 namespace {
 
-std::string Field(std::string_view prefix, std::string_view name) {
-  if (prefix.empty()) return std::string(name);
-  return std::string(prefix) + "." + std::string(name);
-}
+using internal::Field;
+using internal::OptionalInt;
 
 Status ValidateFields(std::string_view p, const KeyframeOptions& o) {
   if (!(o.similarity_threshold > 0 && o.similarity_threshold <= 1)) {
@@ -56,14 +55,6 @@ Status ValidateFields(std::string_view p, const KeyframeOptions& o) {
                                      o.threads));
   }
   return Ok();
-}
-
-void OptionalInt(
-    JsonReader& r, std::string_view key, int& out, int lo, int hi) {
-  int64_t v = out;
-  r.Optional(key, v);
-  r.CheckRange(key, static_cast<double>(v), lo, hi);
-  if (r.ok()) out = static_cast<int>(v);
 }
 
 }  // namespace

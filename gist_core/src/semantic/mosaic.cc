@@ -13,20 +13,13 @@ namespace {
 
 using internal::Field;
 using internal::InRange;
+using internal::OptionalInt;
 
 Status ValidateFields(std::string_view p, const MosaicOptions& o) {
   GIST_RETURN_IF_ERROR(InRange(p, "grid", o.grid, 1, 10));
   GIST_RETURN_IF_ERROR(InRange(p, "cell_px", o.cell_px, 32, 1024));
   GIST_RETURN_IF_ERROR(InRange(p, "border_px", o.border_px, 0, 64));
   return Ok();
-}
-
-void OptionalInt(
-    JsonReader& r, std::string_view key, int& out, int lo, int hi) {
-  int64_t v = out;
-  r.Optional(key, v);
-  r.CheckRange(key, static_cast<double>(v), lo, hi);
-  if (r.ok()) out = static_cast<int>(v);
 }
 
 // Draws `image` scaled to fit `cell` (aspect kept, centred) into `canvas`.

@@ -1,11 +1,15 @@
-// Range checks shared by the semantic option structs' Validate():
-// "crops.padding = 2: must be in [0, 1]". Private to gist_core/src/semantic.
+// Range checks shared by the semantic option structs' Validate() and
+// *FromJson(): "crops.padding = 2: must be in [0, 1]"; and the stages' wall
+// clock. Private to gist_core/src/semantic.
 #pragma once
 
+#include <chrono>
+#include <cstdint>
 #include <sstream>
 #include <string>
 #include <string_view>
 
+#include "gist/common/json_reader.h"
 #include "gist/common/status.h"
 
 namespace gist::semantic::internal {
@@ -27,6 +31,21 @@ inline Status InRange(std::string_view prefix,
   msg << Field(prefix, name) << " = " << v << ": must be in [" << lo << ", "
       << hi << "]";
   return InvalidArgument(msg.str());
+}
+
+// Reads an integer key wide and range-checks it before narrowing.
+inline void OptionalInt(
+    JsonReader& r, std::string_view key, int& out, int lo, int hi) {
+  int64_t v = out;
+  r.Optional(key, v);
+  r.CheckRange(key, static_cast<double>(v), lo, hi);
+  if (r.ok()) out = static_cast<int>(v);
+}
+
+// Seconds of wall clock since `start`, for the stage timings.
+inline double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+      .count();
 }
 
 }  // namespace gist::semantic::internal

@@ -20,12 +20,6 @@ std::string Join(const std::vector<std::string>& w) {
   return out;
 }
 
-// How one query word met one product word.
-struct WordHit {
-  double score = 0.0;  // 1 exact, 0.95 phonetic, 0.8 fuzzy
-  int kind = 0;        // 0 exact, 1 phonetic, 2 fuzzy
-};
-
 nlohmann::json Point(const Eigen::Vector2d& p) { return {p.x(), p.y()}; }
 
 }  // namespace
@@ -173,6 +167,11 @@ nlohmann::json ToJson(const SearchAnswer& a) {
 // Preparation
 
 struct ProductSearch::Query {
+  // How one query word met one product word.
+  struct WordHit {
+    double score = 0.0;  // 1 exact, 0.95 phonetic, 0.8 fuzzy
+    int kind = 0;        // 0 exact, 1 phonetic, 2 fuzzy
+  };
   std::string label;                    // what is sought
   std::vector<std::string> brand;       // brand words found
   std::vector<std::string> type_words;  // the other content words
@@ -575,7 +574,7 @@ Result<SearchAnswer> ProductSearch::Search(std::string_view query,
       const int max_edits = MaxEditsFor(qw.size());
       for (size_t k = 0; k < vocabulary_.size(); ++k) {
         const std::string& v = vocabulary_[k];
-        WordHit h;
+        Query::WordHit h;
         if (v == qw) {
           h = {1.0, 0};
         } else if (qw.size() >= 4 && vocabulary_phonetic_[k] == qp) {

@@ -6,14 +6,12 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/parallel.h"
 #include "gist/common/strings.h"
+#include "option_checks.h"
 
 namespace gist::semantic {
 namespace {
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-      .count();
-}
+using internal::SecondsSince;
 
 }  // namespace
 

@@ -16,9 +16,12 @@
 #include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
+#include "option_checks.h"
 
 namespace gist::semantic {
 namespace {
+
+using internal::SecondsSince;
 
 using Eigen::Vector2d;
 
@@ -47,11 +50,6 @@ Status ValidateFields(std::string_view prefix, const ZoneOptions& o) {
   GIST_RETURN_IF_ERROR(range("max_distance_m", o.max_distance_m, 0, 100, true));
   GIST_RETURN_IF_ERROR(range("threads", o.threads, 0, 256, false));
   return Ok();
-}
-
-double SecondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-      .count();
 }
 
 // Cells are voted tile by tile: the tree is asked once per tile for a
