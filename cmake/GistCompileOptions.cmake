@@ -20,6 +20,35 @@ set(GIST_PRECOMPILED_HEADERS
     <string_view> <thread> <utility> <vector>
     <Eigen/Core> <Eigen/Geometry> <nlohmann/json.hpp> <opencv2/core.hpp> <opencv2/imgproc.hpp>)
 
+# Unity builds: each target's sources compiled in batches of 8 per compiler
+# run, so the headers they share are parsed and their templates instantiated
+# once a batch instead of once a file (gist_core and its tests under ASan:
+# 4.0 -> 2.8 min on 2 cores). scripts/test.sh builds the sanitizer build so,
+# and the Release build's test binaries (GIST_UNITY_TESTS); the Release
+# libraries and `gist` stay one file at a time, which proves each source
+# includes what it uses. A source whose file-local helpers share a name with
+# another source's of the same target is marked with gist_compile_alone()
+# and keeps its own compiler run.
+option(GIST_UNITY_BUILD "Compile each gist target's sources in batches (unity build)" OFF)
+option(GIST_UNITY_TESTS "Compile the test binaries' sources in batches (unity build)" OFF)
+
+function(gist_unity target)
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  # In a batch every source but the batch file counts as a header, so a
+  # file-local type used by a member of a named one would be reported; and
+  # GCC 12 at -O3 sees impossible std::string copy bounds in the larger
+  # batches (-Wstringop-overflow and -Wrestrict false positives, GCC bugs
+  # 105329, 105651).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-subobject-linkage -Wno-stringop-overflow -Wno-restrict)
+  endif()
+endfunction()
+
+function(gist_compile_alone)
+  set_source_files_properties(${ARGN} DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                              PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+endfunction()
+
 function(gist_target_options target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
                                            -Wnon-virtual-dtor -Wno-missing-field-initializers)
@@ -33,6 +62,9 @@ function(gist_target_options target)
   endif()
   if(GIST_PRECOMPILE_HEADERS)
     target_precompile_headers(${target} PRIVATE ${GIST_PRECOMPILED_HEADERS})
+  endif()
+  if(GIST_UNITY_BUILD)
+    gist_unity(${target})
   endif()
 endfunction()
 

@@ -6,6 +6,7 @@ if(GIST_METRICS_SOURCES)
   target_include_directories(gist_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(gist_metrics PUBLIC gist_core gist_scenes)
   gist_target_options(gist_metrics)
+  gist_compile_alone(src/product_metrics.cc src/zone_metrics.cc)  # unity builds: own Ratio, Cross, ...
 endif()
 # The judge's versioned config (judge_v1.json) is found here by default (on
 # the one file that reads it: see gist_core/CMakeLists.txt).

@@ -5,3 +5,4 @@ add_library(gist_reports STATIC ${GIST_REPORTS_SOURCES})
 target_include_directories(gist_reports PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(gist_reports PUBLIC gist_core opencv_imgproc)
 gist_target_options(gist_reports)
+gist_compile_alone(src/map_figures.cc src/zone_figure.cc)  # unity builds: each has its own Canvas

@@ -18,19 +18,22 @@ echo "== release build (warnings as errors)"
 # runs in one process, as `./binary` runs them all, so process start-up and
 # the shared fixtures (tests/common/cached_store.h) are paid per suite.
 # Precompiled third-party headers per target (cmake/GistCompileOptions.cmake).
+# Test binaries as unity builds (cmake/GistCompileOptions.cmake); the
+# libraries and `gist` one source at a time.
 cmake -S . -B build/ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DGIST_WERROR=ON -DGIST_TEST_PER_SUITE=ON \
-  -DGIST_PRECOMPILE_HEADERS=ON >/dev/null
+  -DGIST_PRECOMPILE_HEADERS=ON -DGIST_UNITY_TESTS=ON >/dev/null
 cmake --build build/ci -j "$jobs"
 echo "== tests"
 (cd build/ci && ctest -j "$jobs" --output-on-failure --timeout 900)
 
 echo "== unit tests under ASan + UBSan"
 # -O1 with line tables only: all the sanitizers need for their reports, and a
-# faster build than -O2 with full debug info.
+# faster build than -O2 with full debug info; every target a unity build.
 cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
   -DGIST_WERROR=ON \
   -DGIST_SANITIZE=address,undefined -DGIST_BUILD_BENCHMARKS=OFF \
-  -DGIST_TEST_PER_SUITE=ON -DGIST_GTEST_EXCLUDE='*FramesPerSecond*' -DGIST_PRECOMPILE_HEADERS=ON >/dev/null
+  -DGIST_TEST_PER_SUITE=ON -DGIST_GTEST_EXCLUDE='*FramesPerSecond*' -DGIST_PRECOMPILE_HEADERS=ON \
+  -DGIST_UNITY_BUILD=ON >/dev/null
 # Only the unit test binaries (and what they link): the `gist` binary and the
 # integration tests are the Release step's.
 cmake --build build/asan -j "$jobs" --target gist_unit_tests

@@ -19,6 +19,9 @@ function(gist_test_binary name folder)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gist_target_options(${name})
+  if(GIST_UNITY_TESTS)
+    gist_unity(${name})
+  endif()
   if(GIST_PRECOMPILE_HEADERS)
     target_precompile_headers(${name} PRIVATE <gtest/gtest.h>)
   endif()
@@ -30,6 +33,14 @@ function(gist_test_binary name folder)
   add_dependencies(gist_unit_tests ${name})
 endfunction()
 
+# Unity builds (GIST_UNITY_BUILD): test files whose file-local fixtures share
+# names with another test file's of the same binary.
+gist_compile_alone(gist_core/search_route_test.cc gist_core/search_test.cc
+                   generators/depth_renderer_test.cc generators/scene_mesh_test.cc
+                   generators/simulated_detector_test.cc generators/simulated_labeler_test.cc
+                   generators/trajectory_test.cc
+                   metrics/instruction_judge_test.cc metrics/product_metrics_test.cc
+                   metrics/zone_metrics_test.cc)
 gist_test_binary(gist_core_tests gist_core gist_core opencv_ximgproc)
 if(NOT GIST_CORE_ONLY)
   gist_test_binary(scenes_tests scenes gist_scenes)

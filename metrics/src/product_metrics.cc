@@ -34,8 +34,8 @@ std::vector<std::string> Words(std::string_view text) {
   return out;
 }
 
-ErrorStats Stats(std::vector<double> v) {
-  ErrorStats s;
+PositionErrorStats PositionStats(std::vector<double> v) {
+  PositionErrorStats s;
   s.n = static_cast<int>(v.size());
   if (v.empty()) return s;
   std::sort(v.begin(), v.end());
@@ -53,7 +53,7 @@ ErrorStats Stats(std::vector<double> v) {
   return s;
 }
 
-nlohmann::json ToJson(const ErrorStats& s) {
+nlohmann::json ToJson(const PositionErrorStats& s) {
   return {{"n", s.n},
           {"median_m", s.median_m},
           {"p90_m", s.p90_m},
@@ -254,8 +254,8 @@ ProductScore ScoreProducts(const semantic::ProductMap& map,
   }
   for (const auto& [level, l] : levels) s.by_level.push_back(l);
   s.distinct_skus_found = static_cast<int>(skus_found.size());
-  s.error_raw = Stats(std::move(raw_err));
-  s.error_snapped = Stats(std::move(snap_err));
+  s.error_raw = PositionStats(std::move(raw_err));
+  s.error_snapped = PositionStats(std::move(snap_err));
   return s;
 }
 

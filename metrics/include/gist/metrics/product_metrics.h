@@ -59,7 +59,9 @@ struct LevelRecall {
   int found_exact = 0;  // seen by an entry whose label is exact
 };
 
-struct ErrorStats {
+// Map entry position errors, metres (localization_metrics.h's ErrorStats
+// is the localizer's own: mean and sd).
+struct PositionErrorStats {
   int n = 0;
   double median_m = 0, p90_m = 0, mean_m = 0;
 };
@@ -78,8 +80,8 @@ struct ProductScore {
       label_wrong = 0;
   // Of the sharp entries only (what localization, zones and landmarks use).
   int sharp_products = 0, sharp_exact = 0;
-  ErrorStats error_raw;      // entry raw position → true front centre
-  ErrorStats error_snapped;  // entry position → true front centre
+  PositionErrorStats error_raw;      // entry raw position → true front centre
+  PositionErrorStats error_snapped;  // entry position → true front centre
   // Entries with a binding whose true position lies on the same side of the
   // bound edge as the entry (kOn counts as wrong).
   int side_checked = 0, side_correct = 0;
