@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "gist/common/json_reader.h"
+#include "gist/common/option_checks.h"
 #include "gist/common/strings.h"
 
 namespace gist::localize {
@@ -19,22 +20,10 @@ double Wrap(double a) {
 }
 
 Status ValidateFields(std::string_view prefix, const ParticleFilterOptions& o) {
-  const std::string p = std::string(prefix) + (prefix.empty() ? "" : ".");
-  auto range = [&](const char* name,
-                   double v,
-                   double lo,
-                   double hi,
-                   bool open_lo) -> Status {
-    const bool ok = (open_lo ? v > lo : v >= lo) && v <= hi;
-    if (ok) return Ok();
-    return InvalidArgument(StrFormat("%s%s = %g: must be in %c%g, %g]",
-                                     p.c_str(),
-                                     name,
-                                     v,
-                                     open_lo ? '(' : '[',
-                                     lo,
-                                     hi));
-  };
+  auto range =
+      [&](const char* name, double v, double lo, double hi, bool open_lo) {
+        return CheckOptionRange(prefix, name, v, lo, hi, open_lo);
+      };
   GIST_RETURN_IF_ERROR(range("particles", o.particles, 10, 1e6, false));
   GIST_RETURN_IF_ERROR(range("init_k", o.init_k, 1, 1000, false));
   GIST_RETURN_IF_ERROR(

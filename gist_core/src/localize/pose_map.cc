@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "gist/common/json_reader.h"
+#include "gist/common/option_checks.h"
 #include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 
@@ -18,21 +19,10 @@ using Eigen::Vector2d;
 
 Status ValidateFields(std::string_view prefix, const LocalizerOptions& o) {
   const std::string p = std::string(prefix) + (prefix.empty() ? "" : ".");
-  auto range = [&](const char* name,
-                   double v,
-                   double lo,
-                   double hi,
-                   bool open_lo) -> Status {
-    const bool ok = (open_lo ? v > lo : v >= lo) && v <= hi;
-    if (ok) return Ok();
-    return InvalidArgument(StrFormat("%s%s = %g: must be in %c%g, %g]",
-                                     p.c_str(),
-                                     name,
-                                     v,
-                                     open_lo ? '(' : '[',
-                                     lo,
-                                     hi));
-  };
+  auto range =
+      [&](const char* name, double v, double lo, double hi, bool open_lo) {
+        return CheckOptionRange(prefix, name, v, lo, hi, open_lo);
+      };
   GIST_RETURN_IF_ERROR(range("cell_size_m", o.cell_size_m, 0.05, 10, false));
   GIST_RETURN_IF_ERROR(range("headings", o.headings, 1, 360, false));
   GIST_RETURN_IF_ERROR(range("fov_deg", o.fov_deg, 0, 360, true));

@@ -8,6 +8,7 @@
 
 #include "gist/common/json_eigen.h"
 #include "gist/common/json_reader.h"
+#include "gist/common/option_checks.h"
 #include "gist/common/strings.h"
 #include "gist/map/line_cells.h"
 
@@ -19,22 +20,10 @@ using Eigen::Vector2i;
 using Eigen::Vector3d;
 
 Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
-  const std::string p = prefix.empty() ? "" : std::string(prefix) + ".";
-  auto range = [&](const char* name,
-                   double v,
-                   double lo,
-                   double hi,
-                   bool open_lo) -> Status {
-    const bool ok = (open_lo ? v > lo : v >= lo) && v <= hi;
-    if (ok) return Ok();
-    return InvalidArgument(StrFormat("%s%s = %g: must be in %c%g, %g]",
-                                     p.c_str(),
-                                     name,
-                                     v,
-                                     open_lo ? '(' : '[',
-                                     lo,
-                                     hi));
-  };
+  auto range =
+      [&](const char* name, double v, double lo, double hi, bool open_lo) {
+        return CheckOptionRange(prefix, name, v, lo, hi, open_lo);
+      };
   GIST_RETURN_IF_ERROR(
       range("box_core_fraction", o.box_core_fraction, 0, 1, true));
   GIST_RETURN_IF_ERROR(

@@ -13,6 +13,7 @@
 #include "gist/common/json_eigen.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/kd_tree_2d.h"
+#include "gist/common/option_checks.h"
 #include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
@@ -28,22 +29,10 @@ using Eigen::Vector2d;
 constexpr int kMaxZones = 32767;  // int16 labels
 
 Status ValidateFields(std::string_view prefix, const ZoneOptions& o) {
-  const std::string p = std::string(prefix) + (prefix.empty() ? "" : ".");
-  auto range = [&](const char* name,
-                   double v,
-                   double lo,
-                   double hi,
-                   bool open_lo) -> Status {
-    const bool ok = (open_lo ? v > lo : v >= lo) && v <= hi;
-    if (ok) return Ok();
-    return InvalidArgument(StrFormat("%s%s = %g: must be in %c%g, %g]",
-                                     p.c_str(),
-                                     name,
-                                     v,
-                                     open_lo ? '(' : '[',
-                                     lo,
-                                     hi));
-  };
+  auto range =
+      [&](const char* name, double v, double lo, double hi, bool open_lo) {
+        return CheckOptionRange(prefix, name, v, lo, hi, open_lo);
+      };
   GIST_RETURN_IF_ERROR(range("k", o.k, 1, KdTree2d::kMaxK, false));
   GIST_RETURN_IF_ERROR(range("power", o.power, 0, 8, false));
   GIST_RETURN_IF_ERROR(range("min_distance_m", o.min_distance_m, 0, 1, true));
