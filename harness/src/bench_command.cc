@@ -479,7 +479,8 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option(
       "--every",
       args->request.every,
-      "Render a frame every K poses (default 6: 10 fps; CI uses 60)");
+      "Render a frame every K poses (default 6: 10 fps; ci-small 60: 1 fps, as "
+      "CI runs it)");
   cmd->add_option("--threads",
                   args->request.threads,
                   "Worker threads for render and map (default: every core for "

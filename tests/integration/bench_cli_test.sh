@@ -84,6 +84,18 @@ cp "$work/b/results.json" "$work/b2.json"
 grep -q '^occupancy.iou_occupied ' "$work/cmp.txt" || fail "compare: no occupancy.iou_occupied row"
 grep -q '^config.map.topology.merge_radius_m ' "$work/cmp.txt" || fail "compare: no config row"
 
+# The preset's render default: ci-small renders every 60th pose unless told;
+# --every and --set still win; other presets keep 10 fps.
+every_of() {  # bench args... → the effective render.trajectory.frame_every
+  "$gist" bench "$@" --print-config | python3 -c \
+    'import json, sys; print(json.load(sys.stdin)["config"]["render"]["trajectory"]["frame_every"])'
+}
+[ "$(every_of --preset ci-small)" = 60 ] || fail "ci-small's default --every is not 60"
+[ "$(every_of --preset ci-small --every 6)" = 6 ] || fail "--every 6 did not override ci-small's"
+[ "$(every_of --preset ci-small --set render.trajectory.frame_every=12)" = 12 ] ||
+  fail "--set render.trajectory.frame_every did not override ci-small's"
+[ "$(every_of --preset paper-grocery)" = 6 ] || fail "paper-grocery's default --every is not 6"
+
 expect_error() {  # name, pattern, command...
   local name=$1 pattern=$2
   shift 2

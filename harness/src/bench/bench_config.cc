@@ -26,6 +26,16 @@ Result<std::string> SectionOf(const json& config, const std::string& key) {
                          "generate., render. or map. to be explicit)");
 }
 
+// The render options a preset brings, merged over the defaults before
+// --config, --set and --every. ci-small, CI's quarter-size store, walks the
+// same 870 s as paper-grocery; it renders every 60th pose (1 frame/s, 871
+// frames), as CI does: 34 s end to end on 2 cores, where the paper's 10 fps
+// (--every 6, 8,701 frames) takes about 4 minutes, all of it rendering.
+json PresetRenderDefaults(const std::string& preset) {
+  if (preset == "ci-small") return {{"trajectory", {{"frame_every", 60}}}};
+  return json::object();
+}
+
 }  // namespace
 
 Result<BenchConfig> ResolveBenchConfig(const ConfigRequest& args) {
@@ -40,6 +50,7 @@ Result<BenchConfig> ResolveBenchConfig(const ConfigRequest& args) {
   c.doc = {{"generate", generators::ToJson(preset)},
            {"render", generators::ToJson(generators::RenderOptions{})},
            {"map", std::move(map)}};
+  c.doc["render"].merge_patch(PresetRenderDefaults(args.preset));
   if (!args.config.empty()) {
     GIST_ASSIGN_OR_RETURN(json file, ReadJsonFile(args.config));
     if (!file.is_object())

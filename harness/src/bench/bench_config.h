@@ -31,8 +31,8 @@ struct ConfigRequest {
   std::string config;                  // --config FILE ("" = none)
   std::vector<std::string> overrides;  // --set key=value, in order
   int frames = 0;                      // --frames (0 = all)
-  int every = 0;                       // --every (0 = the default)
-  int threads = 0;                     // --threads (0 = the defaults)
+  int every = 0;    // --every (0 = the preset's: 60 for ci-small, else 6)
+  int threads = 0;  // --threads (0 = the defaults)
 };
 
 // {"generate": spec, "render": options, "map": map options + simulated
