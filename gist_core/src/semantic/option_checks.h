@@ -5,11 +5,11 @@
 
 #include <chrono>
 #include <cstdint>
-#include <sstream>
 #include <string>
 #include <string_view>
 
 #include "gist/common/json_reader.h"
+#include "gist/common/option_checks.h"
 #include "gist/common/status.h"
 
 namespace gist::semantic::internal {
@@ -26,11 +26,7 @@ inline Status InRange(std::string_view prefix,
                       double v,
                       double lo,
                       double hi) {
-  if (v >= lo && v <= hi) return Ok();
-  std::ostringstream msg;
-  msg << Field(prefix, name) << " = " << v << ": must be in [" << lo << ", "
-      << hi << "]";
-  return InvalidArgument(msg.str());
+  return CheckOptionRange(prefix, name, v, lo, hi, /*open_lo=*/false);
 }
 
 // Reads an integer key wide and range-checks it before narrowing.
