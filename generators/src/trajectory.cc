@@ -91,6 +91,12 @@ Status ValidateFields(const std::string& prefix, const TrajectoryOptions& o) {
       "drift_translation_fraction", o.drift_translation_fraction, 0, 0.5));
   GIST_RETURN_IF_ERROR(
       range("drift_yaw_deg_per_min", o.drift_yaw_deg_per_min, 0, 60));
+  GIST_RETURN_IF_ERROR(range(
+      "relocalization_rate_per_min", o.relocalization_rate_per_min, 0, 60));
+  GIST_RETURN_IF_ERROR(range("relocalization_correction_fraction",
+                             o.relocalization_correction_fraction,
+                             0,
+                             1));
   return Ok();
 }
 
@@ -798,6 +804,10 @@ bool FixFace(const scenes::ShelfFace& face,
 
 // Odometry: drift ∘ truth, the drift a random walk with distance (translation)
 // and a slowly varying yaw rate about world +y, both about the start.
+// Relocalisation events (rate > 0) scale the drift state (yaw offset and
+// translation offset) by 1 − fraction; increments after an event add to the
+// reduced state. That state is the raw drift minus what the events removed,
+// so between events the odometry is as continuous as without them.
 std::vector<TimedPose> ApplyDrift(const Realised& walk,
                                   const TrajectoryOptions& o,
                                   Rng rng) {
@@ -837,6 +847,19 @@ std::vector<TimedPose> ApplyDrift(const Realised& walk,
   const double duration = walk.truth.back().timestamp_s;
   const SmoothNoise rate_noise(yrng.Fork("rate"), 30.0, duration + 60);
   const Vector3d p0 = walk.truth.front().world_T_camera.translation();
+
+  // Relocalisation: its own stream, so that the streams above (and with rate 0
+  // the odometry, computed by the branch without it) do not change.
+  const bool relocalize = o.relocalization_rate_per_min > 0;
+  Rng rrng = rng.Fork("relocalization");
+  const double events_per_s = o.relocalization_rate_per_min / 60.0;
+  auto next_interval = [&] {
+    return -std::log(1.0 - rrng.Uniform()) / events_per_s;  // exponential
+  };
+  double next_event_s = relocalize ? next_interval() : 0.0;
+  double removed_yaw = 0;  // drift removed by events
+  Vector3d removed_m = Vector3d::Zero();
+
   double yaw = 0;
   for (size_t i = 0; i < odo.size(); ++i) {
     if (i > 0) {
@@ -844,13 +867,30 @@ std::vector<TimedPose> ApplyDrift(const Realised& walk,
           walk.truth[i].timestamp_s - walk.truth[i - 1].timestamp_s;
       yaw += rate * (1.0 + 0.4 * rate_noise(walk.truth[i].timestamp_s)) * dt;
     }
-    const Eigen::Matrix3d r =
-        Eigen::AngleAxisd(yaw, Vector3d::UnitY()).toRotationMatrix();
     const Eigen::Isometry3d& t = walk.truth[i].world_T_camera;
     Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
-    d.linear() = r * t.linear();
-    d.translation() =
-        r * (t.translation() - p0) + p0 + scale * at(walk.walked_m[i]);
+    if (!relocalize) {
+      const Eigen::Matrix3d r =
+          Eigen::AngleAxisd(yaw, Vector3d::UnitY()).toRotationMatrix();
+      d.linear() = r * t.linear();
+      d.translation() =
+          r * (t.translation() - p0) + p0 + scale * at(walk.walked_m[i]);
+    } else {
+      const Vector3d offset_m = scale * at(walk.walked_m[i]);
+      // Every event up to this pose (the first pose has no drift to remove).
+      while (i > 0 && next_event_s <= walk.truth[i].timestamp_s) {
+        const double f = o.relocalization_correction_fraction;
+        removed_yaw += f * (yaw - removed_yaw);
+        removed_m += f * (offset_m - removed_m);
+        next_event_s += next_interval();
+      }
+      const Eigen::Matrix3d r =
+          Eigen::AngleAxisd(yaw - removed_yaw, Vector3d::UnitY())
+              .toRotationMatrix();
+      d.linear() = r * t.linear();
+      d.translation() =
+          r * (t.translation() - p0) + p0 + (offset_m - removed_m);
+    }
     odo[i].world_T_camera = d;
   }
   return odo;
@@ -877,6 +917,9 @@ nlohmann::json ToJson(const TrajectoryOptions& o) {
       {"coverage_distance_m", o.coverage_distance_m},
       {"drift_translation_fraction", o.drift_translation_fraction},
       {"drift_yaw_deg_per_min", o.drift_yaw_deg_per_min},
+      {"relocalization_rate_per_min", o.relocalization_rate_per_min},
+      {"relocalization_correction_fraction",
+       o.relocalization_correction_fraction},
   };
 }
 
@@ -898,6 +941,9 @@ Result<TrajectoryOptions> TrajectoryOptionsFromJson(const nlohmann::json& j,
   r.Optional("coverage_distance_m", o.coverage_distance_m);
   r.Optional("drift_translation_fraction", o.drift_translation_fraction);
   r.Optional("drift_yaw_deg_per_min", o.drift_yaw_deg_per_min);
+  r.Optional("relocalization_rate_per_min", o.relocalization_rate_per_min);
+  r.Optional("relocalization_correction_fraction",
+             o.relocalization_correction_fraction);
   GIST_RETURN_IF_ERROR(r.Finish());
   if (frame_every < 1 || frame_every > 600) {
     return InvalidArgument(Field(path, "frame_every") + " = " +

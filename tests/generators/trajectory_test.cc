@@ -2,10 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
+#include <vector>
 
 #include "common/cached_store.h"
 #include "gist/generators/scene_mesh.h"
@@ -389,6 +392,226 @@ TEST(Trajectory, DefaultDriftGrowsToAboutOnePercent) {
     EXPECT_GT(yaw_deg, 0.4 * 7.25) << "seed " << seed;
     EXPECT_LT(yaw_deg, 1.6 * 7.25) << "seed " << seed;
     EXPECT_GT(std::abs(aa.axis().y()), 0.999);
+  }
+}
+
+// Odometry error at pose i: position (odometry − truth) and yaw about world +y
+// (odometry rotation ∘ truth rotation⁻¹, which drift keeps about +y).
+struct OdometryError {
+  Vector3d p_m;
+  double yaw_rad;
+};
+
+OdometryError ErrorAt(const Trajectory& w, size_t i) {
+  const Eigen::Isometry3d& odo = w.odometry[i].world_T_camera;
+  const Eigen::Isometry3d& truth = w.truth[i].world_T_camera;
+  const Eigen::Matrix3d d = odo.linear() * truth.linear().transpose();
+  return {odo.translation() - truth.translation(),
+          std::atan2(d(0, 2), d(0, 0))};
+}
+
+// A jump: from pose i − 1 to i the odometry moves differently from the truth
+// by more than this. Drift alone changes the error by at most 0.3 mm per 60 Hz
+// pose on these walks (the translation random walk's per-metre steps, scaled
+// to 1 % over the walk, over at most 1 cm walked per pose; measured, printed
+// below); the truth itself moves at most 1 cm per pose.
+constexpr double kJumpM = 2e-3;
+
+std::vector<size_t> Jumps(const Trajectory& w) {
+  std::vector<size_t> jumps;
+  for (size_t i = 1; i < w.truth.size(); ++i) {
+    if ((ErrorAt(w, i).p_m - ErrorAt(w, i - 1).p_m).norm() > kJumpM)
+      jumps.push_back(i);
+  }
+  return jumps;
+}
+
+// Largest change of the odometry error between consecutive poses that are
+// not jumps: how continuous the odometry is between events.
+double LargestSmoothStepM(const Trajectory& w) {
+  double largest = 0;
+  for (size_t i = 1; i < w.truth.size(); ++i) {
+    const double step = (ErrorAt(w, i).p_m - ErrorAt(w, i - 1).p_m).norm();
+    if (step <= kJumpM) largest = std::max(largest, step);
+  }
+  return largest;
+}
+
+TEST(Trajectory, RelocalizationOptionsRoundTripAndRangesAreNamed) {
+  TrajectoryOptions o;
+  EXPECT_EQ(o.relocalization_rate_per_min, 0.0);  // off unless asked for
+  EXPECT_EQ(o.relocalization_correction_fraction, 0.7);
+  o.relocalization_rate_per_min = 2.5;
+  o.relocalization_correction_fraction = 0.4;
+  const nlohmann::json j = ToJson(o);
+  EXPECT_EQ(j.at("relocalization_rate_per_min"), 2.5);
+  EXPECT_EQ(j.at("relocalization_correction_fraction"), 0.4);
+  auto back = TrajectoryOptionsFromJson(j, "trajectory");
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  EXPECT_EQ(back->relocalization_rate_per_min, 2.5);
+  EXPECT_EQ(back->relocalization_correction_fraction, 0.4);
+  EXPECT_EQ(ToJson(*back), j);
+
+  o = TrajectoryOptions{};
+  o.relocalization_rate_per_min = -1;
+  auto s = o.Validate();
+  ASSERT_FALSE(s.has_value());
+  EXPECT_EQ(s.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_EQ(s.error().message,
+            "trajectory.relocalization_rate_per_min = -1: must be in [0, 60]");
+  o.relocalization_rate_per_min = 61;
+  s = o.Validate();
+  ASSERT_FALSE(s.has_value());
+  EXPECT_EQ(s.error().message,
+            "trajectory.relocalization_rate_per_min = 61: must be in [0, 60]");
+
+  nlohmann::json bad = ToJson(TrajectoryOptions{});
+  bad["relocalization_correction_fraction"] = 1.5;
+  auto r = TrajectoryOptionsFromJson(bad, "capture.trajectory");
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().message,
+            "capture.trajectory.relocalization_correction_fraction = 1.5: "
+            "must be in [0, 1]");
+  bad["relocalization_correction_fraction"] = -0.1;
+  EXPECT_FALSE(TrajectoryOptionsFromJson(bad, "t").has_value());
+  bad["relocalization_correction_fraction"] = "0.5";  // strict: a number
+  r = TrajectoryOptionsFromJson(bad, "t");
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("t.relocalization_correction_fraction"),
+            std::string::npos)
+      << r.error().message;
+}
+
+TEST(Trajectory, RateZeroKeepsThePreviousOdometry) {
+  // Golden values: SmallWalk()'s odometry printed (%.17g) by the code before
+  // relocalisation existed (commit 979cf1d); 1e-9 m allows only rounding.
+  const Trajectory& w = SmallWalk();
+  ASSERT_EQ(w.odometry.size(), 14401u);
+  const Vector3d p4800 = w.odometry[4800].world_T_camera.translation();
+  EXPECT_NEAR(p4800.x(), 1.2723096637632059, 1e-9);
+  EXPECT_NEAR(p4800.y(), 1.3259287664271575, 1e-9);
+  EXPECT_NEAR(p4800.z(), -5.0443423447641926, 1e-9);
+  EXPECT_NEAR(w.odometry[4800].world_T_camera.linear()(0, 2),
+              0.85483823799101266,
+              1e-9);
+  const Vector3d p_last = w.odometry.back().world_T_camera.translation();
+  EXPECT_NEAR(p_last.x(), 3.1084129616324021, 1e-9);
+  EXPECT_NEAR(p_last.y(), 1.3323281569724847, 1e-9);
+  EXPECT_NEAR(p_last.z(), -2.9203716255210117, 1e-9);
+  EXPECT_NEAR(w.odometry.back().world_T_camera.linear()(0, 0),
+              -0.45740066209174973,
+              1e-9);
+
+  // With the rate at 0 the fraction has no effect: bit-identical odometry.
+  TrajectoryOptions o = SmallOptions();
+  o.relocalization_rate_per_min = 0;
+  o.relocalization_correction_fraction = 0.2;
+  auto off = PlanScanWalk(Small().scene, o, 7);
+  ASSERT_TRUE(off.has_value());
+  ASSERT_EQ(off->odometry.size(), w.odometry.size());
+  for (size_t i = 0; i < w.odometry.size(); ++i) {
+    ASSERT_TRUE(off->odometry[i].world_T_camera.matrix() ==
+                w.odometry[i].world_T_camera.matrix())
+        << "pose " << i;
+  }
+  // And the drift alone never jumps.
+  EXPECT_TRUE(Jumps(w).empty());
+}
+
+TEST(Trajectory, RelocalizationMakesRareJumpsAndIsContinuousBetween) {
+  // 3 events/min over three 240 s walks: 36 expected (Poisson, sd 6); an event
+  // in the first seconds removes less than kJumpM and is not seen.
+  TrajectoryOptions o = SmallOptions();
+  o.relocalization_rate_per_min = 3;
+  size_t total = 0;
+  for (uint64_t seed : {1, 2, 3}) {
+    auto w = PlanScanWalk(Small().scene, o, seed);
+    ASSERT_TRUE(w.has_value());
+    // The truth does not depend on the odometry model.
+    auto plain = PlanScanWalk(Small().scene, SmallOptions(), seed);
+    ASSERT_TRUE(plain.has_value());
+    ASSERT_EQ(plain->truth.size(), w->truth.size());
+    // The first pose is the truth.
+    EXPECT_TRUE(w->odometry.front().world_T_camera.matrix() ==
+                w->truth.front().world_T_camera.matrix());
+    const std::vector<size_t> jumps = Jumps(*w);
+    double smallest_jump_m = std::numeric_limits<double>::infinity();
+    for (size_t i : jumps) {
+      const Vector3d odo_step = w->odometry[i].world_T_camera.translation() -
+                                w->odometry[i - 1].world_T_camera.translation();
+      const Vector3d truth_step = w->truth[i].world_T_camera.translation() -
+                                  w->truth[i - 1].world_T_camera.translation();
+      smallest_jump_m =
+          std::min(smallest_jump_m, (odo_step - truth_step).norm());
+    }
+    const double smooth_m = LargestSmoothStepM(*w);
+    std::printf(
+        "seed %llu: %zu jumps in %.0f s, smallest %.1f mm; between jumps the "
+        "error changes by at most %.3f mm per pose (%.3f mm without "
+        "relocalisation)\n",
+        static_cast<unsigned long long>(seed),
+        jumps.size(),
+        w->truth.back().timestamp_s,
+        1e3 * smallest_jump_m,
+        1e3 * smooth_m,
+        1e3 * LargestSmoothStepM(*plain));
+    // Between events the odometry is as continuous as the drift alone.
+    EXPECT_LT(smooth_m, 0.5e-3) << "seed " << seed;
+    EXPECT_LT(smooth_m, 2 * LargestSmoothStepM(*plain) + 1e-5)
+        << "seed " << seed;
+    EXPECT_GE(jumps.size(), 2u) << "seed " << seed;
+    total += jumps.size();
+  }
+  EXPECT_GE(total, 18u);
+  EXPECT_LE(total, 54u);
+}
+
+TEST(Trajectory, RelocalizationRemovesTheFractionOfTheDrift) {
+  TrajectoryOptions o = SmallOptions();
+  o.relocalization_rate_per_min = 3;
+  o.relocalization_correction_fraction = 0.7;
+  auto w = PlanScanWalk(Small().scene, o, 2);
+  ASSERT_TRUE(w.has_value());
+  const std::vector<size_t> jumps = Jumps(*w);
+  ASSERT_GE(jumps.size(), 3u);
+  for (size_t i : jumps) {
+    const OdometryError before = ErrorAt(*w, i - 1);
+    const OdometryError after = ErrorAt(*w, i);
+    // Closer to the truth after the jump than just before it.
+    EXPECT_LT(after.p_m.norm(), before.p_m.norm()) << "pose " << i;
+    EXPECT_LT(std::abs(after.yaw_rad), std::abs(before.yaw_rad))
+        << "pose " << i;
+    // Yaw is scaled by 1 − 0.7 exactly, up to one pose's drift (~2e-6 rad).
+    EXPECT_NEAR(after.yaw_rad, 0.3 * before.yaw_rad, 1e-5) << "pose " << i;
+    // The position error by about 0.3 too: yaw about the start and the
+    // translation offset shrink alike. ±0.01: the chord of a yaw of a few
+    // degrees is not quite linear in it (measured within 0.001).
+    EXPECT_NEAR(after.p_m.norm() / before.p_m.norm(), 0.3, 0.01)
+        << "pose " << i;
+  }
+
+  // A full correction puts the odometry back on the truth (up to one pose's
+  // drift), and drift starts again from there.
+  o.relocalization_correction_fraction = 1.0;
+  auto full = PlanScanWalk(Small().scene, o, 2);
+  ASSERT_TRUE(full.has_value());
+  const std::vector<size_t> full_jumps = Jumps(*full);
+  ASSERT_FALSE(full_jumps.empty());
+  for (size_t i : full_jumps) {
+    const OdometryError after = ErrorAt(*full, i);
+    EXPECT_LT(after.p_m.norm(), 1e-4) << "pose " << i;
+    EXPECT_LT(std::abs(after.yaw_rad), 1e-5) << "pose " << i;
+  }
+  // Drift accumulates again after the event: 10 s later (if no event came in
+  // between) the yaw error, which only grows between events, is larger.
+  for (size_t k = 0; k < full_jumps.size(); ++k) {
+    const size_t i = full_jumps[k];
+    const size_t later = i + 600;
+    if (later >= full->truth.size()) continue;
+    if (k + 1 < full_jumps.size() && full_jumps[k + 1] <= later) continue;
+    EXPECT_GT(std::abs(ErrorAt(*full, later).yaw_rad),
+              std::abs(ErrorAt(*full, i).yaw_rad) + 1e-4)
+        << "pose " << i;
   }
 }
 

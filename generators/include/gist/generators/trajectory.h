@@ -2,7 +2,8 @@
 // entrance through every aisle, phone at chest height with natural bob,
 // 0.3–0.6 m/s, looking along the aisle with sweeps toward each shelf face and a
 // slight downward pitch; 60 Hz true poses, plus the odometry a visual-inertial
-// tracker would report (drifting).
+// tracker would report (drifting, and optionally jumping back toward the truth
+// when it relocalises).
 //
 //   auto walk = PlanScanWalk(scene, TrajectoryOptions{}, seed);
 //   walk->truth[i].world_T_camera   // ground truth (camera-to-world, OpenCV
@@ -44,6 +45,15 @@ struct TrajectoryOptions {
   // and yaw drift rate. 0 = perfect odometry.
   double drift_translation_fraction = 0.01;
   double drift_yaw_deg_per_min = 0.5;
+  // Relocalisation, as ARKit does when it recognises a place seen before: at
+  // events of a Poisson process over the walk's time (mean rate per minute;
+  // 0 = never, and the odometry is exactly the drift above) the odometry
+  // jumps back toward the truth in one pose. Range [0, 60].
+  double relocalization_rate_per_min = 0.0;
+  // At each event this fraction of the drift accumulated so far (yaw offset
+  // and translation offset alike) is removed at once; drift then keeps
+  // accumulating from the reduced state. 1 = back on the truth. Range [0, 1].
+  double relocalization_correction_fraction = 0.7;
 
   Status Validate() const;
 };
