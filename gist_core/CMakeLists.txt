@@ -12,6 +12,8 @@ if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
   find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn)
   find_package(nlohmann_json 3.10 REQUIRED)
 endif()
+# Pose refinement's scan matcher and pose graph (Cartographer's solver).
+find_package(Ceres 2.1 REQUIRED)
 
 file(GLOB_RECURSE GIST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
 add_library(gist_core STATIC ${GIST_CORE_SOURCES})
@@ -19,6 +21,7 @@ target_include_directories(gist_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(gist_core PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
                                        opencv_videoio opencv_dnn
                                        nlohmann_json::nlohmann_json)
+target_link_libraries(gist_core PRIVATE Ceres::ceres)
 if(COMMAND gist_target_options)
   gist_target_options(gist_core)
 else()
@@ -32,3 +35,6 @@ target_compile_definitions(gist_core PRIVATE GIST_CORE_HAS_VIDEOIO=1)
 # shares them between worktrees.
 set_source_files_properties(src/semantic/ontology.cc PROPERTIES
   COMPILE_DEFINITIONS GIST_CORE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# Their file-local helpers share names with other sources' (unity builds).
+set_source_files_properties(src/map/pose_refinement.cc src/map/scan_matching.cc
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

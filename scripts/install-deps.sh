@@ -9,6 +9,8 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git clang-format
   libeigen3-dev libopencv-dev libopencv-contrib-dev nlohmann-json3-dev
+  # gist_core's pose refinement: the SE(2) pose graph (Ceres Solver, as Cartographer uses).
+  libceres-dev
   libembree-dev libosmesa6-dev libassimp-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   # onnx_models_test writes its tiny ONNX models with these.

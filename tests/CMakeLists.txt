@@ -36,6 +36,7 @@ endfunction()
 # Unity builds (GIST_UNITY_BUILD): test files whose file-local fixtures share
 # names with another test file's of the same binary.
 gist_compile_alone(gist_core/search_route_test.cc gist_core/search_test.cc
+                   gist_core/pose_refinement_test.cc gist_core/scan_matching_test.cc
                    generators/depth_renderer_test.cc generators/scene_mesh_test.cc
                    generators/simulated_detector_test.cc generators/simulated_labeler_test.cc
                    generators/trajectory_test.cc

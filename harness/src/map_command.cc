@@ -21,6 +21,7 @@
 #include "gist/generators/simulated_sensors.h"
 #include "gist/io/atomic_file.h"
 #include "gist/map/occupancy_builder.h"
+#include "gist/map/pose_refinement.h"
 #include "gist/models/llm_labeler.h"
 #include "gist/models/llm_zones.h"
 #include "gist/reports/map_figures.h"
@@ -228,6 +229,7 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
     if (auto s = ApplyOverride(config, o); !s) return fail(s.error());
   }
   if (args.threads > 0) {
+    config["pose_refinement"]["threads"] = args.threads;
     config["occupancy"]["threads"] = args.threads;
     config["semantic"]["keyframes"]["threads"] = args.threads;
   }
@@ -242,13 +244,43 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   if (!params) return fail(params.error());
 
   ctx.StartStage("open capture");
-  auto capture = capture::Capture::Open(args.capture_dir);
-  if (!capture) return fail(capture.error());
+  auto odometry_capture = capture::Capture::Open(args.capture_dir);
+  if (!odometry_capture) return fail(odometry_capture.error());
   ctx.StopStage();
 
   // Back ends first, so a bad flag fails before the long stages.
-  auto backends = MakeBackends(args, *capture, params->semantic, sensors);
+  auto backends =
+      MakeBackends(args, *odometry_capture, params->semantic, sensors);
   if (!backends) return fail(backends.error());
+
+  // Everything after this is built on the refined poses.
+  ctx.StartStage("pose refinement");
+  auto refinement = map::RefinePoses(*odometry_capture,
+                                     params->pose_refinement,
+                                     params->occupancy,
+                                     ctx.progress());
+  if (!refinement) return fail(refinement.error());
+  auto capture = odometry_capture->WithPoses(refinement->refined);
+  if (!capture) return fail(capture.error());
+  ctx.StopStage();
+  if (ctx.verbose && params->pose_refinement.enabled) {
+    ctx.Info(StrFormat(
+        "pose refinement: %d nodes, %d local matches, %d of %d loop "
+        "closures accepted (%d ambiguous), final correction %.2f m / %.2f°, "
+        "%.1f s (scans %.1f s, local %.1f s, loops %.1f s, graph %.1f s)",
+        refinement->nodes,
+        refinement->local_matches,
+        refinement->loops_accepted,
+        refinement->loop_attempts,
+        refinement->loops_rejected_ambiguous,
+        refinement->final_correction_m,
+        refinement->final_correction_deg,
+        refinement->seconds,
+        refinement->scan_seconds,
+        refinement->local_seconds,
+        refinement->loop_seconds,
+        refinement->optimize_seconds));
+  }
 
   ctx.StartStage("occupancy");
   auto occupancy =
@@ -330,7 +362,8 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                                       *params,
                                       *occupancy,
                                       *topology,
-                                      semantic ? &part : nullptr);
+                                      semantic ? &part : nullptr,
+                                      &*refinement);
       !s) {
     return fail(s.error());
   }
@@ -411,7 +444,8 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
                                         args.sensor_seed,
                                         LlmScoring{backends->llm.get(),
                                                    args.instructions == "llm",
-                                                   args.judge == "llm"});
+                                                   args.judge == "llm"},
+                                        &*refinement);
     if (!summary) return fail(summary.error());
     scored = "; " + *summary;
     ctx.StopStage();

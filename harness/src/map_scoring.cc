@@ -6,9 +6,11 @@
 #include "gist/generators/simulated_sensors.h"
 #include "gist/generators/store_generator.h"
 #include "gist/io/atomic_file.h"
+#include "gist/metrics/localization_metrics.h"
 #include "gist/metrics/occupancy_metrics.h"
 #include "gist/metrics/product_metrics.h"
 #include "gist/metrics/topology_metrics.h"
+#include "gist/metrics/trajectory_metrics.h"
 #include "gist/metrics/zone_metrics.h"
 #include "gist/reports/map_figures.h"
 #include "gist/scenes/scene.h"
@@ -29,7 +31,8 @@ Result<std::string> ScoreMapAgainstTruth(
     const std::filesystem::path& capture_dir,
     const nlohmann::json& sensors,
     uint64_t sensor_seed,
-    const LlmScoring& llm) {
+    const LlmScoring& llm,
+    const map::PoseRefinement* refinement) {
   // Wall time of each part of the scoring, for timings.json (never
   // metrics.json, which stays byte-identical between runs).
   nlohmann::json parts_s = nlohmann::json::object();
@@ -71,6 +74,19 @@ Result<std::string> ScoreMapAgainstTruth(
        {{"summary", metrics::ToJson(summary)},
         {"rows", std::move(scenario_rows)}}},
   };
+  if (refinement != nullptr) {
+    GIST_ASSIGN_OR_RETURN(const metrics::TruePoses truth_poses,
+                          metrics::ReadTruePoses(capture_dir));
+    GIST_ASSIGN_OR_RETURN(
+        const metrics::TrajectoryError raw,
+        metrics::ScoreTrajectory(refinement->raw, truth_poses.world_T_camera));
+    GIST_ASSIGN_OR_RETURN(const metrics::TrajectoryError refined,
+                          metrics::ScoreTrajectory(refinement->refined,
+                                                   truth_poses.world_T_camera));
+    doc["trajectory"] = {{"refinement_enabled", refinement->options.enabled},
+                         {"odometry", metrics::ToJson(raw)},
+                         {"refined", metrics::ToJson(refined)}};
+  }
   lap("store_and_geometry");
   std::string product_summary, zone_summary;
   if (semantic != nullptr) {

@@ -10,6 +10,7 @@
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/status.h"
 #include "gist/map/occupancy_grid.h"
+#include "gist/map/pose_refinement.h"
 #include "gist/semantic/ontology.h"
 #include "gist/semantic/semantic_map.h"
 #include "gist/topology/topology_builder.h"
@@ -24,7 +25,9 @@ namespace gist::harness {
 // simulated one — reruns labelling and placement with the labeller's accuracy
 // at 1.0, 0.9 and 0.7 (the "how good must the VLM be" sensitivity). Then runs
 // the evaluators of scoring/evaluators.h (search, localization,
-// instructions). Returns a one-line summary.
+// instructions). With `refinement`, scores the odometry's and the refined
+// trajectories against the true poses (ATE after rigid alignment, RPE, end
+// error: "trajectory"). Returns a one-line summary.
 Result<std::string> ScoreMapAgainstTruth(
     const std::filesystem::path& dir,
     const std::filesystem::path& scene_json,
@@ -38,6 +41,7 @@ Result<std::string> ScoreMapAgainstTruth(
     const std::filesystem::path& capture_dir,
     const nlohmann::json& sensors,
     uint64_t sensor_seed,
-    const LlmScoring& llm = {});
+    const LlmScoring& llm = {},
+    const map::PoseRefinement* refinement = nullptr);
 
 }  // namespace gist::harness

@@ -76,6 +76,7 @@ Result<TruePoses> ReadTruePoses(const std::filesystem::path& capture_dir) {
     t.linear() = q.normalized().toRotationMatrix();
     t.translation() = Eigen::Vector3d(v[2], v[3], v[4]);
     out.poses.push_back(localize::CameraPose2d(t));
+    out.world_T_camera.push_back(t);
     out.timestamps_s.push_back(v[0]);
   }
   if (out.poses.empty()) return ParseError(path.string() + ": no poses");

@@ -194,6 +194,19 @@ ReportTable MapQuality(const json& r) {
   auto add = [&](const char* name, std::string v) {
     t.rows.push_back({name, std::move(v)});
   };
+  add("Pose refinement",
+      At(r, "trajectory.refinement_enabled") == json(true)    ? "on"
+      : At(r, "trajectory.refinement_enabled") == json(false) ? "off"
+                                                              : kNone);
+  add("Trajectory ATE, odometry (m)",
+      Num(At(r, "trajectory.ate_odometry_m"), 3));
+  add("Trajectory ATE, refined (m)", Num(At(r, "trajectory.ate_refined_m"), 3));
+  add("Final position error, odometry → refined (m)",
+      Num(At(r, "trajectory.end_error_odometry_m"), 2) + " → " +
+          Num(At(r, "trajectory.end_error_refined_m"), 2));
+  add("Loop closures accepted / tried",
+      Count(At(r, "trajectory.loops_accepted")) + " / " +
+          Count(At(r, "trajectory.loops_attempted")));
   add("Occupied IoU", Num(At(r, "occupancy.iou_occupied")));
   add("Occupied precision", Num(At(r, "occupancy.precision_occupied")));
   add("Occupied recall", Num(At(r, "occupancy.recall_occupied")));

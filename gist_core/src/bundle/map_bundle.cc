@@ -11,7 +11,8 @@ namespace fs = std::filesystem;
 nlohmann::json DefaultMapConfig() { return ToJson(MapParameters{}); }
 
 nlohmann::json ToJson(const MapParameters& p) {
-  return {{"occupancy", map::ToJson(p.occupancy)},
+  return {{"pose_refinement", map::ToJson(p.pose_refinement)},
+          {"occupancy", map::ToJson(p.occupancy)},
           {"topology", topology::ToJson(p.topology)},
           {"route", routing::ToJson(p.route)},
           {"semantic", semantic::ToJson(p.semantic)}};
@@ -21,11 +22,15 @@ Result<MapParameters> MapParametersFromJson(const nlohmann::json& j,
                                             const std::string& source) {
   MapParameters p;
   JsonReader r(j, source);
+  const nlohmann::json& refinement = r.Object("pose_refinement");
   const nlohmann::json& occupancy = r.Object("occupancy");
   const nlohmann::json& topology = r.Object("topology");
   const nlohmann::json& route = r.Object("route");
   const nlohmann::json& sem = r.Object("semantic");
   GIST_RETURN_IF_ERROR(r.Finish());
+  GIST_ASSIGN_OR_RETURN(
+      p.pose_refinement,
+      map::PoseRefinementOptionsFromJson(refinement, "pose_refinement"));
   GIST_ASSIGN_OR_RETURN(p.occupancy,
                         map::OccupancyOptionsFromJson(occupancy, "occupancy"));
   GIST_ASSIGN_OR_RETURN(
@@ -42,7 +47,8 @@ Status WriteMapBundle(const fs::path& dir,
                       const MapParameters& params,
                       const map::OccupancyBuild& occupancy,
                       const topology::Topology& topology,
-                      const SemanticPart* semantic) {
+                      const SemanticPart* semantic,
+                      const map::PoseRefinement* refinement) {
   GIST_RETURN_IF_ERROR(map::WriteRosMap(occupancy.grid, dir, "occupancy"));
   nlohmann::json build = map::ToJson(occupancy);
   build.erase("seconds");  // map.json is byte-identical for equal inputs
@@ -98,6 +104,19 @@ Status WriteMapBundle(const fs::path& dir,
       GIST_RETURN_IF_ERROR(
           semantic::WriteZoneIndexPng(b.zones, dir / "zones_index.png"));
     }
+  }
+  if (refinement != nullptr) {
+    nlohmann::json stats = map::ToJson(*refinement);
+    stats.erase("options");  // under "parameters"
+    stats["trajectories"] = {{"odometry", "trajectory_odometry.tum"},
+                             {"refined", "trajectory_refined.tum"}};
+    doc["pose_refinement"] = std::move(stats);
+    GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
+        dir / "trajectory_odometry.tum",
+        map::TumTrajectory(capture.frames(), refinement->raw)));
+    GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
+        dir / "trajectory_refined.tum",
+        map::TumTrajectory(capture.frames(), refinement->refined)));
   }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "map.json", doc.dump(1) + "\n"));

@@ -851,6 +851,24 @@ Status CheckIndex(int i, int size) {
 }
 }  // namespace
 
+Result<Capture> Capture::WithPoses(
+    const std::vector<Eigen::Isometry3d>& poses) const {
+  if (poses.size() != frames_.size()) {
+    return InvalidArgument(dir_.string() + ": " + std::to_string(poses.size()) +
+                           " poses for " + std::to_string(frames_.size()) +
+                           " frames");
+  }
+  Capture out = *this;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    if (!poses[i].matrix().allFinite()) {
+      return InvalidArgument(dir_.string() + ": pose of frame " +
+                             frames_[i].id + " is not finite");
+    }
+    out.frames_[i].world_T_camera = poses[i];
+  }
+  return out;
+}
+
 Result<cv::Mat> Capture::LoadDepth(int i) const {
   GIST_RETURN_IF_ERROR(CheckIndex(i, size()));
   const fs::path path = dir_ / "depth" / (frames_[i].id + ".png");

@@ -625,6 +625,32 @@ nlohmann::json ToJson(const OccupancyBuild& b) {
   };
 }
 
+Result<std::vector<double>> EstimateFloorHeights(
+    const capture::Capture& capture,
+    const OccupancyOptions& options,
+    Progress& progress) {
+  GIST_RETURN_IF_ERROR(options.Validate());
+  if (capture.size() == 0) {
+    return FailedPrecondition(capture.dir().string() +
+                              ": the capture has no frames");
+  }
+  std::vector<int> used;
+  for (int i = 0; i < capture.size(); i += options.frame_stride)
+    used.push_back(i);
+  std::vector<double> camera_y;
+  camera_y.reserve(used.size());
+  for (int i : used)
+    camera_y.push_back(capture.frame(i).world_T_camera.translation().y());
+  int sampled = 0;
+  GIST_ASSIGN_OR_RETURN(
+      const FloorModel floor,
+      EstimateFloor(capture, used, camera_y, options, progress, &sampled));
+  std::vector<double> out(static_cast<size_t>(capture.size()));
+  for (int i = 0; i < capture.size(); ++i)
+    out[static_cast<size_t>(i)] = floor.At(i / options.frame_stride);
+  return out;
+}
+
 Result<OccupancyBuild> BuildOccupancy(const capture::Capture& capture,
                                       const OccupancyOptions& options,
                                       Progress& progress) {

@@ -85,6 +85,7 @@ Result<BenchConfig> ResolveBenchConfig(const ConfigRequest& args) {
   if (args.every > 0) c.doc["render"]["trajectory"]["frame_every"] = args.every;
   if (args.threads > 0) {
     c.doc["render"]["threads"] = args.threads;
+    c.doc["map"]["pose_refinement"]["threads"] = args.threads;
     c.doc["map"]["occupancy"]["threads"] = args.threads;
     c.doc["map"]["semantic"]["keyframes"]["threads"] = args.threads;
   }

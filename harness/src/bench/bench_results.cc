@@ -347,6 +347,28 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"coverage_tolerance_m", At(topo, "coverage_tolerance_m")},
   };
 
+  // Pose refinement: what it did (map.json) and the trajectories' errors
+  // against the true poses (metrics.json).
+  r["trajectory"] = {
+      {"refinement_enabled", At(metrics, "trajectory.refinement_enabled")},
+      {"ate_odometry_m", At(metrics, "trajectory.odometry.ate_m.rmse")},
+      {"ate_refined_m", At(metrics, "trajectory.refined.ate_m.rmse")},
+      {"end_error_odometry_m", At(metrics, "trajectory.odometry.end_error_m")},
+      {"end_error_refined_m", At(metrics, "trajectory.refined.end_error_m")},
+      {"yaw_rmse_odometry_deg",
+       At(metrics, "trajectory.odometry.yaw_rmse_deg")},
+      {"yaw_rmse_refined_deg", At(metrics, "trajectory.refined.yaw_rmse_deg")},
+      {"rpe_odometry_m", At(metrics, "trajectory.odometry.rpe.rmse_m")},
+      {"rpe_refined_m", At(metrics, "trajectory.refined.rpe.rmse_m")},
+      {"nodes", At(map, "pose_refinement.nodes")},
+      {"loops_accepted", At(map, "pose_refinement.loop_closures.accepted")},
+      {"loops_attempted", At(map, "pose_refinement.loop_closures.attempts")},
+      {"loops_ambiguous",
+       At(map, "pose_refinement.loop_closures.rejected_ambiguous")},
+      {"loops_discounted",
+       At(map, "pose_refinement.loop_closures.discounted_by_robust_loss")},
+  };
+
   // Scenarios and reach: our routes on the built map against the paper's
   // distance and turns, and the generated store's ground-truth routes.
   json rows = At(metrics, "scenarios.rows");

@@ -7,6 +7,10 @@
 //   MAP/occupancy.yaml      unknown; origin = lower-left pixel)
 //   MAP/graph.geojson     nav2 Route Server graph
 //   MAP/graph.graphml     the same graph for networkx / Gephi / yEd
+//   MAP/trajectory_odometry.tum, MAP/trajectory_refined.tum
+//                         camera-to-world per frame as the capture's
+//                         odometry has it and after pose refinement (TUM
+//                         RGB-D format, for evo and the TUM scripts)
 //   MAP/mosaics/          the labeller's 5×5 mosaics (mosaic_000.jpg, ...)
 //                         when the semantic stages ran
 //   MAP/zones_index.png   the zone raster (uint16 zone index + 1, 0 none;
@@ -26,6 +30,7 @@
 #include "gist/common/status.h"
 #include "gist/map/occupancy_builder.h"
 #include "gist/map/occupancy_grid.h"
+#include "gist/map/pose_refinement.h"
 #include "gist/routing/route.h"
 #include "gist/semantic/product_map.h"
 #include "gist/semantic/semantic_map.h"
@@ -38,14 +43,15 @@ inline constexpr int kMapFormatVersion = 2;
 
 // Every option of the geometric pipeline, grouped as in map.json.
 struct MapParameters {
+  map::PoseRefinementOptions pose_refinement;
   map::OccupancyOptions occupancy;
   topology::TopologyOptions topology;
   routing::RouteOptions route;
   semantic::SemanticOptions semantic;
 };
 
-// {"occupancy": {...}, "topology": {...}, "route": {...}, "semantic": {...}}
-// with defaults.
+// {"pose_refinement": {...}, "occupancy": {...}, "topology": {...},
+// "route": {...}, "semantic": {...}} with defaults.
 nlohmann::json DefaultMapConfig();
 nlohmann::json ToJson(const MapParameters& params);
 // Strict; `source` names the file or "map options".
@@ -64,14 +70,18 @@ struct SemanticPart {
 };
 
 // Writes the bundle's files into `dir` (each atomically). `semantic` may be
-// null (geometry only: a capture without RGB, or no detector).
+// null (geometry only: a capture without RGB, or no detector). With
+// `refinement`, map.json gets its statistics ("pose_refinement") and the
+// bundle the odometry's and the refined trajectories in TUM format
+// (trajectory_odometry.tum, trajectory_refined.tum).
 Status WriteMapBundle(const std::filesystem::path& dir,
                       const std::string& capture_dir,
                       const capture::Capture& capture,
                       const MapParameters& params,
                       const map::OccupancyBuild& occupancy,
                       const topology::Topology& topology,
-                      const SemanticPart* semantic);
+                      const SemanticPart* semantic,
+                      const map::PoseRefinement* refinement = nullptr);
 
 // A bundle read back for routing and search.
 struct LoadedMap {

@@ -80,6 +80,10 @@ class Capture {
   bool has_confidence() const { return has_confidence_; }
   const std::vector<ImuSample>& imu() const { return imu_; }
   const std::filesystem::path& dir() const { return dir_; }
+  // The same capture with frame i's camera-to-world pose replaced by
+  // poses[i] (refined poses); images still load from dir(). InvalidArgument
+  // when the count differs or a pose is not finite.
+  Result<Capture> WithPoses(const std::vector<Eigen::Isometry3d>& poses) const;
 
   // CV_16UC1 millimetres at depth resolution; validated size and bit depth.
   Result<cv::Mat> LoadDepth(int i) const;

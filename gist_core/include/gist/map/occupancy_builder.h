@@ -55,6 +55,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string_view>
+#include <vector>
 
 #include "gist/capture/capture.h"
 #include "gist/common/progress.h"
@@ -201,5 +202,14 @@ nlohmann::json ToJson(const OccupancyBuild& b);
 Result<OccupancyBuild> BuildOccupancy(const capture::Capture& capture,
                                       const OccupancyOptions& options,
                                       Progress& progress = NullProgress());
+
+// The floor height (world y) under each frame of the capture, as
+// BuildOccupancy classifies that frame's points against (frames between two
+// used ones take the earlier's). For stages that slice the depth as
+// occupancy does (pose refinement). Errors as BuildOccupancy's floor step.
+Result<std::vector<double>> EstimateFloorHeights(
+    const capture::Capture& capture,
+    const OccupancyOptions& options,
+    Progress& progress = NullProgress());
 
 }  // namespace gist::map

@@ -72,6 +72,7 @@ struct LocalizationScoreOptions {
 // frame), one per frame, with their timestamps. Errors name the file and line.
 struct TruePoses {
   std::vector<localize::Pose2d> poses;
+  std::vector<Eigen::Isometry3d> world_T_camera;  // the same, whole
   std::vector<double> timestamps_s;
 };
 Result<TruePoses> ReadTruePoses(const std::filesystem::path& capture_dir);

@@ -1,0 +1,225 @@
+// Pose refinement: the capture's odometry (a phone's visual-inertial
+// tracking, which drifts: ~1 % of the distance walked, a fraction of a
+// degree of yaw per minute, and sudden jumps where ARKit relocalises)
+// corrected on the floor plane before anything is built on it. Beyond the
+// paper, which trusts ARKit. Runs on any capture with depth and poses.
+//
+//   GIST_ASSIGN_OR_RETURN(PoseRefinement r,
+//                         RefinePoses(capture, PoseRefinementOptions{},
+//                                     OccupancyOptions{}));
+//   GIST_ASSIGN_OR_RETURN(capture::Capture refined,
+//                         capture.WithPoses(r.refined));
+//   // occupancy, topology, products, zones and the pose map use `refined`.
+//
+// Algorithm (Cartographer's local + global SLAM, in 2-D):
+//   1. Scans. Each frame's depth, sliced to the obstacle band above the
+//      floor as occupancy slices it (OccupancyOptions: confidence, range,
+//      slice heights; the floor estimated the same way), is projected on
+//      the floor. Frames are grouped into nodes (a node every node_travel_m
+//      of walk or node_rotation_deg of turn, at most node_max_frames
+//      frames); a node's scan is its frames' points in the node's frame by
+//      the odometry (accurate over a second), thinned to one per cell.
+//   2. Local scan matching. Each node is matched against a likelihood field
+//      of the nodes of the last submap_length_m of walk, at their refined
+//      poses: a correlative search of ±local_window_m, ±local_window_deg
+//      around the odometry's prediction, then a continuous refinement
+//      (Ceres). The match is a constraint between the node and its
+//      predecessor, beside the odometry's own; the node's estimate stays the
+//      odometry's prediction (over one step the odometry is the more precise
+//      of the two, so the match only weighs in through the graph).
+//   3. Loop closure. Every loop_every_nodes nodes, the scans of the last
+//      loop_query_length_m of walk (the current submap, in the node's
+//      frame) are matched against a field of the nodes at least
+//      loop_min_separation_m of walk earlier that lie near the current
+//      estimate, by branch and bound over a window that grows with the walk
+//      since then (the drift it allows). A closure is accepted only when it
+//      is unambiguous: score ≥ loop_min_score, a margin over the best pose
+//      outside a neighbourhood of the best (a neighbouring aisle) of
+//      loop_min_margin, and loop_min_hit_fraction of the query's points on
+//      the earlier scans.
+//   4. Pose graph. Odometry and scan-match constraints plus closures (Cauchy
+//      loss), optimised in SE(2) with Ceres whenever closures were added
+//      (and once at the end); node 0 is fixed, so the map frame stays the
+//      odometry's at the start.
+//   5. Every frame's pose is corrected by its node's correction (refined ∘
+//      odometry⁻¹), interpolated between consecutive nodes, as a rotation
+//      about world +y and a translation on the floor: height, roll and
+//      pitch are the odometry's.
+//
+// Deterministic: the same capture and options give the same poses on any
+// thread count (threads only load and slice frames).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "gist/capture/capture.h"
+#include "gist/common/progress.h"
+#include "gist/common/status.h"
+#include "gist/map/occupancy_builder.h"
+#include "gist/map/pose_graph_2d.h"
+
+namespace gist::map {
+
+struct PoseRefinementOptions {
+  // Off: the odometry is used as it is (the paper's pipeline). The maps are
+  // then byte for byte those of a build without refinement.
+  bool enabled = true;
+
+  // Every pixel_stride-th depth pixel in u and v is sliced (4 → 64×48 of a
+  // 256×192 frame). Range [1, 16].
+  int pixel_stride = 4;
+  // Every frame_stride-th frame contributes points (every frame still gets a
+  // refined pose). Range [1, 100].
+  int frame_stride = 1;
+  // Cell of the scans' thinning and of the likelihood fields. Range
+  // [0.02, 0.2].
+  double resolution_m = 0.05;
+  // Spread of a scan point in the likelihood field (σ of its Gaussian).
+  // Range [0.01, 0.5].
+  double field_sigma_m = 0.06;
+
+  // A node starts after this much walk or turn since the last, or after
+  // node_max_frames frames. Ranges: (0, 10] m, (0, 180]°, [1, 1000].
+  double node_travel_m = 0.3;
+  double node_rotation_deg = 20;
+  int node_max_frames = 30;
+
+  // Local matching: the submap is the nodes of the last submap_length_m of
+  // walk; the search window around the odometry's prediction. Ranges:
+  // (0, 100] m, [0, 2] m, [0, 30]°.
+  double submap_length_m = 8.0;
+  double local_window_m = 0.05;
+  double local_window_deg = 1.0;
+  // A local match below this score is not used (the node keeps the
+  // odometry's prediction). Range [0, 1].
+  double local_min_score = 0.35;
+
+  // Loop closure. A closure is tried every loop_every_nodes nodes against
+  // nodes at least loop_min_separation_m of walk earlier, within
+  // loop_search_radius_m (plus the window) of the current estimate.
+  // Ranges: [1, 1000], [0, 1000] m, (0, 50] m.
+  int loop_every_nodes = 3;
+  double loop_min_separation_m = 10.0;
+  double loop_search_radius_m = 4.0;
+  // The query: the scans of the last loop_query_length_m of walk. Range
+  // (0, 100] m.
+  double loop_query_length_m = 3.0;
+  // The search window: base + per-metre × walk since the earlier node,
+  // capped. The per-metre growth is the drift bound (2 % of distance,
+  // 0.05°/m; the simulator's default drift is 1 %, 0.5°/min at ~0.45 m/s
+  // ≈ 0.02°/m). Ranges: [0, 10] m, [0, 1], [0, 20] m; [0, 45]°, [0, 1]°/m,
+  // [0, 45]°.
+  double loop_window_base_m = 0.5;
+  double loop_window_per_m = 0.02;
+  double loop_window_max_m = 2.0;
+  double loop_window_base_deg = 2.0;
+  double loop_window_deg_per_m = 0.05;
+  double loop_window_max_deg = 8.0;
+  // Acceptance. Score and hit fraction in [0, 1]; the margin is the score
+  // difference to the best pose at least loop_exclusion_m (or
+  // loop_exclusion_deg) from the best, in [0, 1]; ranges [0, 10] m,
+  // [0, 90]°.
+  double loop_min_score = 0.45;
+  double loop_min_margin = 0.06;
+  double loop_min_hit_fraction = 0.5;
+  double loop_exclusion_m = 0.5;
+  double loop_exclusion_deg = 5.0;
+
+  // Standard deviations of the constraints. Odometry between consecutive
+  // nodes: odometry_sigma_fraction of the step plus odometry_sigma_min_m,
+  // and odometry_sigma_deg_per_m per metre plus odometry_sigma_min_deg.
+  // Scan matches: match_sigma_m, match_sigma_deg; closures loop_sigma_m,
+  // loop_sigma_deg. Ranges (0, 10] m / (0, 45]°, fractions (0, 1].
+  double odometry_sigma_fraction = 0.02;
+  double odometry_sigma_min_m = 0.01;
+  double odometry_sigma_deg_per_m = 0.1;
+  double odometry_sigma_min_deg = 0.1;
+  double match_sigma_m = 0.05;
+  double match_sigma_deg = 1.0;
+  double loop_sigma_m = 0.05;
+  double loop_sigma_deg = 0.5;
+  // Cauchy loss scale of closures, in standard deviations. Range (0, 100].
+  double robust_loss_scale = 3.0;
+  // The graph is optimised when closures were added and at least this many
+  // nodes passed since the last optimisation, with at most
+  // optimize_iterations iterations (final_iterations at the end). Ranges
+  // [1, 10⁶], [1, 1000], [1, 1000].
+  int optimize_every_nodes = 10;
+  int optimize_iterations = 10;
+  int final_iterations = 100;
+
+  // Worker threads for loading and slicing frames. Does not change the
+  // result. Range [1, 64].
+  int threads = 2;
+
+  // InvalidArgument naming the field ("pose_refinement.node_travel_m = 0:
+  // must be in (0, 10]").
+  Status Validate() const;
+};
+
+nlohmann::json ToJson(const PoseRefinementOptions& o);
+// Strict; unknown keys and out-of-range values are errors naming the field,
+// prefixed by `source`.
+Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
+    const nlohmann::json& j, std::string_view source);
+
+struct PoseRefinement {
+  PoseRefinementOptions options;  // as used
+  // Camera-to-world per capture frame: the odometry, and refined (equal to
+  // raw when refinement is off).
+  std::vector<Eigen::Isometry3d> raw;
+  std::vector<Eigen::Isometry3d> refined;
+
+  int nodes = 0;
+  int64_t scan_points = 0;      // after thinning, over all nodes
+  int local_matches = 0;        // used as constraints
+  int local_rejected = 0;       // below local_min_score
+  double local_score_mean = 0;  // of the used ones
+  int loop_attempts = 0;
+  int loops_accepted = 0;
+  int loops_rejected_score = 0;      // below loop_min_score / hit fraction
+  int loops_rejected_ambiguous = 0;  // margin too small
+  int optimizations = 0;
+  // Whitened residuals (standard deviations) of the closures after the
+  // final optimisation: mean, max, and how many exceed the loss scale
+  // (closures the robust loss discounted).
+  double loop_residual_mean = 0;
+  double loop_residual_max = 0;
+  int loops_discounted = 0;
+  double odometry_residual_mean = 0;
+  // How far the refinement moved the frames: the largest and the final
+  // frame's translation change (m) and yaw change (deg).
+  double max_correction_m = 0;
+  double final_correction_m = 0;
+  double final_correction_deg = 0;
+  double seconds =
+      0;  // wall time (not in ToJson, so equal runs give equal JSON)
+  double scan_seconds = 0, local_seconds = 0, loop_seconds = 0,
+         optimize_seconds = 0;
+};
+
+// Everything but the poses and the wall times.
+nlohmann::json ToJson(const PoseRefinement& r);
+
+// Refines the capture's poses. With options.enabled false, returns the raw
+// poses as refined (and reads no image). Errors: invalid options, a capture
+// with no frames, a depth or confidence image that fails to load (naming
+// the file), no floor found. Progress: "pose refinement scans" (nodes),
+// "pose refinement" (nodes).
+Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
+                                   const PoseRefinementOptions& options,
+                                   const OccupancyOptions& slice,
+                                   Progress& progress = NullProgress());
+
+// The TUM RGB-D trajectory format that evo and the TUM benchmark scripts
+// read: a comment line, then "timestamp tx ty tz qx qy qz qw" per pose
+// (camera-to-world, metres, seconds), one per frame.
+std::string TumTrajectory(const std::vector<capture::Frame>& frames,
+                          const std::vector<Eigen::Isometry3d>& poses);
+
+}  // namespace gist::map

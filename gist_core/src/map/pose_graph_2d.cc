@@ -1,0 +1,101 @@
+#include "gist/map/pose_graph_2d.h"
+
+#include <ceres/ceres.h>
+
+#include <array>
+#include <cmath>
+#include <numbers>
+
+namespace gist::map {
+namespace {
+
+template <typename T>
+T Wrap(const T& a) {
+  using std::floor;
+  constexpr double kTwoPi = 2 * std::numbers::pi;
+  return a - kTwoPi * floor((a + std::numbers::pi) / kTwoPi);
+}
+
+// Residual of "b in a's frame is z", whitened: (R(a)ᵀ(b − a) − z_t) / σ_t
+// and wrap(b.yaw − a.yaw − z_yaw) / σ_yaw.
+struct RelativePoseCost {
+  Pose2 z;
+  double inv_sigma_m, inv_sigma_rad;
+
+  template <typename T>
+  bool operator()(const T* const a, const T* const b, T* r) const {
+    using std::cos;
+    using std::sin;
+    const T c = cos(a[2]), s = sin(a[2]);
+    const T dx = b[0] - a[0], dy = b[1] - a[1];
+    r[0] = (c * dx + s * dy - z.x) * inv_sigma_m;
+    r[1] = (-s * dx + c * dy - z.y) * inv_sigma_m;
+    r[2] = Wrap(b[2] - a[2] - z.yaw) * inv_sigma_rad;
+    return true;
+  }
+};
+
+}  // namespace
+
+int PoseGraph2d::AddNode(const Pose2& initial) {
+  poses_.push_back(initial);
+  return num_nodes() - 1;
+}
+
+void PoseGraph2d::AddConstraint(const PoseGraphConstraint& c) {
+  constraints_.push_back(c);
+}
+
+double PoseGraph2d::Residual(int k) const {
+  const PoseGraphConstraint& c = constraints_[static_cast<size_t>(k)];
+  const Pose2& a = poses_[static_cast<size_t>(c.a)];
+  const Pose2& b = poses_[static_cast<size_t>(c.b)];
+  const RelativePoseCost cost{c.relative, 1 / c.sigma_m, 1 / c.sigma_rad};
+  const double pa[3] = {a.x, a.y, a.yaw}, pb[3] = {b.x, b.y, b.yaw};
+  double r[3];
+  cost(pa, pb, r);
+  return std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+}
+
+PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
+  PoseGraphSummary out;
+  if (poses_.size() < 2 || constraints_.empty()) {
+    out.converged = true;
+    return out;
+  }
+  std::vector<std::array<double, 3>> x(poses_.size());
+  for (size_t i = 0; i < poses_.size(); ++i)
+    x[i] = {poses_[i].x, poses_[i].y, poses_[i].yaw};
+  ceres::Problem problem;
+  for (const PoseGraphConstraint& c : constraints_) {
+    auto* cost = new ceres::AutoDiffCostFunction<RelativePoseCost, 3, 3, 3>(
+        new RelativePoseCost{c.relative, 1 / c.sigma_m, 1 / c.sigma_rad});
+    ceres::LossFunction* loss =
+        c.robust ? new ceres::CauchyLoss(o.robust_loss_scale) : nullptr;
+    problem.AddResidualBlock(cost,
+                             loss,
+                             x[static_cast<size_t>(c.a)].data(),
+                             x[static_cast<size_t>(c.b)].data());
+  }
+  problem.SetParameterBlockConstant(x[0].data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = o.max_iterations;
+  // One thread: the same result on any machine, and the graph is small.
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  for (size_t i = 0; i < poses_.size(); ++i) {
+    if (std::isfinite(x[i][0]) && std::isfinite(x[i][1]) &&
+        std::isfinite(x[i][2]))
+      poses_[i] = {x[i][0], x[i][1], WrapAngle(x[i][2])};
+  }
+  return out;
+}
+
+}  // namespace gist::map

@@ -1,0 +1,674 @@
+#include "gist/map/pose_refinement.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <opencv2/core.hpp>
+
+#include "gist/common/json_reader.h"
+#include "gist/common/option_checks.h"
+#include "gist/common/parallel.h"
+#include "gist/common/strings.h"
+
+namespace gist::map {
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+// A thinned scan cell is kept when its points' confidence weights (high 1,
+// medium 0.5) sum to at least this: one medium return alone (flying pixels,
+// dark surfaces) is dropped, one high-confidence return is kept.
+constexpr double kMinCellWeight = 1.0;
+// A field value at or above this counts a point as lying on the field's
+// points (about 1.2 σ from the nearest).
+constexpr double kHitThreshold = 0.5;
+// Scans and submaps smaller than these are not matched: a few cells of one
+// wall fit anywhere along it.
+constexpr int64_t kMinScanPoints = 40;
+constexpr int64_t kMinSubmapPoints = 400;
+
+using Clock = std::chrono::steady_clock;
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// One range check of the options; `open` for a (lo, hi] interval.
+struct Range {
+  const char* name;
+  double value, lo, hi;
+  bool open;
+};
+
+std::vector<Range> Ranges(const PoseRefinementOptions& o) {
+  return {
+      {"pixel_stride", double(o.pixel_stride), 1, 16, false},
+      {"frame_stride", double(o.frame_stride), 1, 100, false},
+      {"resolution_m", o.resolution_m, 0.02, 0.2, false},
+      {"field_sigma_m", o.field_sigma_m, 0.01, 0.5, false},
+      {"node_travel_m", o.node_travel_m, 0, 10, true},
+      {"node_rotation_deg", o.node_rotation_deg, 0, 180, true},
+      {"node_max_frames", double(o.node_max_frames), 1, 1000, false},
+      {"submap_length_m", o.submap_length_m, 0, 100, true},
+      {"local_window_m", o.local_window_m, 0, 2, false},
+      {"local_window_deg", o.local_window_deg, 0, 30, false},
+      {"local_min_score", o.local_min_score, 0, 1, false},
+      {"loop_every_nodes", double(o.loop_every_nodes), 1, 1000, false},
+      {"loop_min_separation_m", o.loop_min_separation_m, 0, 1000, false},
+      {"loop_search_radius_m", o.loop_search_radius_m, 0, 50, true},
+      {"loop_query_length_m", o.loop_query_length_m, 0, 100, true},
+      {"loop_window_base_m", o.loop_window_base_m, 0, 10, false},
+      {"loop_window_per_m", o.loop_window_per_m, 0, 1, false},
+      {"loop_window_max_m", o.loop_window_max_m, 0, 20, false},
+      {"loop_window_base_deg", o.loop_window_base_deg, 0, 45, false},
+      {"loop_window_deg_per_m", o.loop_window_deg_per_m, 0, 1, false},
+      {"loop_window_max_deg", o.loop_window_max_deg, 0, 45, false},
+      {"loop_min_score", o.loop_min_score, 0, 1, false},
+      {"loop_min_margin", o.loop_min_margin, 0, 1, false},
+      {"loop_min_hit_fraction", o.loop_min_hit_fraction, 0, 1, false},
+      {"loop_exclusion_m", o.loop_exclusion_m, 0, 10, false},
+      {"loop_exclusion_deg", o.loop_exclusion_deg, 0, 90, false},
+      {"odometry_sigma_fraction", o.odometry_sigma_fraction, 0, 1, true},
+      {"odometry_sigma_min_m", o.odometry_sigma_min_m, 0, 10, true},
+      {"odometry_sigma_deg_per_m", o.odometry_sigma_deg_per_m, 0, 45, true},
+      {"odometry_sigma_min_deg", o.odometry_sigma_min_deg, 0, 45, true},
+      {"match_sigma_m", o.match_sigma_m, 0, 10, true},
+      {"match_sigma_deg", o.match_sigma_deg, 0, 45, true},
+      {"loop_sigma_m", o.loop_sigma_m, 0, 10, true},
+      {"loop_sigma_deg", o.loop_sigma_deg, 0, 45, true},
+      {"robust_loss_scale", o.robust_loss_scale, 0, 100, true},
+      {"optimize_every_nodes", double(o.optimize_every_nodes), 1, 1e6, false},
+      {"optimize_iterations", double(o.optimize_iterations), 1, 1000, false},
+      {"final_iterations", double(o.final_iterations), 1, 1000, false},
+      {"threads", double(o.threads), 1, 64, false},
+  };
+}
+
+Status ValidateFields(std::string_view prefix, const PoseRefinementOptions& o) {
+  for (const Range& r : Ranges(o))
+    GIST_RETURN_IF_ERROR(
+        CheckOptionRange(prefix, r.name, r.value, r.lo, r.hi, r.open));
+  return Ok();
+}
+
+// The floor-plane pose of a camera: position (x, −z) and the heading of its
+// optical axis about world +y (of its x axis when it looks straight up or
+// down).
+Pose2 FloorPose(const Eigen::Isometry3d& world_T_camera) {
+  const Eigen::Matrix3d& r = world_T_camera.linear();
+  Eigen::Vector3d f = r.col(2);
+  if (std::hypot(f.x(), f.z()) < 0.2) f = r.col(0);
+  const Eigen::Vector3d& t = world_T_camera.translation();
+  return {t.x(), -t.z(), std::atan2(-f.z(), f.x())};
+}
+
+// The correction c as a world transform: a rotation about +y by c.yaw and a
+// floor translation (map (x, y) = world (x, −z)).
+Eigen::Isometry3d WorldCorrection(const Pose2& c) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::AngleAxisd(c.yaw, Eigen::Vector3d::UnitY()).matrix();
+  t.translation() = Eigen::Vector3d(c.x, 0, -c.y);
+  return t;
+}
+
+Pose2 Interpolate(const Pose2& a, const Pose2& b, double u) {
+  return {a.x + u * (b.x - a.x),
+          a.y + u * (b.y - a.y),
+          WrapAngle(a.yaw + u * WrapAngle(b.yaw - a.yaw))};
+}
+
+struct Node {
+  int first = 0, end = 0;             // frames [first, end)
+  Pose2 raw;                          // odometry floor pose of frame `first`
+  double walked_m = 0;                // odometry path length at `first`
+  std::vector<Eigen::Vector2f> scan;  // in the node's frame
+};
+
+// Frames into nodes by the odometry's motion.
+std::vector<Node> MakeNodes(const std::vector<Pose2>& raw,
+                            const PoseRefinementOptions& o) {
+  std::vector<Node> nodes;
+  double walked = 0;
+  for (int i = 0; i < static_cast<int>(raw.size()); ++i) {
+    const Pose2& p = raw[static_cast<size_t>(i)];
+    if (i > 0) {
+      walked +=
+          (p.translation() - raw[static_cast<size_t>(i) - 1].translation())
+              .norm();
+    }
+    bool start = nodes.empty();
+    if (!start) {
+      const Node& n = nodes.back();
+      start =
+          (p.translation() - n.raw.translation()).norm() >= o.node_travel_m ||
+          std::abs(WrapAngle(p.yaw - n.raw.yaw)) >=
+              o.node_rotation_deg * kDegToRad ||
+          i - n.first >= o.node_max_frames;
+    }
+    if (start) {
+      if (!nodes.empty()) nodes.back().end = i;
+      nodes.push_back({i, i + 1, p, walked, {}});
+    }
+  }
+  if (!nodes.empty()) nodes.back().end = static_cast<int>(raw.size());
+  return nodes;
+}
+
+// Weighted thinning: one point per cell at the weighted centroid of its
+// points, kept when their weights reach kMinCellWeight. Cells in key order
+// (deterministic).
+std::vector<Eigen::Vector2f> ThinWeighted(
+    const std::vector<std::pair<Eigen::Vector2f, float>>& points,
+    double resolution) {
+  struct Cell {
+    double x = 0, y = 0, w = 0;
+  };
+  std::map<std::pair<int, int>, Cell> cells;
+  for (const auto& [p, w] : points) {
+    Cell& c = cells[{static_cast<int>(std::floor(p.x() / resolution)),
+                     static_cast<int>(std::floor(p.y() / resolution))}];
+    c.x += w * p.x();
+    c.y += w * p.y();
+    c.w += w;
+  }
+  std::vector<Eigen::Vector2f> out;
+  out.reserve(cells.size());
+  for (const auto& [key, c] : cells) {
+    if (c.w >= kMinCellWeight)
+      out.emplace_back(static_cast<float>(c.x / c.w),
+                       static_cast<float>(c.y / c.w));
+  }
+  return out;
+}
+
+// The node's frames' obstacle-slice points in the node's frame.
+Status SliceNode(const capture::Capture& capture,
+                 const std::vector<double>& floor_y,
+                 const PoseRefinementOptions& o,
+                 const OccupancyOptions& slice,
+                 Node* node) {
+  std::vector<std::pair<Eigen::Vector2f, float>> points;
+  const Pose2 inv = node->raw.Inverse();
+  for (int f = node->first; f < node->end; ++f) {
+    if (f % o.frame_stride != 0 && f != node->first) continue;
+    GIST_ASSIGN_OR_RETURN(const cv::Mat depth, capture.LoadDepth(f));
+    GIST_ASSIGN_OR_RETURN(const cv::Mat confidence, capture.LoadConfidence(f));
+    if (confidence.size() != depth.size()) {
+      return ParseError(
+          (capture.dir() / "confidence" / (capture.frame(f).id + ".png"))
+              .string() +
+          ": size differs from its depth image");
+    }
+    const capture::Frame& frame = capture.frame(f);
+    const capture::Intrinsics k =
+        frame.rgb_intrinsics
+            ? frame.rgb_intrinsics->Scaled(depth.cols, depth.rows)
+            : capture.depth_intrinsics();
+    const Eigen::Matrix3d r = frame.world_T_camera.linear();
+    const Eigen::Vector3d t = frame.world_T_camera.translation();
+    const double floor = floor_y[static_cast<size_t>(f)];
+    const double max_range2 = slice.max_range_m * slice.max_range_m;
+    const int s = o.pixel_stride;
+    for (int v = s / 2; v < depth.rows; v += s) {
+      const uint16_t* d = depth.ptr<uint16_t>(v);
+      const uint8_t* c = confidence.ptr<uint8_t>(v);
+      const double y = (v + 0.5 - k.cy) / k.fy;
+      for (int u = s / 2; u < depth.cols; u += s) {
+        if (d[u] == 0 || c[u] < slice.min_confidence) continue;
+        const double z = 0.001 * d[u];
+        const Eigen::Vector3d pc(z * (u + 0.5 - k.cx) / k.fx, z * y, z);
+        if (pc.squaredNorm() > max_range2) continue;
+        const Eigen::Vector3d pw = r * pc + t;
+        const double h = pw.y() - floor;
+        if (h < slice.slice_min_height_m || h > slice.slice_max_height_m)
+          continue;
+        const Eigen::Vector2d local = inv * Eigen::Vector2d(pw.x(), -pw.z());
+        points.emplace_back(local.cast<float>(), c[u] >= 2 ? 1.0f : 0.5f);
+      }
+    }
+  }
+  node->scan = ThinWeighted(points, o.resolution_m);
+  return Ok();
+}
+
+}  // namespace
+
+Status PoseRefinementOptions::Validate() const {
+  return ValidateFields("pose_refinement", *this);
+}
+
+nlohmann::json ToJson(const PoseRefinementOptions& o) {
+  nlohmann::json j = {{"enabled", o.enabled}};
+  for (const Range& r : Ranges(o)) {
+    const bool integer = std::string_view(r.name) == "pixel_stride" ||
+                         std::string_view(r.name) == "frame_stride" ||
+                         std::string_view(r.name) == "node_max_frames" ||
+                         std::string_view(r.name) == "loop_every_nodes" ||
+                         std::string_view(r.name) == "optimize_every_nodes" ||
+                         std::string_view(r.name) == "optimize_iterations" ||
+                         std::string_view(r.name) == "final_iterations" ||
+                         std::string_view(r.name) == "threads";
+    if (integer) {
+      j[r.name] = static_cast<int>(r.value);
+    } else {
+      j[r.name] = r.value;
+    }
+  }
+  return j;
+}
+
+Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
+    const nlohmann::json& j, std::string_view source) {
+  PoseRefinementOptions o;
+  JsonReader r(j, std::string(source));
+  r.Optional("enabled", o.enabled);
+  // Integers are read wide and narrowed after the range check.
+  int64_t pixel_stride = o.pixel_stride, frame_stride = o.frame_stride,
+          node_max_frames = o.node_max_frames,
+          loop_every_nodes = o.loop_every_nodes,
+          optimize_every_nodes = o.optimize_every_nodes,
+          optimize_iterations = o.optimize_iterations,
+          final_iterations = o.final_iterations, threads = o.threads;
+  r.Optional("pixel_stride", pixel_stride);
+  r.Optional("frame_stride", frame_stride);
+  r.Optional("resolution_m", o.resolution_m);
+  r.Optional("field_sigma_m", o.field_sigma_m);
+  r.Optional("node_travel_m", o.node_travel_m);
+  r.Optional("node_rotation_deg", o.node_rotation_deg);
+  r.Optional("node_max_frames", node_max_frames);
+  r.Optional("submap_length_m", o.submap_length_m);
+  r.Optional("local_window_m", o.local_window_m);
+  r.Optional("local_window_deg", o.local_window_deg);
+  r.Optional("local_min_score", o.local_min_score);
+  r.Optional("loop_every_nodes", loop_every_nodes);
+  r.Optional("loop_min_separation_m", o.loop_min_separation_m);
+  r.Optional("loop_search_radius_m", o.loop_search_radius_m);
+  r.Optional("loop_query_length_m", o.loop_query_length_m);
+  r.Optional("loop_window_base_m", o.loop_window_base_m);
+  r.Optional("loop_window_per_m", o.loop_window_per_m);
+  r.Optional("loop_window_max_m", o.loop_window_max_m);
+  r.Optional("loop_window_base_deg", o.loop_window_base_deg);
+  r.Optional("loop_window_deg_per_m", o.loop_window_deg_per_m);
+  r.Optional("loop_window_max_deg", o.loop_window_max_deg);
+  r.Optional("loop_min_score", o.loop_min_score);
+  r.Optional("loop_min_margin", o.loop_min_margin);
+  r.Optional("loop_min_hit_fraction", o.loop_min_hit_fraction);
+  r.Optional("loop_exclusion_m", o.loop_exclusion_m);
+  r.Optional("loop_exclusion_deg", o.loop_exclusion_deg);
+  r.Optional("odometry_sigma_fraction", o.odometry_sigma_fraction);
+  r.Optional("odometry_sigma_min_m", o.odometry_sigma_min_m);
+  r.Optional("odometry_sigma_deg_per_m", o.odometry_sigma_deg_per_m);
+  r.Optional("odometry_sigma_min_deg", o.odometry_sigma_min_deg);
+  r.Optional("match_sigma_m", o.match_sigma_m);
+  r.Optional("match_sigma_deg", o.match_sigma_deg);
+  r.Optional("loop_sigma_m", o.loop_sigma_m);
+  r.Optional("loop_sigma_deg", o.loop_sigma_deg);
+  r.Optional("robust_loss_scale", o.robust_loss_scale);
+  r.Optional("optimize_every_nodes", optimize_every_nodes);
+  r.Optional("optimize_iterations", optimize_iterations);
+  r.Optional("final_iterations", final_iterations);
+  r.Optional("threads", threads);
+  GIST_RETURN_IF_ERROR(r.Finish());
+  for (auto [name, wide, lo, hi, out] :
+       {std::tuple{"pixel_stride", pixel_stride, 1, 16, &o.pixel_stride},
+        std::tuple{"frame_stride", frame_stride, 1, 100, &o.frame_stride},
+        std::tuple{
+            "node_max_frames", node_max_frames, 1, 1000, &o.node_max_frames},
+        std::tuple{
+            "loop_every_nodes", loop_every_nodes, 1, 1000, &o.loop_every_nodes},
+        std::tuple{"optimize_every_nodes",
+                   optimize_every_nodes,
+                   1,
+                   1'000'000,
+                   &o.optimize_every_nodes},
+        std::tuple{"optimize_iterations",
+                   optimize_iterations,
+                   1,
+                   1000,
+                   &o.optimize_iterations},
+        std::tuple{
+            "final_iterations", final_iterations, 1, 1000, &o.final_iterations},
+        std::tuple{"threads", threads, 1, 64, &o.threads}}) {
+    GIST_RETURN_IF_ERROR(CheckOptionRange(
+        source, name, static_cast<double>(wide), lo, hi, false));
+    *out = static_cast<int>(wide);
+  }
+  GIST_RETURN_IF_ERROR(ValidateFields(source, o));
+  return o;
+}
+
+nlohmann::json ToJson(const PoseRefinement& r) {
+  return nlohmann::json{
+      {"options", ToJson(r.options)},
+      {"frames", r.raw.size()},
+      {"nodes", r.nodes},
+      {"scan_points", r.scan_points},
+      {"local_matches",
+       {{"used", r.local_matches},
+        {"rejected", r.local_rejected},
+        {"score_mean", r.local_score_mean}}},
+      {"loop_closures",
+       {{"attempts", r.loop_attempts},
+        {"accepted", r.loops_accepted},
+        {"rejected_score", r.loops_rejected_score},
+        {"rejected_ambiguous", r.loops_rejected_ambiguous},
+        {"residual_mean_sigma", r.loop_residual_mean},
+        {"residual_max_sigma", r.loop_residual_max},
+        {"discounted_by_robust_loss", r.loops_discounted}}},
+      {"odometry_residual_mean_sigma", r.odometry_residual_mean},
+      {"optimizations", r.optimizations},
+      {"correction",
+       {{"max_m", r.max_correction_m},
+        {"final_m", r.final_correction_m},
+        {"final_deg", r.final_correction_deg}}},
+  };
+}
+
+Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
+                                   const PoseRefinementOptions& options,
+                                   const OccupancyOptions& slice_options,
+                                   Progress& progress) {
+  const auto t0 = Clock::now();
+  GIST_RETURN_IF_ERROR(options.Validate());
+  GIST_RETURN_IF_ERROR(slice_options.Validate());
+  if (capture.size() == 0) {
+    return FailedPrecondition(capture.dir().string() +
+                              ": the capture has no frames");
+  }
+  const PoseRefinementOptions& o = options;
+  PoseRefinement out;
+  out.options = o;
+  for (const capture::Frame& f : capture.frames())
+    out.raw.push_back(f.world_T_camera);
+  out.refined = out.raw;
+  if (!o.enabled) {
+    out.seconds = SecondsSince(t0);
+    return out;
+  }
+
+  // 1. Scans.
+  OccupancyOptions floor_options = slice_options;
+  floor_options.threads = o.threads;
+  floor_options.frame_stride = 1;
+  GIST_ASSIGN_OR_RETURN(const std::vector<double> floor_y,
+                        EstimateFloorHeights(capture, floor_options, progress));
+  std::vector<Pose2> raw2;
+  raw2.reserve(out.raw.size());
+  for (const auto& p : out.raw) raw2.push_back(FloorPose(p));
+  std::vector<Node> nodes = MakeNodes(raw2, o);
+  const int n_nodes = static_cast<int>(nodes.size());
+  out.nodes = n_nodes;
+  progress.Begin("pose refinement scans", n_nodes);
+  const Status sliced =
+      ParallelFor(n_nodes, o.threads, [&](int, int i) -> Status {
+        GIST_RETURN_IF_ERROR(SliceNode(capture,
+                                       floor_y,
+                                       o,
+                                       slice_options,
+                                       &nodes[static_cast<size_t>(i)]));
+        progress.Advance();
+        return Ok();
+      });
+  GIST_RETURN_IF_ERROR(sliced);
+  progress.End();
+  for (const Node& n : nodes) out.scan_points += std::ssize(n.scan);
+  out.scan_seconds = SecondsSince(t0);
+
+  // 2–4. Sequential matching with the graph.
+  const LikelihoodFieldOptions field_options{
+      o.resolution_m, o.field_sigma_m, 1.0};
+  ScanMatchOptions match_options;
+  match_options.exclusion_m = o.loop_exclusion_m;
+  match_options.exclusion_rad = o.loop_exclusion_deg * kDegToRad;
+  PoseGraph2d graph;
+  PoseGraphOptions graph_options;
+  graph_options.max_iterations = o.optimize_iterations;
+  graph_options.robust_loss_scale = o.robust_loss_scale;
+  std::vector<int> loop_constraints, odometry_constraints;
+  int pending_loops = 0, last_optimized = 0, last_closure = -1;
+  double local_score_sum = 0;
+  std::vector<Eigen::Vector2f> buffer;
+  auto collect = [&](int from, int to, const Pose2& frame, auto&& keep) {
+    // Points of nodes [from, to] that pass keep(k), in `frame`.
+    buffer.clear();
+    const Pose2 inv = frame.Inverse();
+    for (int k = from; k <= to; ++k) {
+      if (!keep(k)) continue;
+      const Pose2 t = inv * graph.pose(k);
+      for (const auto& p : nodes[static_cast<size_t>(k)].scan)
+        buffer.push_back((t * p.cast<double>()).cast<float>());
+    }
+    return buffer;
+  };
+  auto optimize = [&](int iterations) {
+    const auto t = Clock::now();
+    graph_options.max_iterations = iterations;
+    graph.Optimize(graph_options);
+    ++out.optimizations;
+    out.optimize_seconds += SecondsSince(t);
+  };
+
+  progress.Begin("pose refinement", n_nodes);
+  for (int n = 0; n < n_nodes; ++n) {
+    const Node& node = nodes[static_cast<size_t>(n)];
+    if (n == 0) {
+      graph.AddNode(node.raw);
+      progress.Advance();
+      continue;
+    }
+    const Node& prev = nodes[static_cast<size_t>(n) - 1];
+    const Pose2 odometry = prev.raw.Inverse() * node.raw;
+    const Pose2 predicted = graph.pose(n - 1) * odometry;
+    graph.AddNode(predicted);
+    const double step = odometry.translation().norm();
+    odometry_constraints.push_back(
+        static_cast<int>(graph.constraints().size()));
+    graph.AddConstraint(
+        {n - 1,
+         n,
+         odometry,
+         o.odometry_sigma_fraction * step + o.odometry_sigma_min_m,
+         (o.odometry_sigma_deg_per_m * step + o.odometry_sigma_min_deg) *
+             kDegToRad,
+         false});
+
+    // Local: against the last submap_length_m of walk.
+    {
+      const auto t = Clock::now();
+      int from = n - 1;
+      while (from > 0 &&
+             node.walked_m - nodes[static_cast<size_t>(from) - 1].walked_m <=
+                 o.submap_length_m)
+        --from;
+      const Pose2 world{};
+      const LikelihoodField field = LikelihoodField::Build(
+          collect(from, n - 1, world, [](int) { return true; }), field_options);
+      const ScanMatch m =
+          MatchScan(field,
+                    node.scan,
+                    predicted,
+                    {o.local_window_m, o.local_window_deg * kDegToRad},
+                    match_options);
+      // The node keeps the odometry's prediction: over a node's step the
+      // odometry is more precise than a match of a partial view against a
+      // partial submap, so the match enters the graph only as a constraint
+      // of its own (weaker) standard deviation.
+      if (std::ssize(node.scan) >= kMinScanPoints &&
+          std::ssize(buffer) >= kMinSubmapPoints &&
+          m.score >= o.local_min_score) {
+        graph.AddConstraint({n - 1,
+                             n,
+                             graph.pose(n - 1).Inverse() * m.pose,
+                             o.match_sigma_m,
+                             o.match_sigma_deg * kDegToRad,
+                             false});
+        ++out.local_matches;
+        local_score_sum += m.score;
+      } else {
+        ++out.local_rejected;
+      }
+      out.local_seconds += SecondsSince(t);
+    }
+
+    // Loop closure against the walk at least loop_min_separation_m ago.
+    if (n % o.loop_every_nodes == 0) {
+      const auto t = Clock::now();
+      const Pose2 here = graph.pose(n);
+      const double limit = node.walked_m - o.loop_min_separation_m;
+      const double reach = o.loop_search_radius_m + o.loop_window_max_m;
+      double latest = -1;
+      int old_end = -1;
+      for (int k = 0; k < n; ++k) {
+        if (nodes[static_cast<size_t>(k)].walked_m > limit) break;
+        old_end = k;
+        if ((graph.pose(k).translation() - here.translation()).norm() <=
+            o.loop_search_radius_m)
+          latest = nodes[static_cast<size_t>(k)].walked_m;
+      }
+      if (latest >= 0) {
+        double since = node.walked_m - latest;
+        if (last_closure >= 0)
+          since =
+              std::min(since,
+                       node.walked_m -
+                           nodes[static_cast<size_t>(last_closure)].walked_m);
+        const CorrelativeWindow window{
+            std::min(o.loop_window_max_m,
+                     o.loop_window_base_m + o.loop_window_per_m * since),
+            std::min(o.loop_window_max_deg,
+                     o.loop_window_base_deg + o.loop_window_deg_per_m * since) *
+                kDegToRad};
+        std::vector<Eigen::Vector2f> target =
+            collect(0, old_end, Pose2{}, [&](int k) {
+              return (graph.pose(k).translation() - here.translation())
+                         .norm() <= reach;
+            });
+        int from = n;
+        while (from > 0 &&
+               node.walked_m - nodes[static_cast<size_t>(from) - 1].walked_m <=
+                   o.loop_query_length_m)
+          --from;
+        const std::vector<Eigen::Vector2f> query =
+            VoxelFilter(collect(from, n, here, [](int) { return true; }),
+                        2 * o.resolution_m);
+        if (std::ssize(target) >= kMinSubmapPoints &&
+            std::ssize(query) >= kMinScanPoints) {
+          ++out.loop_attempts;
+          const LikelihoodField field =
+              LikelihoodField::Build(target, field_options);
+          const ScanMatch m =
+              SearchScan(field, query, here, window, match_options);
+          const double hits = field.HitFraction(query, m.pose, kHitThreshold);
+          if (m.score < o.loop_min_score || hits < o.loop_min_hit_fraction) {
+            ++out.loops_rejected_score;
+          } else if (m.score - m.runner_up < o.loop_min_margin) {
+            ++out.loops_rejected_ambiguous;
+          } else {
+            // Tie the closure to the earlier node nearest the match.
+            int anchor = 0;
+            double best = std::numeric_limits<double>::infinity();
+            for (int k = 0; k <= old_end; ++k) {
+              const double d =
+                  (graph.pose(k).translation() - m.pose.translation()).norm();
+              if (d < best) {
+                best = d;
+                anchor = k;
+              }
+            }
+            loop_constraints.push_back(
+                static_cast<int>(graph.constraints().size()));
+            graph.AddConstraint({anchor,
+                                 n,
+                                 graph.pose(anchor).Inverse() * m.pose,
+                                 o.loop_sigma_m,
+                                 o.loop_sigma_deg * kDegToRad,
+                                 true});
+            ++out.loops_accepted;
+            ++pending_loops;
+            last_closure = n;
+          }
+        }
+      }
+      out.loop_seconds += SecondsSince(t);
+    }
+    if (pending_loops > 0 && n - last_optimized >= o.optimize_every_nodes) {
+      optimize(o.optimize_iterations);
+      pending_loops = 0;
+      last_optimized = n;
+    }
+    progress.Advance();
+  }
+  progress.End();
+  if (out.local_matches > 0 || !loop_constraints.empty())
+    optimize(o.final_iterations);
+  out.local_score_mean =
+      out.local_matches > 0 ? local_score_sum / out.local_matches : 0;
+  for (int k : loop_constraints) {
+    const double r = graph.Residual(k);
+    out.loop_residual_mean += r;
+    out.loop_residual_max = std::max(out.loop_residual_max, r);
+    out.loops_discounted += r > o.robust_loss_scale;
+  }
+  if (!loop_constraints.empty())
+    out.loop_residual_mean /= static_cast<double>(loop_constraints.size());
+  for (int k : odometry_constraints)
+    out.odometry_residual_mean += graph.Residual(k);
+  if (!odometry_constraints.empty())
+    out.odometry_residual_mean /=
+        static_cast<double>(odometry_constraints.size());
+
+  // 5. Every frame by its nodes' corrections.
+  std::vector<Pose2> correction(static_cast<size_t>(n_nodes));
+  for (int n = 0; n < n_nodes; ++n)
+    correction[static_cast<size_t>(n)] =
+        graph.pose(n) * nodes[static_cast<size_t>(n)].raw.Inverse();
+  for (int n = 0; n < n_nodes; ++n) {
+    const Node& node = nodes[static_cast<size_t>(n)];
+    for (int f = node.first; f < node.end; ++f) {
+      Pose2 c = correction[static_cast<size_t>(n)];
+      if (n + 1 < n_nodes) {
+        const double u =
+            static_cast<double>(f - node.first) / (node.end - node.first);
+        c = Interpolate(c, correction[static_cast<size_t>(n) + 1], u);
+      }
+      Eigen::Isometry3d& p = out.refined[static_cast<size_t>(f)];
+      p = WorldCorrection(c) * out.raw[static_cast<size_t>(f)];
+      out.max_correction_m = std::max(
+          out.max_correction_m,
+          (p.translation() - out.raw[static_cast<size_t>(f)].translation())
+              .norm());
+    }
+  }
+  const Pose2 last_c = correction.back();
+  out.final_correction_m =
+      (out.refined.back().translation() - out.raw.back().translation()).norm();
+  out.final_correction_deg = std::abs(last_c.yaw) * kRadToDeg;
+  out.seconds = SecondsSince(t0);
+  return out;
+}
+
+std::string TumTrajectory(const std::vector<capture::Frame>& frames,
+                          const std::vector<Eigen::Isometry3d>& poses) {
+  std::string s =
+      "# timestamp tx ty tz qx qy qz qw (camera-to-world, world +y up, "
+      "OpenCV camera axes)\n";
+  for (size_t i = 0; i < frames.size() && i < poses.size(); ++i) {
+    Eigen::Quaterniond q(poses[i].linear());
+    q.normalize();
+    if (q.w() < 0) q.coeffs() = -q.coeffs();
+    const Eigen::Vector3d& t = poses[i].translation();
+    s += StrFormat("%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n",
+                   frames[i].timestamp_s,
+                   t.x(),
+                   t.y(),
+                   t.z(),
+                   q.x(),
+                   q.y(),
+                   q.z(),
+                   q.w());
+  }
+  return s;
+}
+
+}  // namespace gist::map
