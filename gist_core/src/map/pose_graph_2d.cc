@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "gist/common/status.h"
+
 namespace gist::map {
 namespace {
 
@@ -43,6 +45,11 @@ int PoseGraph2d::AddNode(const Pose2& initial) {
 }
 
 void PoseGraph2d::AddConstraint(const PoseGraphConstraint& c) {
+  GIST_CHECK(c.a >= 0 && c.b >= 0 && c.a < num_nodes() && c.b < num_nodes() &&
+                 c.a != c.b,
+             "PoseGraph2d: a constraint joins two distinct existing nodes");
+  GIST_CHECK(c.sigma_m > 0 && c.sigma_rad > 0,
+             "PoseGraph2d: standard deviations must be positive");
   constraints_.push_back(c);
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <opencv2/core.hpp>
@@ -390,7 +391,6 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   // 1. Scans.
   OccupancyOptions floor_options = slice_options;
   floor_options.threads = o.threads;
-  floor_options.frame_stride = 1;
   GIST_ASSIGN_OR_RETURN(const std::vector<double> floor_y,
                         EstimateFloorHeights(capture, floor_options, progress));
   std::vector<Pose2> raw2;
@@ -410,8 +410,8 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
         progress.Advance();
         return Ok();
       });
-  GIST_RETURN_IF_ERROR(sliced);
   progress.End();
+  GIST_RETURN_IF_ERROR(sliced);
   for (const Node& n : nodes) out.scan_points += std::ssize(n.scan);
   out.scan_seconds = SecondsSince(t0);
 
@@ -426,7 +426,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   graph_options.max_iterations = o.optimize_iterations;
   graph_options.robust_loss_scale = o.robust_loss_scale;
   std::vector<int> loop_constraints, odometry_constraints;
-  int pending_loops = 0, last_optimized = 0, last_closure = -1;
+  int pending_loops = 0, last_optimized = 0;
   double local_score_sum = 0;
   std::vector<Eigen::Vector2f> buffer;
   auto collect = [&](int from, int to, const Pose2& frame, auto&& keep) {
@@ -527,15 +527,17 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
           latest = nodes[static_cast<size_t>(k)].walked_m;
       }
       if (latest >= 0) {
-        double since = node.walked_m - latest;
-        if (last_closure >= 0)
-          since =
-              std::min(since,
-                       node.walked_m -
-                           nodes[static_cast<size_t>(last_closure)].walked_m);
+        // The drift the walk since the earlier visit allows. (A closure
+        // elsewhere since then does not shrink it: it ties the estimate
+        // only to the place it matched.)
+        const double since = node.walked_m - latest;
+        // The window always reaches beyond the exclusion neighbourhood, so
+        // that the ambiguity check has poses to compare against.
         const CorrelativeWindow window{
-            std::min(o.loop_window_max_m,
-                     o.loop_window_base_m + o.loop_window_per_m * since),
+            std::max(
+                o.loop_exclusion_m + 2 * o.resolution_m,
+                std::min(o.loop_window_max_m,
+                         o.loop_window_base_m + o.loop_window_per_m * since)),
             std::min(o.loop_window_max_deg,
                      o.loop_window_base_deg + o.loop_window_deg_per_m * since) *
                 kDegToRad};
@@ -562,7 +564,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
           const double hits = field.HitFraction(query, m.pose, kHitThreshold);
           if (m.score < o.loop_min_score || hits < o.loop_min_hit_fraction) {
             ++out.loops_rejected_score;
-          } else if (m.score - m.runner_up < o.loop_min_margin) {
+          } else if (m.search_score - m.runner_up < o.loop_min_margin) {
             ++out.loops_rejected_ambiguous;
           } else {
             // Tie the closure to the earlier node nearest the match.
@@ -586,7 +588,6 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
                                  true});
             ++out.loops_accepted;
             ++pending_loops;
-            last_closure = n;
           }
         }
       }
@@ -653,7 +654,9 @@ std::string TumTrajectory(const std::vector<capture::Frame>& frames,
   std::string s =
       "# timestamp tx ty tz qx qy qz qw (camera-to-world, world +y up, "
       "OpenCV camera axes)\n";
-  for (size_t i = 0; i < frames.size() && i < poses.size(); ++i) {
+  GIST_CHECK(frames.size() == poses.size(),
+             "TumTrajectory: one pose per frame");
+  for (size_t i = 0; i < frames.size(); ++i) {
     Eigen::Quaterniond q(poses[i].linear());
     q.normalize();
     if (q.w() < 0) q.coeffs() = -q.coeffs();

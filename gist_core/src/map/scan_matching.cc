@@ -166,13 +166,24 @@ std::vector<MaxGrid> BuildMaxGrids(const LikelihoodField& field, int levels) {
   for (int h = 1; h <= levels; ++h) {
     const MaxGrid& prev = grids[static_cast<size_t>(h) - 1];
     MaxGrid& g = grids[static_cast<size_t>(h)];
+    // In padded indices: the maximum of prev at (x, y), (x + s, y),
+    // (x, y + s), (x + s, y + s); beyond the array everything is 0.
     const int s = 1 << (h - 1);
-    for (int y = -pad; y < field.height() + pad; ++y) {
-      for (int x = -pad; x < field.width() + pad; ++x) {
-        const float v =
-            std::max(std::max(prev.At(x, y), prev.At(x + s, y)),
-                     std::max(prev.At(x, y + s), prev.At(x + s, y + s)));
-        g.values[static_cast<size_t>(y + pad) * g.width + x + pad] = v;
+    const int w = g.width;
+    for (int y = 0; y < g.height; ++y) {
+      const float* r0 = prev.values.data() + static_cast<size_t>(y) * w;
+      const float* r1 =
+          y + s < g.height ? r0 + static_cast<size_t>(s) * w : nullptr;
+      float* out = g.values.data() + static_cast<size_t>(y) * w;
+      for (int x = 0; x < w; ++x) {
+        const bool right = x + s < w;
+        float v = r0[x];
+        if (right) v = std::max(v, r0[x + s]);
+        if (r1 != nullptr) {
+          v = std::max(v, r1[x]);
+          if (right) v = std::max(v, r1[x + s]);
+        }
+        out[x] = v;
       }
     }
   }

@@ -114,8 +114,10 @@ struct ScanMatch {
   Pose2 pose;               // best pose (refined when options.refine)
   double score = 0;         // mean field value at `pose`
   double search_score = 0;  // best score of the discrete search
-  double runner_up = 0;     // SearchScan: best score outside the exclusion
-  int candidates = 0;       // poses scored by the search
+  // SearchScan: the best discrete score outside the exclusion; equal to
+  // search_score when the window holds no pose outside it.
+  double runner_up = 0;
+  int candidates = 0;  // poses scored by the search
 };
 
 // Exhaustive search of the window on the field's grid, then refinement.
@@ -126,9 +128,11 @@ ScanMatch MatchScan(const LikelihoodField& field,
                     const CorrelativeWindow& window,
                     const ScanMatchOptions& options);
 
-// Branch-and-bound search of a wide window (the result equals the
-// exhaustive search's best on the same grid), the runner-up outside the
-// exclusion neighbourhood, then refinement of the best.
+// Branch-and-bound search of a wide window (its best score equals the
+// exhaustive search's on the same grid; on ties the pose may differ), the
+// runner-up outside the exclusion neighbourhood (poses more than
+// exclusion_m away in x or y, or exclusion_rad in yaw, counted in whole
+// cells and angular steps), then refinement of the best.
 ScanMatch SearchScan(const LikelihoodField& field,
                      const std::vector<Eigen::Vector2f>& points_local,
                      const Pose2& prediction,
