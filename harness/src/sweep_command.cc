@@ -322,7 +322,7 @@ void AddSweepCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   plan->add_option("spec",
                    args->spec,
                    "Sweep spec (JSON file), or a shipped one: paper-ablation, "
-                   "ci-small")
+                   "ci-small-ablation, ci-small, drift, drift-ci-small")
       ->required();
   plan->add_option("--out", args->dir, "Sweep folder")->required();
   plan->add_option("--cache",
