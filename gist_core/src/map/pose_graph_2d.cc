@@ -75,6 +75,7 @@ PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
     x[i] = {poses_[i].x, poses_[i].y, poses_[i].yaw};
   ceres::Problem problem;
   for (const PoseGraphConstraint& c : constraints_) {
+    if (!c.active) continue;
     auto* cost = new ceres::AutoDiffCostFunction<RelativePoseCost, 3, 3, 3>(
         new RelativePoseCost{c.relative, 1 / c.sigma_m, 1 / c.sigma_rad});
     ceres::LossFunction* loss =

@@ -29,6 +29,11 @@ constexpr double kHitThreshold = 0.5;
 // wall fit anywhere along it.
 constexpr int64_t kMinScanPoints = 40;
 constexpr int64_t kMinSubmapPoints = 400;
+// Candidate nodes less than this much walk apart belong to one visit of a
+// place (loop closure matches each visit on its own).
+constexpr double kVisitGapM = 1.0;
+// Rounds of closure outlier rejection after an optimisation.
+constexpr int kOutlierRounds = 3;
 
 using Clock = std::chrono::steady_clock;
 double SecondsSince(Clock::time_point t0) {
@@ -59,6 +64,7 @@ std::vector<Range> Ranges(const PoseRefinementOptions& o) {
       {"loop_min_separation_m", o.loop_min_separation_m, 0, 1000, false},
       {"loop_search_radius_m", o.loop_search_radius_m, 0, 50, true},
       {"loop_query_length_m", o.loop_query_length_m, 0, 100, true},
+      {"loop_max_visits", double(o.loop_max_visits), 1, 100, false},
       {"loop_window_base_m", o.loop_window_base_m, 0, 10, false},
       {"loop_window_per_m", o.loop_window_per_m, 0, 1, false},
       {"loop_window_max_m", o.loop_window_max_m, 0, 20, false},
@@ -79,6 +85,10 @@ std::vector<Range> Ranges(const PoseRefinementOptions& o) {
       {"loop_sigma_m", o.loop_sigma_m, 0, 10, true},
       {"loop_sigma_deg", o.loop_sigma_deg, 0, 45, true},
       {"robust_loss_scale", o.robust_loss_scale, 0, 100, true},
+      {"loop_outlier_sigma", o.loop_outlier_sigma, 0, 1000, true},
+      {"consistency_passes", double(o.consistency_passes), 0, 5, false},
+      {"consistency_window_m", o.consistency_window_m, 0, 5, false},
+      {"consistency_window_deg", o.consistency_window_deg, 0, 45, false},
       {"optimize_every_nodes", double(o.optimize_every_nodes), 1, 1e6, false},
       {"optimize_iterations", double(o.optimize_iterations), 1, 1000, false},
       {"final_iterations", double(o.final_iterations), 1, 1000, false},
@@ -247,6 +257,8 @@ nlohmann::json ToJson(const PoseRefinementOptions& o) {
                          std::string_view(r.name) == "node_max_frames" ||
                          std::string_view(r.name) == "loop_every_nodes" ||
                          std::string_view(r.name) == "optimize_every_nodes" ||
+                         std::string_view(r.name) == "consistency_passes" ||
+                         std::string_view(r.name) == "loop_max_visits" ||
                          std::string_view(r.name) == "optimize_iterations" ||
                          std::string_view(r.name) == "final_iterations" ||
                          std::string_view(r.name) == "threads";
@@ -270,7 +282,9 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
           loop_every_nodes = o.loop_every_nodes,
           optimize_every_nodes = o.optimize_every_nodes,
           optimize_iterations = o.optimize_iterations,
-          final_iterations = o.final_iterations, threads = o.threads;
+          final_iterations = o.final_iterations, threads = o.threads,
+          consistency_passes = o.consistency_passes,
+          loop_max_visits = o.loop_max_visits;
   r.Optional("pixel_stride", pixel_stride);
   r.Optional("frame_stride", frame_stride);
   r.Optional("resolution_m", o.resolution_m);
@@ -286,6 +300,7 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   r.Optional("loop_min_separation_m", o.loop_min_separation_m);
   r.Optional("loop_search_radius_m", o.loop_search_radius_m);
   r.Optional("loop_query_length_m", o.loop_query_length_m);
+  r.Optional("loop_max_visits", loop_max_visits);
   r.Optional("loop_window_base_m", o.loop_window_base_m);
   r.Optional("loop_window_per_m", o.loop_window_per_m);
   r.Optional("loop_window_max_m", o.loop_window_max_m);
@@ -306,6 +321,10 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   r.Optional("loop_sigma_m", o.loop_sigma_m);
   r.Optional("loop_sigma_deg", o.loop_sigma_deg);
   r.Optional("robust_loss_scale", o.robust_loss_scale);
+  r.Optional("loop_outlier_sigma", o.loop_outlier_sigma);
+  r.Optional("consistency_passes", consistency_passes);
+  r.Optional("consistency_window_m", o.consistency_window_m);
+  r.Optional("consistency_window_deg", o.consistency_window_deg);
   r.Optional("optimize_every_nodes", optimize_every_nodes);
   r.Optional("optimize_iterations", optimize_iterations);
   r.Optional("final_iterations", final_iterations);
@@ -330,7 +349,14 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
                    &o.optimize_iterations},
         std::tuple{
             "final_iterations", final_iterations, 1, 1000, &o.final_iterations},
-        std::tuple{"threads", threads, 1, 64, &o.threads}}) {
+        std::tuple{"threads", threads, 1, 64, &o.threads},
+        std::tuple{
+            "loop_max_visits", loop_max_visits, 1, 100, &o.loop_max_visits},
+        std::tuple{"consistency_passes",
+                   consistency_passes,
+                   0,
+                   5,
+                   &o.consistency_passes}}) {
     GIST_RETURN_IF_ERROR(CheckOptionRange(
         source, name, static_cast<double>(wide), lo, hi, false));
     *out = static_cast<int>(wide);
@@ -354,6 +380,8 @@ nlohmann::json ToJson(const PoseRefinement& r) {
         {"accepted", r.loops_accepted},
         {"rejected_score", r.loops_rejected_score},
         {"rejected_ambiguous", r.loops_rejected_ambiguous},
+        {"from_consistency_passes", r.consistency_closures},
+        {"dropped_as_outliers", r.loops_dropped_as_outliers},
         {"residual_mean_sigma", r.loop_residual_mean},
         {"residual_max_sigma", r.loop_residual_max},
         {"discounted_by_robust_loss", r.loops_discounted}}},
@@ -441,12 +469,116 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     }
     return buffer;
   };
+  // Optimises, then drops closures whose whitened residual exceeds
+  // loop_outlier_sigma (worst first, a few rounds) and optimises again: the
+  // Cauchy loss bends the graph a little toward a false closure, which then
+  // stands out against the consistent ones.
   auto optimize = [&](int iterations) {
     const auto t = Clock::now();
     graph_options.max_iterations = iterations;
     graph.Optimize(graph_options);
     ++out.optimizations;
+    for (int round = 0; round < kOutlierRounds; ++round) {
+      int dropped = 0;
+      for (int k : loop_constraints) {
+        if (graph.constraints()[static_cast<size_t>(k)].active &&
+            graph.Residual(k) > o.loop_outlier_sigma) {
+          graph.set_active(k, false);
+          ++dropped;
+        }
+      }
+      if (dropped == 0) break;
+      out.loops_dropped_as_outliers += dropped;
+      graph.Optimize(graph_options);
+      ++out.optimizations;
+    }
     out.optimize_seconds += SecondsSince(t);
+  };
+
+  // Matches the last loop_query_length_m of walk up to node n against the
+  // nodes k that pass is_candidate(k) near n's estimate, within `window`;
+  // adds the closure when it is unambiguous. Returns 1 when it did.
+  auto try_closure =
+      [&](int n, CorrelativeWindow window, const auto& is_candidate) -> int {
+    const Pose2 here = graph.pose(n);
+    // The window always reaches beyond the exclusion neighbourhood, so that
+    // the ambiguity check has poses to compare against.
+    window.linear_m =
+        std::max(window.linear_m, o.loop_exclusion_m + 2 * o.resolution_m);
+    const double reach = o.loop_search_radius_m + window.linear_m;
+    // The candidates near the estimate, split into visits: runs of nodes
+    // that follow each other on the walk, each consistent in itself (the
+    // odometry between them is good), while two visits may still disagree
+    // by their drift. Each visit is matched on its own, most recent first.
+    std::vector<std::pair<int, int>> visits;  // [first, last] node
+    for (int k = 0; k < graph.num_nodes(); ++k) {
+      if (!is_candidate(k) ||
+          (graph.pose(k).translation() - here.translation()).norm() > reach)
+        continue;
+      if (!visits.empty() &&
+          nodes[static_cast<size_t>(k)].walked_m -
+                  nodes[static_cast<size_t>(visits.back().second)].walked_m <=
+              kVisitGapM) {
+        visits.back().second = k;
+      } else {
+        visits.emplace_back(k, k);
+      }
+    }
+    if (visits.empty()) return 0;
+    const Node& node = nodes[static_cast<size_t>(n)];
+    int from = n;
+    while (from > 0 &&
+           node.walked_m - nodes[static_cast<size_t>(from) - 1].walked_m <=
+               o.loop_query_length_m)
+      --from;
+    const std::vector<Eigen::Vector2f> query = VoxelFilter(
+        collect(from, n, here, [](int) { return true; }), 2 * o.resolution_m);
+    if (std::ssize(query) < kMinScanPoints) return 0;
+    int added = 0, tried = 0;
+    for (auto v = visits.rbegin();
+         v != visits.rend() && tried < o.loop_max_visits;
+         ++v) {
+      const int first = v->first, last = v->second;
+      const std::vector<Eigen::Vector2f> target =
+          collect(first, last, Pose2{}, [](int) { return true; });
+      if (std::ssize(target) < kMinSubmapPoints) continue;
+      ++tried;
+      ++out.loop_attempts;
+      const LikelihoodField field =
+          LikelihoodField::Build(target, field_options);
+      const ScanMatch m = SearchScan(field, query, here, window, match_options);
+      const double hits = field.HitFraction(query, m.pose, kHitThreshold);
+      if (m.score < o.loop_min_score || hits < o.loop_min_hit_fraction) {
+        ++out.loops_rejected_score;
+        continue;
+      }
+      if (m.search_score - m.runner_up < o.loop_min_margin) {
+        ++out.loops_rejected_ambiguous;
+        continue;
+      }
+      // Tie the closure to the visit's node nearest the match.
+      int anchor = first;
+      double best = std::numeric_limits<double>::infinity();
+      for (int k = first; k <= last; ++k) {
+        const double d =
+            (graph.pose(k).translation() - m.pose.translation()).norm();
+        if (d < best) {
+          best = d;
+          anchor = k;
+        }
+      }
+      if (anchor == n) continue;
+      loop_constraints.push_back(static_cast<int>(graph.constraints().size()));
+      graph.AddConstraint({anchor,
+                           n,
+                           graph.pose(anchor).Inverse() * m.pose,
+                           o.loop_sigma_m,
+                           o.loop_sigma_deg * kDegToRad,
+                           true});
+      ++out.loops_accepted;
+      ++added;
+    }
+    return added;
   };
 
   progress.Begin("pose refinement", n_nodes);
@@ -514,16 +646,12 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     // Loop closure against the walk at least loop_min_separation_m ago.
     if (n % o.loop_every_nodes == 0) {
       const auto t = Clock::now();
-      const Pose2 here = graph.pose(n);
       const double limit = node.walked_m - o.loop_min_separation_m;
-      const double reach = o.loop_search_radius_m + o.loop_window_max_m;
       double latest = -1;
-      int old_end = -1;
       for (int k = 0; k < n; ++k) {
         if (nodes[static_cast<size_t>(k)].walked_m > limit) break;
-        old_end = k;
-        if ((graph.pose(k).translation() - here.translation()).norm() <=
-            o.loop_search_radius_m)
+        if ((graph.pose(k).translation() - graph.pose(n).translation())
+                .norm() <= o.loop_search_radius_m)
           latest = nodes[static_cast<size_t>(k)].walked_m;
       }
       if (latest >= 0) {
@@ -531,65 +659,15 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
         // elsewhere since then does not shrink it: it ties the estimate
         // only to the place it matched.)
         const double since = node.walked_m - latest;
-        // The window always reaches beyond the exclusion neighbourhood, so
-        // that the ambiguity check has poses to compare against.
         const CorrelativeWindow window{
-            std::max(
-                o.loop_exclusion_m + 2 * o.resolution_m,
-                std::min(o.loop_window_max_m,
-                         o.loop_window_base_m + o.loop_window_per_m * since)),
+            std::min(o.loop_window_max_m,
+                     o.loop_window_base_m + o.loop_window_per_m * since),
             std::min(o.loop_window_max_deg,
                      o.loop_window_base_deg + o.loop_window_deg_per_m * since) *
                 kDegToRad};
-        std::vector<Eigen::Vector2f> target =
-            collect(0, old_end, Pose2{}, [&](int k) {
-              return (graph.pose(k).translation() - here.translation())
-                         .norm() <= reach;
-            });
-        int from = n;
-        while (from > 0 &&
-               node.walked_m - nodes[static_cast<size_t>(from) - 1].walked_m <=
-                   o.loop_query_length_m)
-          --from;
-        const std::vector<Eigen::Vector2f> query =
-            VoxelFilter(collect(from, n, here, [](int) { return true; }),
-                        2 * o.resolution_m);
-        if (std::ssize(target) >= kMinSubmapPoints &&
-            std::ssize(query) >= kMinScanPoints) {
-          ++out.loop_attempts;
-          const LikelihoodField field =
-              LikelihoodField::Build(target, field_options);
-          const ScanMatch m =
-              SearchScan(field, query, here, window, match_options);
-          const double hits = field.HitFraction(query, m.pose, kHitThreshold);
-          if (m.score < o.loop_min_score || hits < o.loop_min_hit_fraction) {
-            ++out.loops_rejected_score;
-          } else if (m.search_score - m.runner_up < o.loop_min_margin) {
-            ++out.loops_rejected_ambiguous;
-          } else {
-            // Tie the closure to the earlier node nearest the match.
-            int anchor = 0;
-            double best = std::numeric_limits<double>::infinity();
-            for (int k = 0; k <= old_end; ++k) {
-              const double d =
-                  (graph.pose(k).translation() - m.pose.translation()).norm();
-              if (d < best) {
-                best = d;
-                anchor = k;
-              }
-            }
-            loop_constraints.push_back(
-                static_cast<int>(graph.constraints().size()));
-            graph.AddConstraint({anchor,
-                                 n,
-                                 graph.pose(anchor).Inverse() * m.pose,
-                                 o.loop_sigma_m,
-                                 o.loop_sigma_deg * kDegToRad,
-                                 true});
-            ++out.loops_accepted;
-            ++pending_loops;
-          }
-        }
+        pending_loops += try_closure(n, window, [&](int k) {
+          return nodes[static_cast<size_t>(k)].walked_m <= limit;
+        });
       }
       out.loop_seconds += SecondsSince(t);
     }
@@ -603,16 +681,40 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   progress.End();
   if (out.local_matches > 0 || !loop_constraints.empty())
     optimize(o.final_iterations);
+  // Consistency passes: with the drift mostly gone, every node is matched
+  // again, in a small window, against all the walk at least
+  // loop_min_separation_m away from it (later visits too), and the graph is
+  // optimised again.
+  for (int pass = 0; pass < o.consistency_passes; ++pass) {
+    const auto t = Clock::now();
+    int added = 0;
+    for (int n = 0; n < n_nodes; n += o.loop_every_nodes) {
+      const double walked = nodes[static_cast<size_t>(n)].walked_m;
+      added += try_closure(
+          n,
+          {o.consistency_window_m, o.consistency_window_deg * kDegToRad},
+          [&](int k) {
+            return std::abs(nodes[static_cast<size_t>(k)].walked_m - walked) >=
+                   o.loop_min_separation_m;
+          });
+    }
+    out.consistency_closures += added;
+    out.loop_seconds += SecondsSince(t);
+    if (added == 0) break;
+    optimize(o.final_iterations);
+  }
   out.local_score_mean =
       out.local_matches > 0 ? local_score_sum / out.local_matches : 0;
+  int active_loops = 0;
   for (int k : loop_constraints) {
+    if (!graph.constraints()[static_cast<size_t>(k)].active) continue;
+    ++active_loops;
     const double r = graph.Residual(k);
     out.loop_residual_mean += r;
     out.loop_residual_max = std::max(out.loop_residual_max, r);
     out.loops_discounted += r > o.robust_loss_scale;
   }
-  if (!loop_constraints.empty())
-    out.loop_residual_mean /= static_cast<double>(loop_constraints.size());
+  if (active_loops > 0) out.loop_residual_mean /= active_loops;
   for (int k : odometry_constraints)
     out.odometry_residual_mean += graph.Residual(k);
   if (!odometry_constraints.empty())

@@ -26,6 +26,9 @@ struct PoseGraphConstraint {
   double sigma_m = 0.05;
   double sigma_rad = 0.01;
   bool robust = false;
+  // Inactive constraints stay in the graph but are left out of Optimize
+  // (outlier rejection).
+  bool active = true;
 };
 
 struct PoseGraphOptions {
@@ -56,6 +59,9 @@ class PoseGraph2d {
   void set_pose(int i, const Pose2& p) { poses_[static_cast<size_t>(i)] = p; }
   const std::vector<PoseGraphConstraint>& constraints() const {
     return constraints_;
+  }
+  void set_active(int k, bool active) {
+    constraints_[static_cast<size_t>(k)].active = active;
   }
   // The whitened residual norm of constraint k (in standard deviations) at
   // the current poses.

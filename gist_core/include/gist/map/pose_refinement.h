@@ -29,18 +29,21 @@
 //      of the two, so the match only weighs in through the graph).
 //   3. Loop closure. Every loop_every_nodes nodes, the scans of the last
 //      loop_query_length_m of walk (the current submap, in the node's
-//      frame) are matched against a field of the nodes at least
-//      loop_min_separation_m of walk earlier that lie near the current
-//      estimate, by branch and bound over a window that grows with the walk
-//      since then (the drift it allows). A closure is accepted only when it
-//      is unambiguous: score ≥ loop_min_score, a margin over the best pose
-//      outside a neighbourhood of the best (a neighbouring aisle) of
-//      loop_min_margin, and loop_min_hit_fraction of the query's points on
-//      the earlier scans.
+//      frame) are matched against each earlier visit (a run of nodes at
+//      least loop_min_separation_m of walk earlier that lie near the
+//      current estimate) on its own, by branch and bound over a window that
+//      grows with the walk since then (the drift it allows). A closure is
+//      accepted only when it is unambiguous: score ≥ loop_min_score, a margin
+//      over the best pose outside a neighbourhood of the best (a neighbouring
+//      aisle) of loop_min_margin, and loop_min_hit_fraction of the query's
+//      points on the earlier scans.
 //   4. Pose graph. Odometry and scan-match constraints plus closures (Cauchy
 //      loss), optimised in SE(2) with Ceres whenever closures were added
 //      (and once at the end); node 0 is fixed, so the map frame stays the
-//      odometry's at the start.
+//      odometry's at the start. Then consistency passes: every node's
+//      query matched again, in a small window around the optimised
+//      estimate, against all the walk far enough from it in time (later
+//      visits too), and the graph optimised again.
 //   5. Every frame's pose is corrected by its node's correction (refined ∘
 //      odometry⁻¹), interpolated between consecutive nodes, as a rotation
 //      about world +y and a translation on the floor: height, roll and
@@ -109,6 +112,11 @@ struct PoseRefinementOptions {
   // The query: the scans of the last loop_query_length_m of walk. Range
   // (0, 100] m.
   double loop_query_length_m = 3.0;
+  // The earlier nodes near the estimate are split into visits (runs of
+  // nodes less than 1 m of walk apart); each of the loop_max_visits most
+  // recent visits is matched on its own, so that two visits that still
+  // disagree by their drift do not blur one target. Range [1, 100].
+  int loop_max_visits = 3;
   // The search window: base + per-metre × walk since the earlier node,
   // capped. The per-metre growth is the drift bound (2 % of distance,
   // 0.05°/m; the simulator's default drift is 1 %, 0.5°/min at ~0.45 m/s
@@ -124,8 +132,13 @@ struct PoseRefinementOptions {
   // difference to the best pose at least loop_exclusion_m (or
   // loop_exclusion_deg) from the best, in [0, 1]; ranges [0, 10] m,
   // [0, 90]°.
+  // Tuned on paper-grocery seed 11 and ci-small seeds 1 and 3 (none of
+  // them a reported seed): with a margin of 0.06 17 % of paper-grocery's
+  // accepted closures were off by more than 0.3 m against the true poses,
+  // with 0.10 and the outlier rejection below the map's occupied IoU rose
+  // from 0.52 to 0.64.
   double loop_min_score = 0.45;
-  double loop_min_margin = 0.06;
+  double loop_min_margin = 0.10;
   double loop_min_hit_fraction = 0.5;
   double loop_exclusion_m = 0.5;
   double loop_exclusion_deg = 5.0;
@@ -143,8 +156,23 @@ struct PoseRefinementOptions {
   double match_sigma_deg = 1.0;
   double loop_sigma_m = 0.05;
   double loop_sigma_deg = 0.5;
+  // Consistency passes after the walk: every loop_every_nodes-th node is
+  // matched again against all the walk at least loop_min_separation_m away
+  // from it (earlier and later), in a window of ±consistency_window_m (at
+  // least the exclusion plus two cells) and ±consistency_window_deg around
+  // the optimised estimate, and the graph optimised again; a pass that adds
+  // no closure ends them. Off by default: on the tuning captures (ci-small
+  // seeds 1 and 3, drifting and drift-free) a pass changed ATE and occupied
+  // IoU by about ±0.01 either way. Ranges [0, 5], [0, 5] m, [0, 45]°.
+  int consistency_passes = 0;
+  double consistency_window_m = 0.3;
+  double consistency_window_deg = 2.0;
   // Cauchy loss scale of closures, in standard deviations. Range (0, 100].
   double robust_loss_scale = 3.0;
+  // After each optimisation, closures whose residual exceeds this many
+  // standard deviations are dropped (worst rounds first) and the graph is
+  // optimised again. Range (0, 1000]; 1000 keeps every closure.
+  double loop_outlier_sigma = 3.0;
   // The graph is optimised when closures were added and at least this many
   // nodes passed since the last optimisation, with at most
   // optimize_iterations iterations (final_iterations at the end). Ranges
@@ -182,8 +210,10 @@ struct PoseRefinement {
   double local_score_mean = 0;  // of the used ones
   int loop_attempts = 0;
   int loops_accepted = 0;
-  int loops_rejected_score = 0;      // below loop_min_score / hit fraction
-  int loops_rejected_ambiguous = 0;  // margin too small
+  int loops_rejected_score = 0;       // below loop_min_score / hit fraction
+  int loops_rejected_ambiguous = 0;   // margin too small
+  int consistency_closures = 0;       // of loops_accepted, from those passes
+  int loops_dropped_as_outliers = 0;  // of loops_accepted
   int optimizations = 0;
   // Whitened residuals (standard deviations) of the closures after the
   // final optimisation: mean, max, and how many exceed the loss scale
