@@ -196,14 +196,14 @@ TEST(PoseGraph2d, InactiveConstraintsAreLeftOut) {
   g.AddNode({0, 0, 0});
   g.AddNode({1, 0, 0});
   g.AddConstraint({0, 1, {1, 0, 0}, 0.02, 0.005, false});
-  g.AddConstraint({0, 1, {3, 0, 0}, 0.02, 0.005, true});
+  g.AddConstraint({0, 1, {3, 0, 0}, 0.02, 0.005, false});
   g.set_active(1, false);
   g.Optimize({});
   EXPECT_NEAR(g.pose(1).x, 1.0, 1e-6);
   EXPECT_GT(g.Residual(1), 50.0);  // still computed, for the caller's check
   g.set_active(1, true);
   g.Optimize({});
-  EXPECT_GT(g.pose(1).x, 1.2);
+  EXPECT_NEAR(g.pose(1).x, 2.0, 1e-3);  // the two averaged
 }
 
 }  // namespace
