@@ -60,14 +60,27 @@ cp -r "$work/cap/depth" "$work/cap/confidence" "$work/cap/odometry.csv" \
 [ ! -e "$work/scanmap/products.png" ] || fail "products without RGB"
 grep -q '"products": \[' "$work/scanmap/map.json" && fail "products in an RGB-less map"
 
-# A route between the first and the third node of the graph.
-coords() {  # n-th node's "x,y" from map.json (1-based)
-  awk -v n="$1" '/"x":/ {x[++i]=$2} /"y":/ {y[++j]=$2}
-    END {gsub(",", "", x[n]); gsub(",", "", y[n]); print x[n] "," y[n]}' \
-    <(sed -n '/"nodes": \[/,/\]/p' "$work/map/map.json")
-}
-from=$(coords 1)
-to=$(coords 3)
+# A route between node 0 and the node of its component farthest from it in
+# edges (at least two edges away when the component has such a node).
+read -r from to < <(python3 - "$work/map/map.json" <<'PY'
+import collections, json, sys
+g = json.load(open(sys.argv[1]))["graph"]
+adj = collections.defaultdict(list)
+for e in g["edges"]:
+    adj[e["a"]].append(e["b"])
+    adj[e["b"]].append(e["a"])
+hops, queue = {0: 0}, collections.deque([0])
+while queue:
+    n = queue.popleft()
+    for m in adj[n]:
+        if m not in hops:
+            hops[m] = hops[n] + 1
+            queue.append(m)
+far = max(hops, key=lambda n: (hops[n], -n))
+xy = {n["id"]: (n["x"], n["y"]) for n in g["nodes"]}
+print("%r,%r %r,%r" % (*xy[0], *xy[far]))
+PY
+)
 "$gist" route "$work/map" --from "$from" --to "$to" >"$work/route.txt" || fail "route $from → $to"
 grep -q '^1\. walk' "$work/route.txt" || fail "route text: $(cat "$work/route.txt")"
 "$gist" route "$work/map" --from "$from" --to "$to" --json >"$work/route.json" || fail "route --json"
