@@ -114,8 +114,9 @@ struct ScanMatch {
   Pose2 pose;               // best pose (refined when options.refine)
   double score = 0;         // mean field value at `pose`
   double search_score = 0;  // best score of the discrete search
-  // SearchScan: the best discrete score outside the exclusion; equal to
-  // search_score when the window holds no pose outside it.
+  // SearchScan: the best discrete score outside the exclusion; 0 when the
+  // window holds no pose outside it (callers make the window wider than the
+  // exclusion: pose refinement's closures do).
   double runner_up = 0;
   int candidates = 0;  // poses scored by the search
 };
