@@ -285,6 +285,28 @@ class BranchAndBound {
   int w_;
 };
 
+// The search's best candidate as a pose, refined when asked, and kept at
+// the cell-centred pose when the refinement scores lower there.
+void FinishMatch(const LikelihoodField& field,
+                 const std::vector<Eigen::Vector2f>& points_local,
+                 const Pose2& prediction,
+                 const RotatedScans& scans,
+                 const Candidate& best,
+                 const ScanMatchOptions& o,
+                 ScanMatch* m) {
+  const double res = field.resolution_m();
+  m->search_score = best.score;
+  const Pose2 cell{prediction.x + best.dx * res,
+                   prediction.y + best.dy * res,
+                   WrapAngle(scans.angles[static_cast<size_t>(best.angle)])};
+  m->pose = o.refine ? Refine(field, points_local, cell, o) : cell;
+  m->score = field.Score(points_local, m->pose);
+  if (m->score < m->search_score) {
+    m->pose = cell;
+    m->score = m->search_score;
+  }
+}
+
 }  // namespace
 
 Eigen::Vector2d Pose2::operator*(const Eigen::Vector2d& p) const {
@@ -411,19 +433,7 @@ ScanMatch MatchScan(const LikelihoodField& field,
       }
     }
   }
-  m.search_score = best.score;
-  m.pose = {prediction.x + best.dx * res,
-            prediction.y + best.dy * res,
-            WrapAngle(scans.angles[static_cast<size_t>(best.angle)])};
-  if (o.refine) m.pose = Refine(field, points_local, m.pose, o);
-  m.score = field.Score(points_local, m.pose);
-  if (m.score < m.search_score) {
-    // The refinement moved off a better cell-centred optimum: keep that.
-    m.pose = {prediction.x + best.dx * res,
-              prediction.y + best.dy * res,
-              WrapAngle(scans.angles[static_cast<size_t>(best.angle)])};
-    m.score = m.search_score;
-  }
+  FinishMatch(field, points_local, prediction, scans, best, o, &m);
   return m;
 }
 
@@ -467,16 +477,7 @@ ScanMatch SearchScan(const LikelihoodField& field,
       },
       &m.candidates);
   m.runner_up = std::max(0.f, second.score);
-  m.search_score = best.score;
-  const Pose2 cell{prediction.x + best.dx * res,
-                   prediction.y + best.dy * res,
-                   WrapAngle(scans.angles[static_cast<size_t>(best.angle)])};
-  m.pose = o.refine ? Refine(field, points_local, cell, o) : cell;
-  m.score = field.Score(points_local, m.pose);
-  if (m.score < m.search_score) {
-    m.pose = cell;
-    m.score = m.search_score;
-  }
+  FinishMatch(field, points_local, prediction, scans, best, o, &m);
   return m;
 }
 
