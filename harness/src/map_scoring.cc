@@ -83,9 +83,14 @@ Result<std::string> ScoreMapAgainstTruth(
     GIST_ASSIGN_OR_RETURN(const metrics::TrajectoryError refined,
                           metrics::ScoreTrajectory(refinement->refined,
                                                    truth_poses.world_T_camera));
+    GIST_ASSIGN_OR_RETURN(
+        const metrics::ClosureScore closures,
+        metrics::ScoreClosures(refinement->closure_attempts,
+                               truth_poses.world_T_camera));
     doc["trajectory"] = {{"refinement_enabled", refinement->options.enabled},
                          {"odometry", metrics::ToJson(raw)},
-                         {"refined", metrics::ToJson(refined)}};
+                         {"refined", metrics::ToJson(refined)},
+                         {"closures", metrics::ToJson(closures)}};
   }
   lap("store_and_geometry");
   std::string product_summary, zone_summary;

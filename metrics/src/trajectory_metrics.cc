@@ -292,4 +292,110 @@ Result<std::vector<TumPose>> ReadTumTrajectory(
   return out;
 }
 
+Result<ClosureScore> ScoreClosures(
+    const std::vector<map::LoopClosureAttempt>& attempts,
+    const std::vector<Eigen::Isometry3d>& truth,
+    const ClosureScoreOptions& options) {
+  if (!(options.max_error_m > 0 && options.max_error_m <= 10) ||
+      !(options.max_error_deg > 0 && options.max_error_deg <= 90)) {
+    return InvalidArgument(StrFormat(
+        "closure_score: max_error_m = %g must be in (0, 10], max_error_deg = "
+        "%g in (0, 90]",
+        options.max_error_m,
+        options.max_error_deg));
+  }
+  constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+  ClosureScore s;
+  std::vector<double> active_errors;
+  double active_yaw_sum = 0;
+  const auto n = static_cast<int64_t>(truth.size());
+  for (const map::LoopClosureAttempt& a : attempts) {
+    if (a.from_frame < 0 || a.to_frame < 0 || a.from_frame >= n ||
+        a.to_frame >= n) {
+      return InvalidArgument(StrFormat(
+          "closure attempt %d → %d: frame outside the %lld true poses",
+          a.from_frame,
+          a.to_frame,
+          static_cast<long long>(n)));
+    }
+    const map::Pose2 t =
+        map::FloorPose(truth[static_cast<size_t>(a.from_frame)]).Inverse() *
+        map::FloorPose(truth[static_cast<size_t>(a.to_frame)]);
+    auto errors = [&t](const map::Pose2& p) {
+      return std::pair{(p.translation() - t.translation()).norm(),
+                       std::abs(map::WrapAngle(p.yaw - t.yaw)) * kRadToDeg};
+    };
+    const auto [error_m, error_deg] = errors(a.matched);
+    const bool right =
+        error_m <= options.max_error_m && error_deg <= options.max_error_deg;
+    const auto [estimate_m, estimate_deg] = errors(a.estimated);
+    ++s.attempts;
+    s.truth_outside_window +=
+        estimate_m > a.window_m || estimate_deg > a.window_deg;
+    switch (a.outcome) {
+      case map::LoopClosureAttempt::Outcome::kAccepted:
+        ++s.accepted;
+        s.accepted_wrong += !right;
+        if (a.active) {
+          ++s.active;
+          s.active_wrong += !right;
+          active_errors.push_back(error_m);
+          active_yaw_sum += error_deg;
+        }
+        break;
+      case map::LoopClosureAttempt::Outcome::kAmbiguous:
+        ++s.ambiguous;
+        s.ambiguous_right += right;
+        break;
+      case map::LoopClosureAttempt::Outcome::kLowScore:
+        ++s.low_score;
+        s.low_score_right += right;
+        break;
+    }
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (active_errors.empty()) {
+    s.active_error_median_m = s.active_error_p90_m = nan;
+    s.active_yaw_error_mean_deg = nan;
+  } else {
+    std::sort(active_errors.begin(), active_errors.end());
+    auto quantile = [&](double q) {
+      const double x = q * static_cast<double>(active_errors.size() - 1);
+      const auto lo = static_cast<size_t>(std::floor(x));
+      const size_t hi = std::min(lo + 1, active_errors.size() - 1);
+      return active_errors[lo] +
+             (x - static_cast<double>(lo)) *
+                 (active_errors[hi] - active_errors[lo]);
+    };
+    s.active_error_median_m = quantile(0.5);
+    s.active_error_p90_m = quantile(0.9);
+    s.active_yaw_error_mean_deg =
+        active_yaw_sum / static_cast<double>(active_errors.size());
+  }
+  return s;
+}
+
+nlohmann::json ToJson(const ClosureScore& s,
+                      const ClosureScoreOptions& options) {
+  auto num = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+  };
+  return {{"attempts", s.attempts},
+          {"accepted", s.accepted},
+          {"accepted_wrong", s.accepted_wrong},
+          {"active", s.active},
+          {"active_wrong", s.active_wrong},
+          {"ambiguous", s.ambiguous},
+          {"ambiguous_right", s.ambiguous_right},
+          {"low_score", s.low_score},
+          {"low_score_right", s.low_score_right},
+          {"truth_outside_window", s.truth_outside_window},
+          {"active_error_m",
+           {{"median", num(s.active_error_median_m)},
+            {"p90", num(s.active_error_p90_m)}}},
+          {"active_yaw_error_mean_deg", num(s.active_yaw_error_mean_deg)},
+          {"right_within",
+           {{"m", options.max_error_m}, {"deg", options.max_error_deg}}}};
+}
+
 }  // namespace gist::metrics

@@ -207,6 +207,11 @@ ReportTable MapQuality(const json& r) {
   add("Loop closures accepted / tried",
       Count(At(r, "trajectory.loops_accepted")) + " / " +
           Count(At(r, "trajectory.loops_attempted")));
+  add("Loop closures in the final graph, of them wrong (vs true poses)",
+      Count(At(r, "trajectory.loops_active")) + ", " +
+          Count(At(r, "trajectory.loops_active_wrong")) + " wrong");
+  add("Loop closure error, median (m)",
+      Num(At(r, "trajectory.loop_error_median_m"), 3));
   add("Occupied IoU", Num(At(r, "occupancy.iou_occupied")));
   add("Occupied precision", Num(At(r, "occupancy.precision_occupied")));
   add("Occupied recall", Num(At(r, "occupancy.recall_occupied")));

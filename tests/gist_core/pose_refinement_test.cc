@@ -237,8 +237,21 @@ TEST(PoseRefinement, RemovesTheDriftOfATwoLapWalk) {
   EXPECT_GT(raw, 0.4);
   EXPECT_LT(refined, 0.35 * raw) << "raw " << raw << " m, refined " << refined;
   EXPECT_GT(r->loops_accepted, 0);
-  EXPECT_GT(r->local_matches, r->nodes / 2);
+  EXPECT_EQ(r->local_matches, 0);  // off by default
   EXPECT_GT(r->optimizations, 0);
+  // The attempt log agrees with the counts, and ties later to earlier.
+  int accepted = 0, ambiguous = 0;
+  for (const LoopClosureAttempt& a : r->closure_attempts) {
+    EXPECT_LT(a.from_frame, a.to_frame);
+    accepted += a.outcome == LoopClosureAttempt::Outcome::kAccepted;
+    ambiguous += a.outcome == LoopClosureAttempt::Outcome::kAmbiguous;
+    if (a.outcome != LoopClosureAttempt::Outcome::kAccepted) {
+      EXPECT_FALSE(a.active);
+    }
+  }
+  EXPECT_EQ(std::ssize(r->closure_attempts), r->loop_attempts);
+  EXPECT_EQ(accepted, r->loops_accepted);
+  EXPECT_EQ(ambiguous, r->loops_rejected_ambiguous);
   // Height, roll and pitch are the odometry's.
   for (size_t i = 0; i < r->raw.size(); ++i) {
     EXPECT_NEAR(
@@ -247,6 +260,16 @@ TEST(PoseRefinement, RemovesTheDriftOfATwoLapWalk) {
     const Eigen::Vector3d up_ref = r->refined[i].linear().transpose().col(1);
     EXPECT_TRUE(up_raw.isApprox(up_ref, 1e-9));
   }
+}
+
+TEST(PoseRefinement, LocalMatchingAddsAConstraintPerNode) {
+  PoseRefinementOptions o;
+  o.local_matching = true;
+  auto r = RefinePoses(
+      DriftedCapture(Drifted(TrueWalk(), 4.0, 0.02)), o, OccupancyOptions{});
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_GT(r->local_matches, r->nodes / 2);
+  EXPECT_LT(PositionRmse(r->refined), 0.35 * PositionRmse(r->raw));
 }
 
 TEST(PoseRefinement, HandlesARelocalisationJump) {
@@ -268,8 +291,7 @@ TEST(PoseRefinement, NoDriftStaysPut) {
   auto r =
       RefinePoses(TrueCapture(), PoseRefinementOptions{}, OccupancyOptions{});
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  // Local matches of partial views are slightly biased (a few cm here, in
-  // a room of bare walls); loop closures hold the rest.
+  // Only loop closures move it (a few cm in a room of bare walls).
   EXPECT_LT(PositionRmse(r->refined), 0.08);
   EXPECT_LT(r->max_correction_m, 0.15);
 }

@@ -267,6 +267,80 @@ TEST(ScoreTrajectory, RejectsMismatchedShortNonFiniteAndNonRigidInput) {
             "trajectory_error.rpe_delta_m = 0: must be in (0, 100000]");
 }
 
+// A closure attempt from pose `from` to pose `to` of `truth`, matched with
+// the true relative floor pose displaced by (dx, dy, dyaw_deg).
+map::LoopClosureAttempt TrajAttempt(const std::vector<Isometry3d>& truth,
+                                    int from,
+                                    int to,
+                                    map::LoopClosureAttempt::Outcome outcome,
+                                    double dx,
+                                    double dy = 0,
+                                    double dyaw_deg = 0) {
+  map::LoopClosureAttempt a;
+  a.from_frame = from;
+  a.to_frame = to;
+  a.outcome = outcome;
+  const map::Pose2 t =
+      map::FloorPose(truth[static_cast<size_t>(from)]).Inverse() *
+      map::FloorPose(truth[static_cast<size_t>(to)]);
+  a.matched = {t.x + dx, t.y + dy, t.yaw + dyaw_deg * kDeg};
+  a.estimated = t;
+  a.window_m = 1;
+  a.window_deg = 5;
+  a.active = outcome == map::LoopClosureAttempt::Outcome::kAccepted;
+  return a;
+}
+
+TEST(ScoreClosures, CountsRightAndWrongClosuresByOutcome) {
+  using O = map::LoopClosureAttempt::Outcome;
+  const std::vector<Isometry3d> truth = TrajArcWalk();
+  std::vector<map::LoopClosureAttempt> attempts = {
+      TrajAttempt(truth, 0, 100, O::kAccepted, 0.02),       // right
+      TrajAttempt(truth, 5, 110, O::kAccepted, 0.04, 0.03),  // right, 5 cm
+      TrajAttempt(truth, 7, 111, O::kAccepted, 0.5),         // next shelf
+      TrajAttempt(truth, 9, 112, O::kAccepted, 0.0, 0, 3),   // 3° off
+      TrajAttempt(truth, 2, 90, O::kAmbiguous, 0.01),        // right
+      TrajAttempt(truth, 3, 91, O::kAmbiguous, 0.4),
+      TrajAttempt(truth, 4, 92, O::kLowScore, 0.3),
+  };
+  attempts[3].active = false;  // dropped as an outlier
+  attempts[6].estimated.x += 2;  // the truth outside the 1 m window
+  Result<ClosureScore> s = ScoreClosures(attempts, truth);
+  ASSERT_TRUE(s.has_value()) << s.error().message;
+  EXPECT_EQ(s->attempts, 7);
+  EXPECT_EQ(s->accepted, 4);
+  EXPECT_EQ(s->accepted_wrong, 2);
+  EXPECT_EQ(s->active, 3);
+  EXPECT_EQ(s->active_wrong, 1);
+  EXPECT_EQ(s->ambiguous, 2);
+  EXPECT_EQ(s->ambiguous_right, 1);
+  EXPECT_EQ(s->low_score, 1);
+  EXPECT_EQ(s->low_score_right, 0);
+  EXPECT_EQ(s->truth_outside_window, 1);
+  // Active errors 0.02, 0.05, 0.5: the median is the middle one.
+  EXPECT_NEAR(s->active_error_median_m, 0.05, 1e-9);
+  EXPECT_NEAR(s->active_error_p90_m, 0.05 + 0.8 * 0.45, 1e-9);
+  const nlohmann::json j = ToJson(*s);
+  EXPECT_EQ(j["active_wrong"], 1);
+  EXPECT_EQ(j["right_within"]["m"], 0.15);
+}
+
+TEST(ScoreClosures, NoneActiveGivesNullErrorsAndBadInputIsAnError) {
+  const std::vector<Isometry3d> truth = TrajArcWalk();
+  Result<ClosureScore> s = ScoreClosures({}, truth);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_TRUE(ToJson(*s)["active_error_m"]["median"].is_null());
+  auto bad = TrajAttempt(
+      truth, 0, 10, map::LoopClosureAttempt::Outcome::kAccepted, 0);
+  bad.to_frame = 500;
+  Result<ClosureScore> e = ScoreClosures({bad}, truth);
+  ASSERT_FALSE(e.has_value());
+  EXPECT_NE(e.error().message.find("outside the 121 true poses"),
+            std::string::npos)
+      << e.error().message;
+  EXPECT_FALSE(ScoreClosures({}, truth, {0, 1}).has_value());
+}
+
 TEST(TrajectoryErrorOptions, DefaultsValidateAndRoundTripThroughJson) {
   const TrajectoryErrorOptions defaults;
   EXPECT_TRUE(defaults.Validate().has_value());

@@ -103,17 +103,6 @@ Status ValidateFields(std::string_view prefix, const PoseRefinementOptions& o) {
   return Ok();
 }
 
-// The floor-plane pose of a camera: position (x, −z) and the heading of its
-// optical axis about world +y (of its x axis when it looks straight up or
-// down).
-Pose2 FloorPose(const Eigen::Isometry3d& world_T_camera) {
-  const Eigen::Matrix3d& r = world_T_camera.linear();
-  Eigen::Vector3d f = r.col(2);
-  if (std::hypot(f.x(), f.z()) < 0.2) f = r.col(0);
-  const Eigen::Vector3d& t = world_T_camera.translation();
-  return {t.x(), -t.z(), std::atan2(-f.z(), f.x())};
-}
-
 // The correction c as a world transform: a rotation about +y by c.yaw and a
 // floor translation (map (x, y) = world (x, −z)).
 Eigen::Isometry3d WorldCorrection(const Pose2& c) {
@@ -245,12 +234,21 @@ Status SliceNode(const capture::Capture& capture,
 
 }  // namespace
 
+Pose2 FloorPose(const Eigen::Isometry3d& world_T_camera) {
+  const Eigen::Matrix3d& r = world_T_camera.linear();
+  Eigen::Vector3d f = r.col(2);
+  if (std::hypot(f.x(), f.z()) < 0.2) f = r.col(0);
+  const Eigen::Vector3d& t = world_T_camera.translation();
+  return {t.x(), -t.z(), std::atan2(-f.z(), f.x())};
+}
+
 Status PoseRefinementOptions::Validate() const {
   return ValidateFields("pose_refinement", *this);
 }
 
 nlohmann::json ToJson(const PoseRefinementOptions& o) {
-  nlohmann::json j = {{"enabled", o.enabled}};
+  nlohmann::json j = {{"enabled", o.enabled},
+                      {"local_matching", o.local_matching}};
   for (const Range& r : Ranges(o)) {
     const bool integer = std::string_view(r.name) == "pixel_stride" ||
                          std::string_view(r.name) == "frame_stride" ||
@@ -276,6 +274,7 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   PoseRefinementOptions o;
   JsonReader r(j, std::string(source));
   r.Optional("enabled", o.enabled);
+  r.Optional("local_matching", o.local_matching);
   // Integers are read wide and narrowed after the range check.
   int64_t pixel_stride = o.pixel_stride, frame_stride = o.frame_stride,
           node_max_frames = o.node_max_frames,
@@ -454,6 +453,9 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   graph_options.max_iterations = o.optimize_iterations;
   graph_options.robust_loss_scale = o.robust_loss_scale;
   std::vector<int> loop_constraints, odometry_constraints;
+  // (closure attempt, its constraint) of the accepted attempts.
+  std::vector<std::pair<ptrdiff_t, int>> attempt_constraint;
+  bool in_consistency_pass = false;
   int pending_loops = 0, last_optimized = 0;
   double local_score_sum = 0;
   std::vector<Eigen::Vector2f> buffer;
@@ -548,14 +550,6 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
           LikelihoodField::Build(target, field_options);
       const ScanMatch m = SearchScan(field, query, here, window, match_options);
       const double hits = field.HitFraction(query, m.pose, kHitThreshold);
-      if (m.score < o.loop_min_score || hits < o.loop_min_hit_fraction) {
-        ++out.loops_rejected_score;
-        continue;
-      }
-      if (m.search_score - m.runner_up < o.loop_min_margin) {
-        ++out.loops_rejected_ambiguous;
-        continue;
-      }
       // Tie the closure to the visit's node nearest the match.
       int anchor = first;
       double best = std::numeric_limits<double>::infinity();
@@ -568,6 +562,29 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
         }
       }
       if (anchor == n) continue;
+      LoopClosureAttempt& a = out.closure_attempts.emplace_back();
+      a.from_frame = nodes[static_cast<size_t>(anchor)].first;
+      a.to_frame = node.first;
+      a.consistency_pass = in_consistency_pass;
+      a.estimated = graph.pose(anchor).Inverse() * here;
+      a.matched = graph.pose(anchor).Inverse() * m.pose;
+      a.score = m.score;
+      a.margin = m.search_score - m.runner_up;
+      a.hit_fraction = hits;
+      a.window_m = window.linear_m;
+      a.window_deg = window.angular_rad * kRadToDeg;
+      if (m.score < o.loop_min_score || hits < o.loop_min_hit_fraction) {
+        ++out.loops_rejected_score;
+        continue;
+      }
+      if (m.search_score - m.runner_up < o.loop_min_margin) {
+        a.outcome = LoopClosureAttempt::Outcome::kAmbiguous;
+        ++out.loops_rejected_ambiguous;
+        continue;
+      }
+      a.outcome = LoopClosureAttempt::Outcome::kAccepted;
+      attempt_constraint.emplace_back(std::ssize(out.closure_attempts) - 1,
+                                      static_cast<int>(graph.constraints().size()));
       loop_constraints.push_back(static_cast<int>(graph.constraints().size()));
       graph.AddConstraint({anchor,
                            n,
@@ -606,7 +623,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
          false});
 
     // Local: against the last submap_length_m of walk.
-    {
+    if (o.local_matching) {
       const auto t = Clock::now();
       int from = n - 1;
       while (from > 0 &&
@@ -685,6 +702,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   // again, in a small window, against all the walk at least
   // loop_min_separation_m away from it (later visits too), and the graph is
   // optimised again.
+  in_consistency_pass = true;
   for (int pass = 0; pass < o.consistency_passes; ++pass) {
     const auto t = Clock::now();
     int added = 0;
@@ -715,6 +733,11 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     out.loops_discounted += r > o.robust_loss_scale;
   }
   if (active_loops > 0) out.loop_residual_mean /= active_loops;
+  for (const auto& [attempt, k] : attempt_constraint) {
+    LoopClosureAttempt& a = out.closure_attempts[static_cast<size_t>(attempt)];
+    a.active = graph.constraints()[static_cast<size_t>(k)].active;
+    a.residual_sigma = graph.Residual(k);
+  }
   for (int k : odometry_constraints)
     out.odometry_residual_mean += graph.Residual(k);
   if (!odometry_constraints.empty())

@@ -367,6 +367,20 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
        At(map, "pose_refinement.loop_closures.rejected_ambiguous")},
       {"loops_discounted",
        At(map, "pose_refinement.loop_closures.discounted_by_robust_loss")},
+      // The closures scored against the true poses (wrong: off by more than
+      // closures_right_within_m / _deg).
+      {"loops_accepted_wrong",
+       At(metrics, "trajectory.closures.accepted_wrong")},
+      {"loops_active", At(metrics, "trajectory.closures.active")},
+      {"loops_active_wrong", At(metrics, "trajectory.closures.active_wrong")},
+      {"loops_ambiguous_right",
+       At(metrics, "trajectory.closures.ambiguous_right")},
+      {"loop_error_median_m",
+       At(metrics, "trajectory.closures.active_error_m.median")},
+      {"closures_right_within_m",
+       At(metrics, "trajectory.closures.right_within.m")},
+      {"closures_right_within_deg",
+       At(metrics, "trajectory.closures.right_within.deg")},
   };
 
   // Scenarios and reach: our routes on the built map against the paper's

@@ -19,7 +19,8 @@
 //      of walk or node_rotation_deg of turn, at most node_max_frames
 //      frames); a node's scan is its frames' points in the node's frame by
 //      the odometry (accurate over a second), thinned to one per cell.
-//   2. Local scan matching. Each node is matched against a likelihood field
+//   2. Local scan matching (local_matching; off by default, see there).
+//      Each node is matched against a likelihood field
 //      of the nodes of the last submap_length_m of walk, at their refined
 //      poses: a correlative search of ±local_window_m, ±local_window_deg
 //      around the odometry's prediction, then a continuous refinement
@@ -65,6 +66,7 @@
 #include "gist/common/status.h"
 #include "gist/map/occupancy_builder.h"
 #include "gist/map/pose_graph_2d.h"
+#include "gist/map/scan_matching.h"
 
 namespace gist::map {
 
@@ -92,9 +94,17 @@ struct PoseRefinementOptions {
   double node_rotation_deg = 20;
   int node_max_frames = 30;
 
-  // Local matching: the submap is the nodes of the last submap_length_m of
-  // walk; the search window around the odometry's prediction. Ranges:
-  // (0, 100] m, [0, 2] m, [0, 30]°.
+  // Local matching: each node matched against the nodes of the last
+  // submap_length_m of walk, the match a constraint beside the odometry's.
+  // Off by default: on this odometry (a phone's VIO, millimetres over a
+  // node's step) a match of a partial view against a partial submap adds
+  // bias, not information. With it on, the drift-free paper-grocery seed 1
+  // map lost 0.05 occupied IoU (ATE 0 → 3.4 cm) and tuning seed 11 0.02;
+  // off, the drift-free map is within 0.004 of the raw one. Kept for
+  // odometry that is worse than the scans (wheel odometry, a lost VIO).
+  bool local_matching = false;
+  // The submap's length; the search window around the odometry's
+  // prediction. Ranges: (0, 100] m, [0, 2] m, [0, 30]°.
   double submap_length_m = 8.0;
   double local_window_m = 0.05;
   double local_window_deg = 1.0;
@@ -132,15 +142,23 @@ struct PoseRefinementOptions {
   // difference to the best pose at least loop_exclusion_m (or
   // loop_exclusion_deg) from the best, in [0, 1]; ranges [0, 10] m,
   // [0, 90]°.
-  // Tuned on paper-grocery seed 11 and ci-small seeds 1 and 3 (none of
-  // them a reported seed): with a margin of 0.06 17 % of paper-grocery's
-  // accepted closures were off by more than 0.3 m against the true poses,
-  // with 0.10 and the outlier rejection below the map's occupied IoU rose
-  // from 0.52 to 0.64.
+  // Score, margin and hit fraction tuned on paper-grocery seed 11 and
+  // ci-small seeds 1 and 3 (none of them a reported seed): with a margin of
+  // 0.06 17 % of paper-grocery's accepted closures were off by more than
+  // 0.3 m against the true poses; with 0.10 and the outlier rejection the
+  // map's occupied IoU rose from 0.52 to 0.64.
+  // The exclusion is the width of one match's own peak in the score (the
+  // field's σ and a few cells), and must stay below the spacing of
+  // neighbouring shelf faces: at 0.5 m the competing peak of the face
+  // behind a gondola's back (0.5 m away) fell inside the exclusion, the
+  // margin compared against something worse, and 11 % of accepted closures
+  // were 0.5 m off (found on drift-free paper-grocery seed 1 and seed 2,
+  // whose closures were scored against the true poses); at 0.35 none of
+  // seed 11's active closures is off by more than 0.15 m.
   double loop_min_score = 0.45;
   double loop_min_margin = 0.10;
   double loop_min_hit_fraction = 0.5;
-  double loop_exclusion_m = 0.5;
+  double loop_exclusion_m = 0.35;
   double loop_exclusion_deg = 5.0;
 
   // Standard deviations of the constraints. Odometry between consecutive
@@ -196,6 +214,30 @@ nlohmann::json ToJson(const PoseRefinementOptions& o);
 Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
     const nlohmann::json& j, std::string_view source);
 
+// The floor-plane pose of a camera (world_T_camera, world +y up): position
+// (x, −z) and the heading of its optical axis about world +y (of its x axis
+// when it looks straight up or down). The plane refinement works in.
+Pose2 FloorPose(const Eigen::Isometry3d& world_T_camera);
+
+// One loop-closure attempt: the current node (its first frame, to_frame)
+// matched against an earlier visit, tied to the visit's node nearest the
+// match (its first frame, from_frame). Poses are floor poses (map x, y and
+// heading, as FloorPose gives them) of the two nodes' first frames.
+struct LoopClosureAttempt {
+  enum class Outcome { kAccepted, kLowScore, kAmbiguous };
+  int from_frame = 0, to_frame = 0;
+  Outcome outcome = Outcome::kLowScore;
+  bool consistency_pass = false;  // from the passes after the walk
+  // from⁻¹ · to: as the estimate had it before the match, and as matched.
+  Pose2 estimated, matched;
+  double score = 0, margin = 0, hit_fraction = 0;
+  double window_m = 0, window_deg = 0;
+  // Accepted attempts after the final optimisation: still in the graph (not
+  // dropped as an outlier) and the whitened residual.
+  bool active = false;
+  double residual_sigma = 0;
+};
+
 struct PoseRefinement {
   PoseRefinementOptions options;  // as used
   // Camera-to-world per capture frame: the odometry, and refined (equal to
@@ -227,6 +269,9 @@ struct PoseRefinement {
   double max_correction_m = 0;
   double final_correction_m = 0;
   double final_correction_deg = 0;
+  // Every closure attempt in the order tried (not in ToJson: evaluation
+  // scores them against the truth).
+  std::vector<LoopClosureAttempt> closure_attempts;
   double seconds =
       0;  // wall time (not in ToJson, so equal runs give equal JSON)
   double scan_seconds = 0, local_seconds = 0, loop_seconds = 0,

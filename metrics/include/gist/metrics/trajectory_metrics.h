@@ -54,6 +54,7 @@
 #include <vector>
 
 #include "gist/common/status.h"
+#include "gist/map/pose_refinement.h"
 
 namespace gist::metrics {
 
@@ -117,6 +118,47 @@ Result<TrajectoryError> ScoreTrajectory(
 // "end_error_m", "yaw_rmse_deg", "rpe": {"delta_m", "pairs", "rmse_m",
 // "mean_m", "max_m", "rotation_rmse_deg"}}; NaN as null.
 nlohmann::json ToJson(const TrajectoryError& error);
+
+// Loop closures scored against the truth: an attempt's matched relative
+// floor pose (map::LoopClosureAttempt::matched) against the true one,
+// FloorPose(truth[from])⁻¹ · FloorPose(truth[to]). A closure is right when
+// its translation error is at most max_error_m and its heading error at
+// most max_error_deg: a fraction of a shelf's depth, so that a match onto
+// the neighbouring face (0.3–0.6 m off) is wrong.
+struct ClosureScoreOptions {
+  double max_error_m = 0.15;   // range (0, 10]
+  double max_error_deg = 1.5;  // range (0, 90]
+};
+
+struct ClosureScore {
+  int attempts = 0;
+  int accepted = 0, accepted_wrong = 0;
+  // Accepted and still in the graph after outlier rejection.
+  int active = 0, active_wrong = 0;
+  // Rejected attempts whose match was right after all.
+  int ambiguous = 0, ambiguous_right = 0;
+  int low_score = 0, low_score_right = 0;
+  // Attempts whose true pose lay outside their search window (the estimate
+  // had drifted farther than the window allowed).
+  int truth_outside_window = 0;
+  // Errors of the active closures: median and 90th percentile of the
+  // translation (m), mean heading error (deg); NaN with none active.
+  double active_error_median_m = 0, active_error_p90_m = 0;
+  double active_yaw_error_mean_deg = 0;
+};
+
+// Errors (InvalidArgument): options out of range, an attempt's frame outside
+// `truth`.
+Result<ClosureScore> ScoreClosures(
+    const std::vector<map::LoopClosureAttempt>& attempts,
+    const std::vector<Eigen::Isometry3d>& truth,
+    const ClosureScoreOptions& options = {});
+// {"attempts", "accepted", "accepted_wrong", "active", "active_wrong",
+// "ambiguous", "ambiguous_right", "low_score", "low_score_right",
+// "truth_outside_window", "active_error_m": {"median", "p90"},
+// "active_yaw_error_mean_deg", "right_within": {"m", "deg"}}; NaN as null.
+nlohmann::json ToJson(const ClosureScore& score,
+                      const ClosureScoreOptions& options = {});
 
 // One line of a TUM trajectory file.
 struct TumPose {
