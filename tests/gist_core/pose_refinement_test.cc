@@ -237,7 +237,7 @@ TEST(PoseRefinement, RemovesTheDriftOfATwoLapWalk) {
   EXPECT_GT(raw, 0.4);
   EXPECT_LT(refined, 0.35 * raw) << "raw " << raw << " m, refined " << refined;
   EXPECT_GT(r->loops_accepted, 0);
-  EXPECT_EQ(r->local_matches, 0);  // off by default
+  EXPECT_GT(r->local_matches, r->nodes / 2);
   EXPECT_GT(r->optimizations, 0);
   // The attempt log agrees with the counts, and ties later to earlier.
   int accepted = 0, ambiguous = 0;
@@ -262,13 +262,14 @@ TEST(PoseRefinement, RemovesTheDriftOfATwoLapWalk) {
   }
 }
 
-TEST(PoseRefinement, LocalMatchingAddsAConstraintPerNode) {
+TEST(PoseRefinement, WithoutLocalMatchingOnlyClosuresCorrect) {
   PoseRefinementOptions o;
-  o.local_matching = true;
+  o.local_matching = false;
   auto r = RefinePoses(
       DriftedCapture(Drifted(TrueWalk(), 4.0, 0.02)), o, OccupancyOptions{});
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  EXPECT_GT(r->local_matches, r->nodes / 2);
+  EXPECT_EQ(r->local_matches, 0);
+  EXPECT_GT(r->loops_accepted, 0);
   EXPECT_LT(PositionRmse(r->refined), 0.35 * PositionRmse(r->raw));
 }
 
@@ -291,7 +292,8 @@ TEST(PoseRefinement, NoDriftStaysPut) {
   auto r =
       RefinePoses(TrueCapture(), PoseRefinementOptions{}, OccupancyOptions{});
   ASSERT_TRUE(r.has_value()) << r.error().message;
-  // Only loop closures move it (a few cm in a room of bare walls).
+  // Local matches of partial views are slightly biased (a few cm here, in
+  // a room of bare walls); loop closures hold the rest.
   EXPECT_LT(PositionRmse(r->refined), 0.08);
   EXPECT_LT(r->max_correction_m, 0.15);
 }

@@ -19,8 +19,8 @@
 //      of walk or node_rotation_deg of turn, at most node_max_frames
 //      frames); a node's scan is its frames' points in the node's frame by
 //      the odometry (accurate over a second), thinned to one per cell.
-//   2. Local scan matching (local_matching; off by default, see there).
-//      Each node is matched against a likelihood field
+//   2. Local scan matching (local_matching, see there). Each node is
+//      matched against a likelihood field
 //      of the nodes of the last submap_length_m of walk, at their refined
 //      poses: a correlative search of ±local_window_m, ±local_window_deg
 //      around the odometry's prediction, then a continuous refinement
@@ -96,13 +96,13 @@ struct PoseRefinementOptions {
 
   // Local matching: each node matched against the nodes of the last
   // submap_length_m of walk, the match a constraint beside the odometry's.
-  // Off by default: on this odometry (a phone's VIO, millimetres over a
-  // node's step) a match of a partial view against a partial submap adds
-  // bias, not information. With it on, the drift-free paper-grocery seed 1
-  // map lost 0.05 occupied IoU (ATE 0 → 3.4 cm) and tuning seed 11 0.02;
-  // off, the drift-free map is within 0.004 of the raw one. Kept for
-  // odometry that is worse than the scans (wheel odometry, a lost VIO).
-  bool local_matching = false;
+  // It costs a little where there is no drift (a match of a partial view
+  // against a partial submap is biased by a few centimetres: the drift-free
+  // paper-grocery seed 1 map loses 0.05 occupied IoU with it, 0.004
+  // without) and keeps the walk between closures consistent where the
+  // drift is large (paper-grocery seeds 2 and 3: ATE 0.12 / 0.18 m with it,
+  // 0.85 / 0.78 m without, the closures falling out of their windows).
+  bool local_matching = true;
   // The submap's length; the search window around the odometry's
   // prediction. Ranges: (0, 100] m, [0, 2] m, [0, 30]°.
   double submap_length_m = 8.0;
