@@ -298,6 +298,23 @@ TEST(PoseRefinement, NoDriftStaysPut) {
   EXPECT_LT(r->max_correction_m, 0.15);
 }
 
+TEST(PoseRefinement, LocalMatchesUseOnlyWhatTheSubmapHasSeen) {
+  // Without drift and without closures only the local matches move the
+  // walk: every point beyond the submap's frontier pulls its match back
+  // along the walk, and the overlap rule removes that bias.
+  PoseRefinementOptions o;
+  o.loop_every_nodes = 1000;
+  o.local_min_overlap = 0;
+  auto all = RefinePoses(TrueCapture(), o, OccupancyOptions{});
+  o.local_min_overlap = 0.3;
+  auto overlap = RefinePoses(TrueCapture(), o, OccupancyOptions{});
+  ASSERT_TRUE(all.has_value() && overlap.has_value());
+  EXPECT_GT(overlap->local_matches, overlap->nodes / 2);
+  EXPECT_LT(PositionRmse(overlap->refined), 0.5 * PositionRmse(all->refined))
+      << "all points " << PositionRmse(all->refined) << " m, overlap "
+      << PositionRmse(overlap->refined) << " m";
+}
+
 TEST(PoseRefinement, DisabledReturnsTheOdometry) {
   const capture::Capture capture = DriftedCapture(Drifted(TrueWalk(), 4, 0.02));
   PoseRefinementOptions o;

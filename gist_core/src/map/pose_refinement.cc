@@ -60,6 +60,7 @@ std::vector<Range> Ranges(const PoseRefinementOptions& o) {
       {"local_window_m", o.local_window_m, 0, 2, false},
       {"local_window_deg", o.local_window_deg, 0, 30, false},
       {"local_min_score", o.local_min_score, 0, 1, false},
+      {"local_min_overlap", o.local_min_overlap, 0, 1, false},
       {"loop_every_nodes", double(o.loop_every_nodes), 1, 1000, false},
       {"loop_min_separation_m", o.loop_min_separation_m, 0, 1000, false},
       {"loop_search_radius_m", o.loop_search_radius_m, 0, 50, true},
@@ -295,6 +296,7 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   r.Optional("local_window_m", o.local_window_m);
   r.Optional("local_window_deg", o.local_window_deg);
   r.Optional("local_min_score", o.local_min_score);
+  r.Optional("local_min_overlap", o.local_min_overlap);
   r.Optional("loop_every_nodes", loop_every_nodes);
   r.Optional("loop_min_separation_m", o.loop_min_separation_m);
   r.Optional("loop_search_radius_m", o.loop_search_radius_m);
@@ -633,9 +635,23 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
       const Pose2 world{};
       const LikelihoodField field = LikelihoodField::Build(
           collect(from, n - 1, world, [](int) { return true; }), field_options);
+      // Only the node's points on what the submap has seen: a point beyond
+      // its frontier (the next metre of a shelf) is pulled back onto the
+      // last point the submap knows, and all of them together would pull
+      // the match back along the walk.
+      std::vector<Eigen::Vector2f> overlap;
+      for (const auto& p : node.scan) {
+        const Eigen::Vector2d w = predicted * p.cast<double>();
+        if (field.At(static_cast<int>(std::floor((w.x() - field.origin_m().x()) /
+                                                 field.resolution_m())),
+                     static_cast<int>(std::floor((w.y() - field.origin_m().y()) /
+                                                 field.resolution_m()))) >=
+            o.local_min_overlap)
+          overlap.push_back(p);
+      }
       const ScanMatch m =
           MatchScan(field,
-                    node.scan,
+                    overlap,
                     predicted,
                     {o.local_window_m, o.local_window_deg * kDegToRad},
                     match_options);
@@ -643,7 +659,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
       // odometry is more precise than a match of a partial view against a
       // partial submap, so the match enters the graph only as a constraint
       // of its own (weaker) standard deviation.
-      if (std::ssize(node.scan) >= kMinScanPoints &&
+      if (std::ssize(overlap) >= kMinScanPoints &&
           std::ssize(buffer) >= kMinSubmapPoints &&
           m.score >= o.local_min_score) {
         graph.AddConstraint({n - 1,

@@ -96,12 +96,10 @@ struct PoseRefinementOptions {
 
   // Local matching: each node matched against the nodes of the last
   // submap_length_m of walk, the match a constraint beside the odometry's.
-  // It costs a little where there is no drift (a match of a partial view
-  // against a partial submap is biased by a few centimetres: the drift-free
-  // paper-grocery seed 1 map loses 0.05 occupied IoU with it, 0.004
-  // without) and keeps the walk between closures consistent where the
-  // drift is large (paper-grocery seeds 2 and 3: ATE 0.12 / 0.18 m with it,
-  // 0.85 / 0.78 m without, the closures falling out of their windows).
+  // It keeps the walk between closures consistent where the drift is large
+  // (paper-grocery seeds 2 and 3: ATE 0.12 / 0.18 m with it, 0.85 / 0.78 m
+  // without, the closures falling out of their windows); see
+  // local_min_overlap for what it costs without drift.
   bool local_matching = true;
   // The submap's length; the search window around the odometry's
   // prediction. Ranges: (0, 100] m, [0, 2] m, [0, 30]°.
@@ -111,6 +109,14 @@ struct PoseRefinementOptions {
   // A local match below this score is not used (the node keeps the
   // odometry's prediction). Range [0, 1].
   double local_min_score = 0.35;
+  // A node's points enter its local match only where the submap's field at
+  // the odometry's prediction is at least this (0.3: within 1.55 σ of a
+  // submap point). Points beyond the submap's frontier are pulled onto its
+  // last known point, which biases every match back along the walk: with
+  // all points (0) the drift-free paper-grocery seed 1 map lost 0.057
+  // occupied IoU (ATE 3.4 cm), with 0.3 it is within 0.001 of the raw map
+  // (ATE 1.7 cm). Range [0, 1].
+  double local_min_overlap = 0.3;
 
   // Loop closure. A closure is tried every loop_every_nodes nodes against
   // nodes at least loop_min_separation_m of walk earlier, within
