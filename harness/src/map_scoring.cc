@@ -1,6 +1,8 @@
 #include "map_scoring.h"
 
 #include <chrono>
+#include <cmath>
+#include <numbers>
 
 #include "gist/common/strings.h"
 #include "gist/generators/simulated_sensors.h"
@@ -91,6 +93,34 @@ Result<std::string> ScoreMapAgainstTruth(
                          {"odometry", metrics::ToJson(raw)},
                          {"refined", metrics::ToJson(refined)},
                          {"closures", metrics::ToJson(closures)}};
+    // The map's frame is the first pose's, so a map that is right in itself
+    // but turned by the drift of the walk's first passes scores low on
+    // the IoU above. Scored again with the gauge removed: the map rebuilt
+    // on the refined poses moved by the ATE alignment, restricted to the
+    // floor (a rotation about +y and a floor translation).
+    const Eigen::Isometry3d& a = refined.truth_T_estimate;
+    const double yaw = std::atan2(a.linear()(0, 2), a.linear()(0, 0));
+    Eigen::Isometry3d gauge = Eigen::Isometry3d::Identity();
+    gauge.linear() =
+        Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    gauge.translation() =
+        Eigen::Vector3d(a.translation().x(), 0, a.translation().z());
+    std::vector<Eigen::Isometry3d> aligned;
+    aligned.reserve(refinement->refined.size());
+    for (const auto& p : refinement->refined) aligned.push_back(gauge * p);
+    GIST_ASSIGN_OR_RETURN(const capture::Capture aligned_capture,
+                          capture.WithPoses(aligned));
+    map::OccupancyOptions occupancy_options = params.occupancy;
+    GIST_ASSIGN_OR_RETURN(
+        const map::OccupancyBuild aligned_build,
+        map::BuildOccupancy(aligned_capture, occupancy_options));
+    nlohmann::json aligned_score = metrics::ToJson(
+        metrics::ScoreOccupancy(aligned_build.grid, store.occupancy));
+    aligned_score["alignment"] = {
+        {"yaw_deg", yaw * 180.0 / std::numbers::pi},
+        {"floor_translation_m",
+         {a.translation().x(), -a.translation().z()}}};
+    doc["occupancy_aligned"] = std::move(aligned_score);
   }
   lap("store_and_geometry");
   std::string product_summary, zone_summary;

@@ -213,6 +213,9 @@ ReportTable MapQuality(const json& r) {
   add("Loop closure error, median (m)",
       Num(At(r, "trajectory.loop_error_median_m"), 3));
   add("Occupied IoU", Num(At(r, "occupancy.iou_occupied")));
+  add("Occupied IoU, map frame aligned to the truth (gauge removed)",
+      Num(At(r, "occupancy.iou_occupied_aligned")) + " (turned " +
+          Num(At(r, "occupancy.alignment_yaw_deg"), 2) + "°)");
   add("Occupied precision", Num(At(r, "occupancy.precision_occupied")));
   add("Occupied recall", Num(At(r, "occupancy.recall_occupied")));
   add("Occupied F1 within tolerance",

@@ -334,6 +334,12 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"coverage", At(occ, "coverage")},
       {"resolution_m", At(occ, "resolution_m")},
       {"frames_used", At(map, "occupancy.build.frames_used")},
+      // The map rebuilt with its frame aligned to the truth's (the first
+      // pose's gauge removed; map_scoring.cc), beside the strict IoU above.
+      {"iou_occupied_aligned", At(metrics, "occupancy_aligned.occupied.iou")},
+      {"iou_free_aligned", At(metrics, "occupancy_aligned.free.iou")},
+      {"alignment_yaw_deg",
+       At(metrics, "occupancy_aligned.alignment.yaw_deg")},
   };
   GIST_ASSIGN_OR_RETURN(json topo, require(metrics, metrics_path, "topology"));
   r["topology"] = {
