@@ -57,6 +57,14 @@ cp -r "$work/cap/depth" "$work/cap/confidence" "$work/cap/odometry.csv" \
 "$gist" -q map "$work/scan" --out "$work/scanmap" || fail "map of a capture without RGB"
 [ -s "$work/scanmap/occupancy.pgm" ] || fail "no occupancy from the RGB-less scan"
 [ ! -e "$work/scanmap/metrics.json" ] || fail "metrics without ground truth"
+# A scan with depth and poses only gets its refined trajectory too (TUM).
+for t in odometry refined; do
+  [ "$(grep -vc '^#' "$work/scanmap/trajectory_$t.tum")" -eq \
+    "$(($(wc -l <"$work/scan/odometry.csv") - 1))" ] ||
+    fail "trajectory_$t.tum of the RGB-less scan: not one pose per frame"
+done
+grep -q '"pose_refinement"' "$work/scanmap/map.json" ||
+  fail "no pose_refinement statistics in the RGB-less scan's map.json"
 [ ! -e "$work/scanmap/products.png" ] || fail "products without RGB"
 grep -q '"products": \[' "$work/scanmap/map.json" && fail "products in an RGB-less map"
 
