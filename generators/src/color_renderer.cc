@@ -77,9 +77,8 @@ namespace gist::generators {
 namespace {
 
 // Mesa's global state (dispatch tables, the llvmpipe screen) is touched when a
-// context is created, first made current and destroyed: those steps run one
-// thread at a time, as `gist render` starts and ends a renderer per worker at
-// once.
+// context is created, made current, draws and is destroyed: those steps run
+// one thread at a time (`gist render` has a renderer per worker).
 std::mutex& MesaGlobalMutex() {
   static std::mutex mu;
   return mu;
@@ -514,6 +513,15 @@ class OsMesaColorRenderer final : public ColorRenderer {
       return InvalidArgument("ColorRenderer::Render: pose is not finite");
     }
     if (rgb == nullptr && instance_ids == nullptr) return Ok();
+    // One thread draws at a time. Two contexts drawing at once on
+    // different threads crashed inside llvmpipe (Debian 12's Mesa 22.3),
+    // now and then and only under load: a core dump of
+    // `gist bench --preset ci-small --every 60 --stop-after render` had one
+    // worker faulting in OSMesa's draw while the other waited on a Mesa
+    // lock (2 crashes in 18 runs, three benches at once on 2 cores).
+    // llvmpipe rasterises on its own threads, so colour still uses the
+    // cores; depth (Embree) still runs on every worker at once.
+    std::lock_guard lock(MesaGlobalMutex());
     GIST_RETURN_IF_ERROR(MakeCurrent());
     const bool same_pose =
         (previous_world_T_camera.matrix() - world_T_camera.matrix())
