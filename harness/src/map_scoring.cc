@@ -85,10 +85,9 @@ Result<std::string> ScoreMapAgainstTruth(
     GIST_ASSIGN_OR_RETURN(const metrics::TrajectoryError refined,
                           metrics::ScoreTrajectory(refinement->refined,
                                                    truth_poses.world_T_camera));
-    GIST_ASSIGN_OR_RETURN(
-        const metrics::ClosureScore closures,
-        metrics::ScoreClosures(refinement->closure_attempts,
-                               truth_poses.world_T_camera));
+    GIST_ASSIGN_OR_RETURN(const metrics::ClosureScore closures,
+                          metrics::ScoreClosures(refinement->closure_attempts,
+                                                 truth_poses.world_T_camera));
     doc["trajectory"] = {{"refinement_enabled", refinement->options.enabled},
                          {"odometry", metrics::ToJson(raw)},
                          {"refined", metrics::ToJson(refined)},
@@ -118,8 +117,7 @@ Result<std::string> ScoreMapAgainstTruth(
         metrics::ScoreOccupancy(aligned_build.grid, store.occupancy));
     aligned_score["alignment"] = {
         {"yaw_deg", yaw * 180.0 / std::numbers::pi},
-        {"floor_translation_m",
-         {a.translation().x(), -a.translation().z()}}};
+        {"floor_translation_m", {a.translation().x(), -a.translation().z()}}};
     doc["occupancy_aligned"] = std::move(aligned_score);
   }
   lap("store_and_geometry");

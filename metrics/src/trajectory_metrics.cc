@@ -363,9 +363,8 @@ Result<ClosureScore> ScoreClosures(
       const double x = q * static_cast<double>(active_errors.size() - 1);
       const auto lo = static_cast<size_t>(std::floor(x));
       const size_t hi = std::min(lo + 1, active_errors.size() - 1);
-      return active_errors[lo] +
-             (x - static_cast<double>(lo)) *
-                 (active_errors[hi] - active_errors[lo]);
+      return active_errors[lo] + (x - static_cast<double>(lo)) *
+                                     (active_errors[hi] - active_errors[lo]);
     };
     s.active_error_median_m = quantile(0.5);
     s.active_error_p90_m = quantile(0.9);

@@ -295,7 +295,7 @@ TEST(ScoreClosures, CountsRightAndWrongClosuresByOutcome) {
   using O = map::LoopClosureAttempt::Outcome;
   const std::vector<Isometry3d> truth = TrajArcWalk();
   std::vector<map::LoopClosureAttempt> attempts = {
-      TrajAttempt(truth, 0, 100, O::kAccepted, 0.02),       // right
+      TrajAttempt(truth, 0, 100, O::kAccepted, 0.02),        // right
       TrajAttempt(truth, 5, 110, O::kAccepted, 0.04, 0.03),  // right, 5 cm
       TrajAttempt(truth, 7, 111, O::kAccepted, 0.5),         // next shelf
       TrajAttempt(truth, 9, 112, O::kAccepted, 0.0, 0, 3),   // 3° off
@@ -303,7 +303,7 @@ TEST(ScoreClosures, CountsRightAndWrongClosuresByOutcome) {
       TrajAttempt(truth, 3, 91, O::kAmbiguous, 0.4),
       TrajAttempt(truth, 4, 92, O::kLowScore, 0.3),
   };
-  attempts[3].active = false;  // dropped as an outlier
+  attempts[3].active = false;    // dropped as an outlier
   attempts[6].estimated.x += 2;  // the truth outside the 1 m window
   Result<ClosureScore> s = ScoreClosures(attempts, truth);
   ASSERT_TRUE(s.has_value()) << s.error().message;
@@ -330,8 +330,8 @@ TEST(ScoreClosures, NoneActiveGivesNullErrorsAndBadInputIsAnError) {
   Result<ClosureScore> s = ScoreClosures({}, truth);
   ASSERT_TRUE(s.has_value());
   EXPECT_TRUE(ToJson(*s)["active_error_m"]["median"].is_null());
-  auto bad = TrajAttempt(
-      truth, 0, 10, map::LoopClosureAttempt::Outcome::kAccepted, 0);
+  auto bad =
+      TrajAttempt(truth, 0, 10, map::LoopClosureAttempt::Outcome::kAccepted, 0);
   bad.to_frame = 500;
   Result<ClosureScore> e = ScoreClosures({bad}, truth);
   ASSERT_FALSE(e.has_value());

@@ -585,8 +585,9 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
         continue;
       }
       a.outcome = LoopClosureAttempt::Outcome::kAccepted;
-      attempt_constraint.emplace_back(std::ssize(out.closure_attempts) - 1,
-                                      static_cast<int>(graph.constraints().size()));
+      attempt_constraint.emplace_back(
+          std::ssize(out.closure_attempts) - 1,
+          static_cast<int>(graph.constraints().size()));
       loop_constraints.push_back(static_cast<int>(graph.constraints().size()));
       graph.AddConstraint({anchor,
                            n,
@@ -642,10 +643,11 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
       std::vector<Eigen::Vector2f> overlap;
       for (const auto& p : node.scan) {
         const Eigen::Vector2d w = predicted * p.cast<double>();
-        if (field.At(static_cast<int>(std::floor((w.x() - field.origin_m().x()) /
-                                                 field.resolution_m())),
-                     static_cast<int>(std::floor((w.y() - field.origin_m().y()) /
-                                                 field.resolution_m()))) >=
+        if (field.At(
+                static_cast<int>(std::floor((w.x() - field.origin_m().x()) /
+                                            field.resolution_m())),
+                static_cast<int>(std::floor((w.y() - field.origin_m().y()) /
+                                            field.resolution_m()))) >=
             o.local_min_overlap)
           overlap.push_back(p);
       }

@@ -338,8 +338,7 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       // pose's gauge removed; map_scoring.cc), beside the strict IoU above.
       {"iou_occupied_aligned", At(metrics, "occupancy_aligned.occupied.iou")},
       {"iou_free_aligned", At(metrics, "occupancy_aligned.free.iou")},
-      {"alignment_yaw_deg",
-       At(metrics, "occupancy_aligned.alignment.yaw_deg")},
+      {"alignment_yaw_deg", At(metrics, "occupancy_aligned.alignment.yaw_deg")},
   };
   GIST_ASSIGN_OR_RETURN(json topo, require(metrics, metrics_path, "topology"));
   r["topology"] = {
