@@ -109,10 +109,9 @@ Result<std::string> ScoreMapAgainstTruth(
     for (const auto& p : refinement->refined) aligned.push_back(gauge * p);
     GIST_ASSIGN_OR_RETURN(const capture::Capture aligned_capture,
                           capture.WithPoses(aligned));
-    map::OccupancyOptions occupancy_options = params.occupancy;
     GIST_ASSIGN_OR_RETURN(
         const map::OccupancyBuild aligned_build,
-        map::BuildOccupancy(aligned_capture, occupancy_options));
+        map::BuildOccupancy(aligned_capture, params.occupancy));
     nlohmann::json aligned_score = metrics::ToJson(
         metrics::ScoreOccupancy(aligned_build.grid, store.occupancy));
     aligned_score["alignment"] = {

@@ -296,18 +296,12 @@ Result<ClosureScore> ScoreClosures(
     const std::vector<map::LoopClosureAttempt>& attempts,
     const std::vector<Eigen::Isometry3d>& truth,
     const ClosureScoreOptions& options) {
-  if (!(options.max_error_m > 0 && options.max_error_m <= 10) ||
-      !(options.max_error_deg > 0 && options.max_error_deg <= 90)) {
-    return InvalidArgument(StrFormat(
-        "closure_score: max_error_m = %g must be in (0, 10], max_error_deg = "
-        "%g in (0, 90]",
-        options.max_error_m,
-        options.max_error_deg));
-  }
-  constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+  GIST_RETURN_IF_ERROR(CheckOptionRange(
+      "closure_score", "max_error_m", options.max_error_m, 0, 10, true));
+  GIST_RETURN_IF_ERROR(CheckOptionRange(
+      "closure_score", "max_error_deg", options.max_error_deg, 0, 90, true));
   ClosureScore s;
-  std::vector<double> active_errors;
-  double active_yaw_sum = 0;
+  std::vector<double> active_errors, active_yaw_errors;
   const auto n = static_cast<int64_t>(truth.size());
   for (const map::LoopClosureAttempt& a : attempts) {
     if (a.from_frame < 0 || a.to_frame < 0 || a.from_frame >= n ||
@@ -322,8 +316,9 @@ Result<ClosureScore> ScoreClosures(
         map::FloorPose(truth[static_cast<size_t>(a.from_frame)]).Inverse() *
         map::FloorPose(truth[static_cast<size_t>(a.to_frame)]);
     auto errors = [&t](const map::Pose2& p) {
-      return std::pair{(p.translation() - t.translation()).norm(),
-                       std::abs(map::WrapAngle(p.yaw - t.yaw)) * kRadToDeg};
+      return std::pair{
+          (p.translation() - t.translation()).norm(),
+          std::abs(map::WrapAngle(p.yaw - t.yaw)) * kTrajectoryRadToDeg};
     };
     const auto [error_m, error_deg] = errors(a.matched);
     const bool right =
@@ -340,7 +335,7 @@ Result<ClosureScore> ScoreClosures(
           ++s.active;
           s.active_wrong += !right;
           active_errors.push_back(error_m);
-          active_yaw_sum += error_deg;
+          active_yaw_errors.push_back(error_deg);
         }
         break;
       case map::LoopClosureAttempt::Outcome::kAmbiguous:
@@ -353,32 +348,25 @@ Result<ClosureScore> ScoreClosures(
         break;
     }
   }
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (active_errors.empty()) {
-    s.active_error_median_m = s.active_error_p90_m = nan;
-    s.active_yaw_error_mean_deg = nan;
-  } else {
+  s.active_error_median_m = SummariseTrajectoryResiduals(active_errors).median;
+  s.active_yaw_error_mean_deg =
+      SummariseTrajectoryResiduals(active_yaw_errors).mean;
+  s.active_error_p90_m = kTrajectoryNaN;
+  if (!active_errors.empty()) {
     std::sort(active_errors.begin(), active_errors.end());
-    auto quantile = [&](double q) {
-      const double x = q * static_cast<double>(active_errors.size() - 1);
-      const auto lo = static_cast<size_t>(std::floor(x));
-      const size_t hi = std::min(lo + 1, active_errors.size() - 1);
-      return active_errors[lo] + (x - static_cast<double>(lo)) *
-                                     (active_errors[hi] - active_errors[lo]);
-    };
-    s.active_error_median_m = quantile(0.5);
-    s.active_error_p90_m = quantile(0.9);
-    s.active_yaw_error_mean_deg =
-        active_yaw_sum / static_cast<double>(active_errors.size());
+    // Linear interpolation between the closest ranks.
+    const double x = 0.9 * static_cast<double>(active_errors.size() - 1);
+    const auto lo = static_cast<size_t>(std::floor(x));
+    const size_t hi = std::min(lo + 1, active_errors.size() - 1);
+    s.active_error_p90_m =
+        active_errors[lo] +
+        (x - static_cast<double>(lo)) * (active_errors[hi] - active_errors[lo]);
   }
   return s;
 }
 
 nlohmann::json ToJson(const ClosureScore& s,
                       const ClosureScoreOptions& options) {
-  auto num = [](double v) {
-    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-  };
   return {{"attempts", s.attempts},
           {"accepted", s.accepted},
           {"accepted_wrong", s.accepted_wrong},
@@ -390,9 +378,10 @@ nlohmann::json ToJson(const ClosureScore& s,
           {"low_score_right", s.low_score_right},
           {"truth_outside_window", s.truth_outside_window},
           {"active_error_m",
-           {{"median", num(s.active_error_median_m)},
-            {"p90", num(s.active_error_p90_m)}}},
-          {"active_yaw_error_mean_deg", num(s.active_yaw_error_mean_deg)},
+           {{"median", TrajectoryJsonNumber(s.active_error_median_m)},
+            {"p90", TrajectoryJsonNumber(s.active_error_p90_m)}}},
+          {"active_yaw_error_mean_deg",
+           TrajectoryJsonNumber(s.active_yaw_error_mean_deg)},
           {"right_within",
            {{"m", options.max_error_m}, {"deg", options.max_error_deg}}}};
 }

@@ -454,9 +454,9 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   PoseGraphOptions graph_options;
   graph_options.max_iterations = o.optimize_iterations;
   graph_options.robust_loss_scale = o.robust_loss_scale;
+  // loop_constraints holds the accepted closure attempts' constraints, in
+  // the attempts' order.
   std::vector<int> loop_constraints, odometry_constraints;
-  // (closure attempt, its constraint) of the accepted attempts.
-  std::vector<std::pair<ptrdiff_t, int>> attempt_constraint;
   bool in_consistency_pass = false;
   int pending_loops = 0, last_optimized = 0;
   double local_score_sum = 0;
@@ -579,15 +579,12 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
         ++out.loops_rejected_score;
         continue;
       }
-      if (m.search_score - m.runner_up < o.loop_min_margin) {
+      if (a.margin < o.loop_min_margin) {
         a.outcome = LoopClosureAttempt::Outcome::kAmbiguous;
         ++out.loops_rejected_ambiguous;
         continue;
       }
       a.outcome = LoopClosureAttempt::Outcome::kAccepted;
-      attempt_constraint.emplace_back(
-          std::ssize(out.closure_attempts) - 1,
-          static_cast<int>(graph.constraints().size()));
       loop_constraints.push_back(static_cast<int>(graph.constraints().size()));
       graph.AddConstraint({anchor,
                            n,
@@ -642,13 +639,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
       // the match back along the walk.
       std::vector<Eigen::Vector2f> overlap;
       for (const auto& p : node.scan) {
-        const Eigen::Vector2d w = predicted * p.cast<double>();
-        if (field.At(
-                static_cast<int>(std::floor((w.x() - field.origin_m().x()) /
-                                            field.resolution_m())),
-                static_cast<int>(std::floor((w.y() - field.origin_m().y()) /
-                                            field.resolution_m()))) >=
-            o.local_min_overlap)
+        if (field.ValueAt(predicted * p.cast<double>()) >= o.local_min_overlap)
           overlap.push_back(p);
       }
       const ScanMatch m =
@@ -751,8 +742,10 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     out.loops_discounted += r > o.robust_loss_scale;
   }
   if (active_loops > 0) out.loop_residual_mean /= active_loops;
-  for (const auto& [attempt, k] : attempt_constraint) {
-    LoopClosureAttempt& a = out.closure_attempts[static_cast<size_t>(attempt)];
+  size_t accepted = 0;
+  for (LoopClosureAttempt& a : out.closure_attempts) {
+    if (a.outcome != LoopClosureAttempt::Outcome::kAccepted) continue;
+    const int k = loop_constraints[accepted++];
     a.active = graph.constraints()[static_cast<size_t>(k)].active;
     a.residual_sigma = graph.Residual(k);
   }

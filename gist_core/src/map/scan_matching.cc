@@ -380,12 +380,7 @@ double LikelihoodField::Score(const std::vector<Eigen::Vector2f>& points_local,
                               const Pose2& pose) const {
   if (points_local.empty()) return 0;
   double sum = 0;
-  for (const auto& q : points_local) {
-    const Eigen::Vector2d m = pose * q.cast<double>();
-    sum +=
-        At(static_cast<int>(std::floor((m.x() - origin_.x()) / resolution_)),
-           static_cast<int>(std::floor((m.y() - origin_.y()) / resolution_)));
-  }
+  for (const auto& q : points_local) sum += ValueAt(pose * q.cast<double>());
   return sum / static_cast<double>(points_local.size());
 }
 
@@ -395,13 +390,8 @@ double LikelihoodField::HitFraction(
     double threshold) const {
   if (points_local.empty()) return 0;
   int hits = 0;
-  for (const auto& q : points_local) {
-    const Eigen::Vector2d m = pose * q.cast<double>();
-    hits +=
-        At(static_cast<int>(std::floor((m.x() - origin_.x()) / resolution_)),
-           static_cast<int>(std::floor((m.y() - origin_.y()) / resolution_))) >=
-        threshold;
-  }
+  for (const auto& q : points_local)
+    hits += ValueAt(pose * q.cast<double>()) >= threshold;
   return static_cast<double>(hits) / static_cast<double>(points_local.size());
 }
 

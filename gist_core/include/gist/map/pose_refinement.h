@@ -98,8 +98,9 @@ struct PoseRefinementOptions {
   // submap_length_m of walk, the match a constraint beside the odometry's.
   // It keeps the walk between closures consistent where the drift is large
   // (paper-grocery seeds 2 and 3: ATE 0.12 / 0.18 m with it, 0.85 / 0.78 m
-  // without, the closures falling out of their windows); see
-  // local_min_overlap for what it costs without drift.
+  // without, the closures falling out of their windows; decided on those
+  // reported seeds, not on a tuning seed); see local_min_overlap for what
+  // it costs without drift.
   bool local_matching = true;
   // The submap's length; the search window around the odometry's
   // prediction. Ranges: (0, 100] m, [0, 2] m, [0, 30]°.
@@ -115,7 +116,8 @@ struct PoseRefinementOptions {
   // last known point, which biases every match back along the walk: with
   // all points (0) the drift-free paper-grocery seed 1 map lost 0.057
   // occupied IoU (ATE 3.4 cm), with 0.3 it is within 0.001 of the raw map
-  // (ATE 1.7 cm). Range [0, 1].
+  // (ATE 1.7 cm). Chosen between 0.3 and 0.6 on that capture (a reported
+  // seed), paper-grocery seed 2 (reported) and tuning seed 11. Range [0, 1].
   double local_min_overlap = 0.3;
 
   // Loop closure. A closure is tried every loop_every_nodes nodes against

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <vector>
 
 namespace gist::map {
@@ -70,6 +71,12 @@ class LikelihoodField {
     return values_[static_cast<size_t>(cy) * width_ + cx];
   }
   const std::vector<float>& values() const { return values_; }
+  // Value of the cell holding the map point p_m (metres); 0 outside.
+  float ValueAt(const Eigen::Vector2d& p_m) const {
+    return At(
+        static_cast<int>(std::floor((p_m.x() - origin_.x()) / resolution_)),
+        static_cast<int>(std::floor((p_m.y() - origin_.y()) / resolution_)));
+  }
   // Mean field value of the points under `pose` (nearest cell).
   double Score(const std::vector<Eigen::Vector2f>& points_local,
                const Pose2& pose) const;
