@@ -79,41 +79,38 @@ std::optional<fs::path> CaptureDir(const fs::path& map_dir) {
   return std::nullopt;
 }
 
-Status ReadGroundTruth(const fs::path& map_dir, RouteStart* start) {
-  start->capture_dir = CaptureDir(map_dir);
-  if (start->capture_dir &&
-      fs::exists(*start->capture_dir / "ground_truth" / "scene.json"))
-    start->scene_json = *start->capture_dir / "ground_truth" / "scene.json";
-  if (start->scene_json) {
-    GIST_ASSIGN_OR_RETURN(start->scene, scenes::ReadScene(*start->scene_json));
+Result<CaptureScene> ReadCaptureScene(const fs::path& map_dir) {
+  CaptureScene out;
+  out.capture_dir = CaptureDir(map_dir);
+  if (out.capture_dir &&
+      fs::exists(*out.capture_dir / "ground_truth" / "scene.json"))
+    out.scene_json = *out.capture_dir / "ground_truth" / "scene.json";
+  if (out.scene_json) {
+    GIST_ASSIGN_OR_RETURN(out.scene, scenes::ReadScene(*out.scene_json));
   }
-  return {};
+  return out;
 }
 
 Result<RouteStart> FindRouteStart(const fs::path& map_dir,
-                                  const topology::Graph& graph) {
+                                  const bundle::LoadedMap& map) {
   RouteStart start;
-  GIST_RETURN_IF_ERROR(ReadGroundTruth(map_dir, &start));
-  if (start.scene) {
-    start.p_m = start.scene->entrance.p_m;
-    start.heading_deg = start.scene->entrance.yaw_rad * 180.0 / M_PI;
-    start.source = "the entrance (" + start.scene_json->string() + ")";
-  } else if (start.capture_dir) {
+  if (map.start) {
+    start.p_m = map.start->position_m;
+    start.heading_deg = map.start->heading_deg;
+    start.source = "the map's start (the capture's first pose)";
+  } else if (const std::optional<fs::path> capture_dir = CaptureDir(map_dir)) {
+    // A bundle from before map.json had "start".
     GIST_ASSIGN_OR_RETURN(capture::Capture cap,
-                          capture::Capture::Open(*start.capture_dir));
+                          capture::Capture::Open(*capture_dir));
     if (cap.frames().empty())
-      return MakeError(
-          ErrorCode::kInvalidArgument,
-          start.capture_dir->string() + ": the capture has no frames");
-    const Eigen::Isometry3d& pose = cap.frame(0).world_T_camera;
-    start.p_m = {pose.translation().x(), -pose.translation().z()};
-    const Eigen::Vector3d f = pose.linear().col(2);
-    if (std::hypot(f.x(), f.z()) > 1e-6)
-      start.heading_deg = std::atan2(-f.z(), f.x()) * 180.0 / M_PI;
-    start.source =
-        "the capture's first pose (" + start.capture_dir->string() + ")";
-  } else if (const int n = semantic::DefaultStartNode(graph); n >= 0) {
-    start.p_m = graph.node(n).position_m;
+      return MakeError(ErrorCode::kInvalidArgument,
+                       capture_dir->string() + ": the capture has no frames");
+    const bundle::MapStart s = bundle::StartOf(cap);
+    start.p_m = s.position_m;
+    start.heading_deg = s.heading_deg;
+    start.source = "the capture's first pose (" + capture_dir->string() + ")";
+  } else if (const int n = semantic::DefaultStartNode(map.graph); n >= 0) {
+    start.p_m = map.graph.node(n).position_m;
     start.source = "the first node of the graph's largest component";
   } else {
     return MakeError(ErrorCode::kInvalidArgument,

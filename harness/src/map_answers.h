@@ -2,7 +2,7 @@
 // map bundle, shared so the command line and the web page give the same
 // answer for the same query:
 //
-//   GIST_ASSIGN_OR_RETURN(RouteStart s, FindRouteStart(map_dir, map.graph));
+//   GIST_ASSIGN_OR_RETURN(RouteStart s, FindRouteStart(map_dir, map));
 //   GIST_ASSIGN_OR_RETURN(SearchReply r,
 //                         SearchAndRoute(map, search, "biryani", s.p_m, {}));
 //   nlohmann::json j = ToJson(r);  // what `gist search --json` prints
@@ -73,24 +73,28 @@ std::optional<std::filesystem::path> CaptureDir(
 struct RouteStart {
   Eigen::Vector2d p_m = Eigen::Vector2d::Zero();
   std::optional<double> heading_deg;
-  std::string source;  // "the entrance (...)", "--from", ...
-  // The capture's ground truth, when the map's capture has one.
-  std::optional<std::filesystem::path> capture_dir;
-  std::optional<std::filesystem::path> scene_json;
-  std::optional<scenes::Scene> scene;
+  std::string source;  // "the map's start ...", "--from", ...
 };
 
-// Sets start's capture_dir, and scene_json and scene when the capture has
-// ground_truth/scene.json. Errors: an unreadable scene.
-Status ReadGroundTruth(const std::filesystem::path& map_dir, RouteStart* start);
-
-// The entrance: the scene's entrance pose when the map's capture has
-// ground_truth/scene.json (simulated captures), else the capture's first
-// pose (a scan starts at the door), else the first node of the graph's
-// largest component. Errors: an unreadable scene or capture, a capture
-// without frames, a graph without edges (and no capture).
+// Where the map says its walk began: map.json's "start" (the capture's first
+// pose); for a bundle written before "start", the first pose of the capture
+// map.json names; else the first node of the graph's largest component.
+// Never the capture's ground truth: a real scan and a simulated one start
+// the same way. Errors: an unreadable capture, a capture without frames, a
+// graph without edges (and no start).
 Result<RouteStart> FindRouteStart(const std::filesystem::path& map_dir,
-                                  const topology::Graph& graph);
+                                  const bundle::LoadedMap& map);
+
+// The simulated store behind the map's capture, for the one product-side
+// use that needs it: NavComposer's baseline renders the store along the
+// route (`gist route --method navcomposer`, simulated captures only).
+struct CaptureScene {
+  std::optional<std::filesystem::path> capture_dir;
+  std::optional<std::filesystem::path> scene_json;  // ground_truth/scene.json
+  std::optional<scenes::Scene> scene;
+};
+// Errors: an unreadable scene; no scene is not an error.
+Result<CaptureScene> ReadCaptureScene(const std::filesystem::path& map_dir);
 
 // The map's parts as instructions read them; `map` and `ontology` must
 // outlive the view.

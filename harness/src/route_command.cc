@@ -6,13 +6,12 @@
 //
 // With a product name, the target is gist search's first target (the top
 // hit, or its zone's fallback point) and the output is the instruction of
-// the chosen method (paper §4.4, §5.1). The start is --from, else the
-// entrance: the scene's entrance pose when the map's capture has
-// ground_truth/scene.json (simulated captures), else the capture's first
-// pose (a scan starts at the door), else the first node of the graph's
-// largest component. `--method navcomposer` renders first-person frames of
-// the store along the route, so it needs the capture's ground truth
-// (ground_truth/scene.json and catalogue.json); without it the error says so.
+// the chosen method (paper §4.4, §5.1). The start is --from, else where the
+// map says its walk began (FindRouteStart: the capture's first pose, as a
+// scan starts at the door; never the ground truth). `--method navcomposer`
+// renders first-person frames of the store along the route, so it needs the
+// capture's ground truth (ground_truth/scene.json and catalogue.json); without
+// it the error says so.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -151,17 +150,11 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
   if (args.from.size() == 2) {
     start.p_m = {args.from[0], args.from[1]};
     start.source = "--from";
-    // navcomposer still needs the capture's ground truth.
-    if (auto s = ReadGroundTruth(args.map_dir, &start); !s)
-      return fail(s.error());
   } else {
-    auto found = FindRouteStart(args.map_dir, loaded->graph);
+    auto found = FindRouteStart(args.map_dir, *loaded);
     if (!found) return fail(found.error());
     start = std::move(*found);
   }
-  const std::optional<fs::path>& capture_dir = start.capture_dir;
-  const std::optional<fs::path>& scene_json = start.scene_json;
-  const std::optional<scenes::Scene>& scene = start.scene;
 
   const instructions::MapView view =
       MakeMapView(*loaded, *ontology, *route_options);
@@ -200,6 +193,11 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
     if (writer.cardinal_replies() > 0)
       ctx.Info("warning: the model's instructions use a cardinal direction");
   } else {
+    auto simulated = ReadCaptureScene(args.map_dir);
+    if (!simulated) return fail(simulated.error());
+    const std::optional<fs::path>& capture_dir = simulated->capture_dir;
+    const std::optional<fs::path>& scene_json = simulated->scene_json;
+    const std::optional<scenes::Scene>& scene = simulated->scene;
     if (!scene)
       return fail(Error{
           ErrorCode::kFailedPrecondition,
@@ -250,13 +248,15 @@ void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "route",
       "Walking route on a map bundle, between two points (map frame metres) "
-      "or from the entrance to a product with route instructions. Exit code "
+      "or from the map's start to a product with route instructions. Exit code "
       "3 when there is no route (outside the map, no path, no target)");
   cmd->add_option("map_dir", args->map_dir, "Folder written by `gist map`")
       ->required();
-  cmd->add_option("--from",
-                  args->from,
-                  "Start X,Y in metres (default with a product: the entrance)")
+  cmd->add_option(
+         "--from",
+         args->from,
+         "Start X,Y in metres (default with a product: where the map's walk "
+         "began, map.json start)")
       ->delimiter(',')
       ->expected(2);
   cmd->add_option("--to",

@@ -7,9 +7,10 @@
 // unreadable ontology, an empty query or one without letters, bad --top),
 // with a one-line error.
 //
-// The route starts at --from, or by default at the lowest-id node of the
-// graph's largest connected component (the map bundle records no entrance;
-// small islands of a scan cannot be routed from).
+// The route starts at --from, or by default where the map's walk began
+// (map.json "start", the capture's first pose), or for a bundle without one
+// at the lowest-id node of the graph's largest connected component (small
+// islands of a scan cannot be routed from).
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -64,7 +65,11 @@ int RunSearch(const SearchArgs& args, CliContext& ctx) {
   const semantic::ZoneMap* zones = loaded->has_zones ? &loaded->zones : nullptr;
   semantic::ProductSearch search(*ontology, loaded->products, zones);
   std::optional<Eigen::Vector2d> from;
-  if (args.from.size() == 2) from = Eigen::Vector2d(args.from[0], args.from[1]);
+  if (args.from.size() == 2) {
+    from = Eigen::Vector2d(args.from[0], args.from[1]);
+  } else if (loaded->start) {
+    from = loaded->start->position_m;
+  }
   Result<SearchReply> reply = InvalidArgument("--search: unset");
   if (args.search == "ontology") {
     reply = SearchAndRoute(*loaded, search, args.query, from, options);
@@ -188,8 +193,8 @@ void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       ->required();
   cmd->add_option("--from",
                   args->from,
-                  "Start X,Y in metres (default: the first node of the graph's "
-                  "largest component)")
+                  "Start X,Y in metres (default: where the map's walk began, "
+                  "map.json start)")
       ->delimiter(',')
       ->expected(2);
   cmd->add_flag("--json", args->json, "Print the answer and route as JSON");

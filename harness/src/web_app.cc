@@ -240,7 +240,7 @@ Result<std::unique_ptr<WebApp>> WebApp::Create(const fs::path& map_dir,
       app->map_.has_zones ? &app->map_.zones : nullptr);
   app->landmark_categories_ =
       instructions::LandmarkCategories(app->map_.products, *app->ontology_);
-  GIST_ASSIGN_OR_RETURN(app->start_, FindRouteStart(map_dir, app->map_.graph));
+  GIST_ASSIGN_OR_RETURN(app->start_, FindRouteStart(map_dir, app->map_));
   std::vector<uchar> png;
   if (!cv::imencode(".png", app->map_.grid.ToImage(), png))
     return MakeError(ErrorCode::kIo,
@@ -250,7 +250,7 @@ Result<std::unique_ptr<WebApp>> WebApp::Create(const fs::path& map_dir,
   auto loc = std::make_unique<Localization>();
   const std::optional<fs::path> capture_dir =
       options.capture_dir.empty()
-          ? app->start_.capture_dir
+          ? CaptureDir(map_dir)
           : std::optional(fs::path(options.capture_dir));
   if (!app->map_.has_products) {
     loc->unavailable =

@@ -16,7 +16,7 @@
 //   /api/map                             the map's size, frame, start and
 //                                        zones (id → display name)
 //   /api/search?q=Q[&from=X,Y]           gist search --json, routed from
-//                                        the start (default: the entrance)
+//                                        the start (default: the map's start)
 //   /api/route?to=PRODUCT[&from=X,Y]     gist route --to PRODUCT --json,
 //                                        plus "steps": the instruction's
 //                                        sentences

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "gist/common/json_reader.h"
@@ -48,6 +49,12 @@ struct Fixture {
     EXPECT_TRUE(writer->WriteFrame(0, {}, depth, {}));
     capture::Frame f;
     f.id = capture::FrameId(0);
+    // At (1.5, 0.8) on the floor, looking along world −z (map +y).
+    f.world_T_camera = Eigen::Isometry3d::Identity();
+    f.world_T_camera.linear() =
+        Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitY())
+            .toRotationMatrix();
+    f.world_T_camera.translation() = Eigen::Vector3d(1.5, 1.2, -0.8);
     EXPECT_TRUE(writer->Finish({f}, {}));
     auto opened = capture::Capture::Open(dir / "cap");
     EXPECT_TRUE(opened.has_value());
@@ -112,6 +119,54 @@ TEST(MapBundle, RoundTripsGeometryAndProducts) {
   ASSERT_TRUE(fx.Write(fx.dir / "map2", true));
   EXPECT_EQ(ReadBytes(fx.dir / "map" / "map.json"),
             ReadBytes(fx.dir / "map2" / "map.json"));
+}
+
+// The walk's start is the capture's first pose, read back strictly; a
+// bundle from before "start" loads without one.
+TEST(MapBundle, RecordsWhereTheWalkBegan) {
+  Fixture fx("start");
+  ASSERT_TRUE(fx.Write(fx.dir / "map", false));
+  auto loaded = ReadMapBundle(fx.dir / "map");
+  ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
+  ASSERT_TRUE(loaded->start.has_value());
+  EXPECT_NEAR(loaded->start->position_m.x(), 1.5, 1e-9);
+  EXPECT_NEAR(loaded->start->position_m.y(), 0.8, 1e-9);
+  ASSERT_TRUE(loaded->start->heading_deg.has_value());
+  EXPECT_NEAR(*loaded->start->heading_deg, 90.0, 1e-9);
+
+  const fs::path json = fx.dir / "map" / "map.json";
+  auto doc = ReadJsonFile(json.string());
+  ASSERT_TRUE(doc.has_value());
+  auto load_with = [&](const nlohmann::json& j) {
+    std::ofstream(json, std::ios::trunc) << j.dump(1);
+    return ReadMapBundle(fx.dir / "map");
+  };
+  nlohmann::json old = *doc;
+  old.erase("start");
+  auto before = load_with(old);
+  ASSERT_TRUE(before.has_value()) << before.error().message;
+  EXPECT_FALSE(before->start.has_value());
+
+  nlohmann::json no_heading = *doc;
+  no_heading["start"]["heading_deg"] = nullptr;
+  auto unheaded = load_with(no_heading);
+  ASSERT_TRUE(unheaded.has_value()) << unheaded.error().message;
+  ASSERT_TRUE(unheaded->start.has_value());
+  EXPECT_FALSE(unheaded->start->heading_deg.has_value());
+
+  for (const auto& [field, value, message] :
+       {std::tuple{"position_m", nlohmann::json{1.0}, "start.position_m"},
+        std::tuple{"heading_deg", nlohmann::json("east"), "heading_deg"},
+        std::tuple{"side", nlohmann::json(1), "side"}}) {
+    nlohmann::json bad = *doc;
+    bad["start"][field] = value;
+    auto err = load_with(bad);
+    ASSERT_FALSE(err.has_value()) << field;
+    EXPECT_NE(err.error().message.find(message), std::string::npos)
+        << err.error().message;
+    EXPECT_NE(err.error().message.find("map.json"), std::string::npos)
+        << err.error().message;
+  }
 }
 
 TEST(MapBundle, GeometryOnlyBundleHasNoProducts) {

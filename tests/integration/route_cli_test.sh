@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `gist route --to "<product>"` end to end on ci-small: the GIST, Naive and
-# NavComposer-style instructions from the entrance, JSON, determinism, the
+# NavComposer-style instructions from the map's start (the same without the
+# capture: the product commands never read ground truth), JSON, determinism, the
 # X,Y form still working, and clear errors (unknown method, navcomposer
 # without the capture's ground truth, nothing found).
 #   route_cli_test.sh GIST [MAP_DIR]   (MAP_DIR: an existing ci-small bundle)
@@ -29,7 +30,7 @@ name=$(sed -n '/"products": \[/,$p' "$work/map/map.json" | grep -m1 '"name":' |
 "$gist" route "$work/map" --to "$name" >"$work/gist.txt" || fail "route --to \"$name\""
 grep -q '^gist: ' "$work/gist.txt" || fail "no gist instruction: $(cat "$work/gist.txt")"
 grep -q 'Then stop\.' "$work/gist.txt" || fail "no definite end: $(cat "$work/gist.txt")"
-grep -q 'the entrance' "$work/gist.txt" || fail "start is not the entrance: $(cat "$work/gist.txt")"
+grep -q "the map's start" "$work/gist.txt" || fail "start is not the map's start: $(cat "$work/gist.txt")"
 grep -qiE 'north|south|east|west' "$work/gist.txt" && fail "cardinal direction in gist text"
 "$gist" route "$work/map" --to "$name" >"$work/gist2.txt"
 cmp -s "$work/gist.txt" "$work/gist2.txt" || fail "gist instruction differs between runs"
@@ -64,7 +65,14 @@ mkdir -p "$work/moved"
 cp -rL "$work/map" "$work/moved/map"
 sed -i "s#\"path\": \"[^\"]*\"#\"path\": \"$work/nowhere\"#" "$work/moved/map/map.json"
 expect_error navcomposer-no-truth "ground truth" route "$work/moved/map" --to "$name" --method navcomposer
-"$gist" route "$work/moved/map" --to "$name" >/dev/null || fail "gist route without the capture"
+# The product commands never read the ground truth: without the capture the
+# route, its start and its instruction are the same.
+"$gist" route "$work/moved/map" --to "$name" >"$work/moved.txt" || fail "gist route without the capture"
+cmp -s "$work/gist.txt" "$work/moved.txt" ||
+  fail "route differs without the capture: $(diff "$work/gist.txt" "$work/moved.txt")"
+"$gist" search "$work/map" "$name" --json >"$work/search.json" || fail "search"
+"$gist" search "$work/moved/map" "$name" --json >"$work/search-moved.json" || fail "search without the capture"
+cmp -s "$work/search.json" "$work/search-moved.json" || fail "search differs without the capture"
 
 "$gist" route "$work/map" --to "zzzqqq xxyyzz" >"$work/none.txt"
 code=$?

@@ -1,5 +1,8 @@
 #include "gist/bundle/map_bundle.h"
 
+#include <cmath>
+#include <numbers>
+
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
@@ -41,6 +44,58 @@ Result<MapParameters> MapParametersFromJson(const nlohmann::json& j,
   return p;
 }
 
+namespace {
+
+nlohmann::json StartToJson(const MapStart& start) {
+  return {{"position_m", {start.position_m.x(), start.position_m.y()}},
+          {"heading_deg",
+           start.heading_deg ? nlohmann::json(*start.heading_deg)
+                             : nlohmann::json()},
+          {"source", "the capture's first pose"}};
+}
+
+Result<MapStart> StartFromJson(const nlohmann::json& j,
+                               const std::string& source) {
+  if (!j.is_object()) return ParseError(source + ": must be an object");
+  // heading_deg is a number or null (no heading).
+  nlohmann::json rest = j;
+  rest.erase("heading_deg");
+  MapStart start;
+  std::vector<double> position;
+  std::string from;
+  JsonReader r(rest, source);
+  r.Required("position_m", position);
+  r.Optional("source", from);
+  if (r.ok() && position.size() != 2) r.Fail("position_m", "must be [x, y]");
+  for (double v : position) {
+    if (r.ok() && !std::isfinite(v)) r.Fail("position_m", "must be finite");
+  }
+  GIST_RETURN_IF_ERROR(r.Finish());
+  if (const auto h = j.find("heading_deg"); h != j.end() && !h->is_null()) {
+    if (!h->is_number() || !std::isfinite(h->get<double>()))
+      return ParseError(source + ".heading_deg: must be a number or null");
+    start.heading_deg = h->get<double>();
+  }
+  start.position_m = {position[0], position[1]};
+  return start;
+}
+
+}  // namespace
+
+MapStart StartOf(const capture::Capture& capture) {
+  MapStart start;
+  if (capture.size() == 0) return start;
+  const Eigen::Isometry3d& pose = capture.frame(0).world_T_camera;
+  const map::Pose2 floor = map::FloorPose(pose);
+  start.position_m = floor.translation();
+  // FloorPose falls back to the camera's x axis when its optical axis is
+  // near vertical; a heading is given only for a camera that looked ahead.
+  const Eigen::Vector3d f = pose.linear().col(2);
+  if (std::hypot(f.x(), f.z()) >= 0.2)
+    start.heading_deg = floor.yaw * 180.0 / std::numbers::pi;
+  return start;
+}
+
 Status WriteMapBundle(const fs::path& dir,
                       const std::string& capture_dir,
                       const capture::Capture& capture,
@@ -61,6 +116,7 @@ Status WriteMapBundle(const fs::path& dir,
         {"has_rgb", capture.has_rgb()},
         {"has_confidence", capture.has_confidence()}}},
       {"parameters", ToJson(params)},
+      {"start", StartToJson(StartOf(capture))},
       {"occupancy",
        {{"map", "occupancy.yaml"},
         {"resolution_m", occupancy.grid.resolution_m()},
@@ -157,6 +213,10 @@ Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
   GIST_ASSIGN_OR_RETURN(
       out.graph, topology::GraphFromJson(doc["graph"], source + ": graph"));
   GIST_ASSIGN_OR_RETURN(out.grid, map::ReadRosMap(dir / "occupancy.yaml"));
+  if (doc.contains("start")) {
+    GIST_ASSIGN_OR_RETURN(out.start,
+                          StartFromJson(doc["start"], source + ": start"));
+  }
   if (doc.contains("products")) {
     out.has_products = true;
     std::vector<nlohmann::json> entries(doc["products"].begin(),

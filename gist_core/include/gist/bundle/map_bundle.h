@@ -16,14 +16,18 @@
 //   MAP/zones_index.png   the zone raster (uint16 zone index + 1, 0 none;
 //                         top row first like the PGM), map.json "zones"
 //
+// map.json "start" is where the walk began (the capture's first pose, after
+// refinement), the default start of routes and searches on the map.
 // map.json format 2 adds "semantic" (back ends, statistics) and "products"
 // (the product map); format 1 bundles (geometry only) still load. Later
 // stages (zones, pose map) add their fields and files; the harness adds
 // figures and, for simulated captures, metrics.json.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "gist/capture/capture.h"
@@ -83,6 +87,15 @@ Status WriteMapBundle(const std::filesystem::path& dir,
                       const SemanticPart* semantic,
                       const map::PoseRefinement* refinement = nullptr);
 
+// Where the map's capture began, in the map frame: the default start of a
+// walk on the map (a scan starts at the door). From the first frame's pose
+// (map::FloorPose); no heading when the camera looked straight up or down.
+struct MapStart {
+  Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+  std::optional<double> heading_deg;  // counter-clockwise from +x
+};
+MapStart StartOf(const capture::Capture& capture);
+
 // A bundle read back for routing and search.
 struct LoadedMap {
   int format_version = kMapFormatVersion;
@@ -94,6 +107,8 @@ struct LoadedMap {
   std::vector<std::string> product_zones;  // parallel to products; "" none
   bool has_zones = false;
   semantic::ZoneMap zones;
+  // Absent in bundles written before map.json had "start".
+  std::optional<MapStart> start;
 };
 Result<LoadedMap> ReadMapBundle(const std::filesystem::path& dir);
 
