@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <opencv2/core.hpp>
 
 #include "gist/reports/sweep_figure.h"
@@ -96,6 +97,58 @@ TEST(SweepMerge, MovedMetricsAreThoseTheParametersChange) {
   EXPECT_NE(md.find("8 of 8 jobs have results"), std::string::npos) << md;
   EXPECT_NE(md.find("| `keyframes.keyframes` | 20 | 41.5 |"), std::string::npos)
       << md;
+}
+
+// Too many combinations of the other parameters to draw one line each: the
+// lines collapse to the preset, except the spec's series parameter, which
+// stays apart (raw against refined in a drift sweep).
+TEST(SweepMerge, TheSeriesParameterStaysApartWhenTheOthersCollapse) {
+  const json j = json::parse(R"({
+    "format_version": 1, "name": "drift", "presets": ["ci-small"],
+    "seeds": [1], "series": "pose_refinement.enabled",
+    "grid": {"render.trajectory.drift_translation_fraction": [0, 0.01, 0.03],
+             "render.trajectory.drift_yaw_deg_per_min": [0.5, 1, 2],
+             "render.trajectory.relocalization_rate_per_min": [0, 1],
+             "pose_refinement.enabled": [false, true]}})");
+  auto spec = SweepSpecFromJson(j, "drift.json");
+  ASSERT_TRUE(spec.has_value()) << spec.error().message;
+  auto plan = PlanSweep(*spec, j, "drift.json", "test");
+  ASSERT_TRUE(plan.has_value()) << plan.error().message;
+  const size_t enabled = static_cast<size_t>(
+      std::ranges::find(plan->parameters, "pose_refinement.enabled") -
+      plan->parameters.begin());
+  ASSERT_LT(enabled, plan->parameters.size());
+  std::map<int, json> results;
+  for (const auto& job : plan->jobs) {
+    const bool refined = job.values[enabled].get<bool>();
+    results[job.id] = {{"format_version", 1},
+                       {"preset", job.preset},
+                       {"seed", job.seed},
+                       {"occupancy", {{"iou_occupied", refined ? 0.7 : 0.4}}}};
+  }
+  auto m = MergeSweep(*plan, results);
+  ASSERT_TRUE(m.has_value()) << m.error().message;
+  int drawn = 0;
+  for (const SweepFigure& f : SweepFigures(*m)) {
+    if (f.parameter == "pose_refinement.enabled") {
+      ASSERT_EQ(f.series.size(), 1u);  // its own axis: one line
+      continue;
+    }
+    ++drawn;
+    ASSERT_EQ(f.series.size(), 2u) << f.file;
+    EXPECT_EQ(f.series[0].label, "enabled=false");
+    EXPECT_EQ(f.series[1].label, "enabled=true");
+    for (double v : f.series[0].mean) EXPECT_DOUBLE_EQ(v, 0.4);
+    for (double v : f.series[1].mean) EXPECT_DOUBLE_EQ(v, 0.7);
+  }
+  EXPECT_EQ(drawn, 3);
+
+  json unswept = j;
+  unswept["series"] = "occupancy.resolution_m";
+  auto bad = SweepSpecFromJson(unswept, "drift.json");
+  ASSERT_FALSE(bad.has_value());
+  EXPECT_NE(bad.error().message.find("drift.json.series"), std::string::npos)
+      << bad.error().message;
 }
 
 TEST(SweepMerge, MissingJobsAreListedAndNullsLeaveEmptyCells) {

@@ -127,6 +127,7 @@ Result<MergedSweep> MergeSweep(const SweepPlan& plan,
   MergedSweep m;
   m.name = plan.spec.name;
   m.description = plan.spec.description;
+  m.series = plan.spec.series;
   m.parameters = plan.parameters;
   m.jobs = plan.jobs.size();
   std::vector<std::map<std::string, double>> leaves;
@@ -239,8 +240,21 @@ std::vector<SweepFigure> SweepFigures(const MergedSweep& m) {
     std::set<std::string> keys;
     for (const auto& row : m.rows) keys.insert(full_key(row));
     const bool collapse = keys.size() > kMaxSeries;
+    // Collapsed, the lines are the presets and the spec's series parameter
+    // (unless it is this figure's x axis).
+    const auto kept = std::ranges::find(m.parameters, m.series);
+    const size_t s = static_cast<size_t>(kept - m.parameters.begin());
+    const bool split = kept != m.parameters.end() && s != p;
     auto series_key = [&](const MergedSweep::Row& row) {
-      return collapse ? row.preset : full_key(row);
+      if (!collapse) return full_key(row);
+      std::string key = presets.size() > 1 || !split ? row.preset : "";
+      if (split) {
+        if (!key.empty()) key += ", ";
+        key.append(m.series.substr(m.series.rfind('.') + 1))
+            .append("=")
+            .append(ValueText(row.values[s]));
+      }
+      return key;
     };
     for (const std::string& metric : m.moved) {
       const size_t k = MetricIndex(m, metric);

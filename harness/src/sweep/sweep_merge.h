@@ -29,6 +29,7 @@ bool IsWallClock(const std::string& dotted_key);
 
 struct MergedSweep {
   std::string name, description;
+  std::string series;  // SweepSpec::series
   std::vector<std::string> parameters;
   // Every numeric leaf of the metric sections found in any job, in key
   // order ("semantic_map.recall_by_level[0].recall").

@@ -1,5 +1,6 @@
 #include "sweep/sweep_plan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -139,6 +140,7 @@ Result<SweepSpec> SweepSpecFromJson(const json& j, const std::string& source) {
   r.Required("seeds", s.seeds);
   r.Optional("every", s.every);
   r.Optional("frames", s.frames);
+  r.Optional("series", s.series);
   const json& set = r.Object("set");
   const json& grid = r.Object("grid");
   const json& random = r.Object("random");
@@ -212,6 +214,16 @@ Result<SweepSpec> SweepSpecFromJson(const json& j, const std::string& source) {
   for (const auto& p : s.grid) GIST_RETURN_IF_ERROR(claim(p.key, "grid"));
   for (const auto& p : s.random)
     GIST_RETURN_IF_ERROR(claim(p.key, "random.parameters"));
+  if (!s.series.empty()) {
+    const bool swept =
+        std::ranges::any_of(s.grid,
+                            [&](const auto& p) { return p.key == s.series; }) ||
+        std::ranges::any_of(s.random,
+                            [&](const auto& p) { return p.key == s.series; });
+    if (!swept)
+      return InvalidArgument(source + ".series = \"" + s.series +
+                             "\": not a swept parameter (grid or random)");
+  }
   return s;
 }
 

@@ -59,6 +59,10 @@ struct SweepSpec {
   std::vector<uint64_t> seeds;
   int every = 0;   // bench --every (0: bench's default)
   int frames = 0;  // bench --frames (0: all)
+  // A swept parameter whose values stay apart as lines in every figure of
+  // the merge (e.g. pose_refinement.enabled: raw against refined), also when
+  // the other parameters are too many to draw one line each; "" none.
+  std::string series;
   // Overrides every job gets, as (key, value) in key order.
   std::vector<std::pair<std::string, nlohmann::json>> set;
   // The grid, parameters in key order; the last key varies fastest.
