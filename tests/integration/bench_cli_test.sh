@@ -52,6 +52,18 @@ for key in b["pending"]:
         bad.append("missing pending key " + key)
     if key not in r.get("pending", []):
         bad.append(key + " not listed in pending")
+def null_leaves(j, prefix=""):
+    for k, v in j.items():
+        key = prefix + "." + k if prefix else k
+        if key in ("instructions.paper", "pending"):
+            continue
+        if v is None:
+            yield key
+        elif isinstance(v, dict):
+            yield from null_leaves(v, key)
+for key in null_leaves(r):
+    if key not in r.get("pending", []):
+        bad.append(key + " is null but not listed in pending")
 if r.get("format_version") != 1:
     bad.append("format_version")
 for key, bound in b["bounds"].items():

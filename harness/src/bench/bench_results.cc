@@ -569,14 +569,31 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
   return Ok();
 }
 
-void MarkPending(nlohmann::json& results) {
-  json pending = json::array();
-  for (const std::string& key : PendingCandidates()) {
-    if (At(results, key).is_null()) {
-      SetDotted(results, key, nullptr);
-      pending.push_back(key);
+namespace {
+
+// The dotted names of the null leaves under `j` (objects only), in key
+// order; the paper's reference figures (instructions.paper, null where the
+// paper gives none) are not ours to fill.
+void NullLeaves(const json& j, const std::string& prefix, json* out) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (key == "instructions.paper" || key == "pending") continue;
+    if (it->is_null()) {
+      out->push_back(key);
+    } else if (it->is_object()) {
+      NullLeaves(*it, key, out);
     }
   }
+}
+
+}  // namespace
+
+void MarkPending(nlohmann::json& results) {
+  for (const std::string& key : PendingCandidates()) {
+    if (At(results, key).is_null()) SetDotted(results, key, nullptr);
+  }
+  json pending = json::array();
+  NullLeaves(results, "", &pending);
   results["pending"] = std::move(pending);
 }
 

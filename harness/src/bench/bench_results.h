@@ -37,7 +37,9 @@ Status CollectResults(const CollectInput& in, nlohmann::json& results);
 
 // Adds every key of a capability not built yet (zones.pixel_accuracy,
 // search.success_rate, localization.*, instructions.<method>.*) as null when
-// absent, and sets results["pending"] to the dotted names still null.
+// absent, and sets results["pending"] to the dotted names of every null
+// figure (a store that places no scenarios leaves reach.* null, say), less
+// the paper's reference figures under instructions.paper.
 void MarkPending(nlohmann::json& results);
 
 // The keys the issue requires in every results.json (dotted).
