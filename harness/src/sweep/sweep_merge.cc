@@ -243,8 +243,8 @@ std::vector<SweepFigure> SweepFigures(const MergedSweep& m) {
     // Collapsed, the lines are the presets and the spec's series parameter
     // (unless it is this figure's x axis).
     const auto kept = std::ranges::find(m.parameters, m.series);
-    const size_t s = static_cast<size_t>(kept - m.parameters.begin());
-    const bool split = kept != m.parameters.end() && s != p;
+    const size_t kept_index = static_cast<size_t>(kept - m.parameters.begin());
+    const bool split = kept != m.parameters.end() && kept_index != p;
     auto series_key = [&](const MergedSweep::Row& row) {
       if (!collapse) return full_key(row);
       std::string key = presets.size() > 1 || !split ? row.preset : "";
@@ -252,7 +252,7 @@ std::vector<SweepFigure> SweepFigures(const MergedSweep& m) {
         if (!key.empty()) key += ", ";
         key.append(m.series.substr(m.series.rfind('.') + 1))
             .append("=")
-            .append(ValueText(row.values[s]));
+            .append(ValueText(row.values[kept_index]));
       }
       return key;
     };
