@@ -15,6 +15,7 @@
 //   {"format_version": 1, "name": "ci-small-2x2", "description": "...",
 //    "presets": ["ci-small"], "seeds": [1],
 //    "every": 60, "frames": 0,                     // bench --every / --frames
+//    "series": "pose_refinement.enabled",          // lines kept apart in plots
 //    "set": {"semantic.zones.k": 5},               // the same for every job
 //    "grid": {"topology.turn_threshold_deg": [30, 60], ...},
 //    "random": {"samples": 8, "seed": 1, "parameters": {
