@@ -57,7 +57,8 @@ std::string ProductsCsv(const scenes::Scene& scene,
 
 Status WriteStore(const GeneratedStore& store,
                   const std::filesystem::path& out_dir) {
-  GIST_ASSIGN_OR_RETURN(auto stage, io::StagedDirectory::Create(out_dir));
+  GIST_ASSIGN_OR_RETURN(
+      auto stage, io::StagedDirectory::Create(out_dir, {.kind = "store"}));
   const auto& dir = stage.path();
   const scenes::Scene& scene = store.scene;
   GIST_RETURN_IF_ERROR(

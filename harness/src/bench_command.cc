@@ -50,6 +50,7 @@ struct BenchArgs {
   std::string cache;       // --cache DIR ("" = OUT/cache)
   std::string stop_after;  // --stop-after generate|render|map ("" = report)
   bool print_config = false;
+  bool force = false;
   std::vector<std::string> compare;
 };
 
@@ -143,7 +144,17 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
                                config->spec.name.c_str(),
                                static_cast<unsigned long long>(args.seed)))
           : fs::path(args.out);
+  if (auto s =
+          io::ClaimOutputFolder(out, {.kind = "bench", .force = args.force});
+      !s)
+    return fail(s.error());
   std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec)
+    return fail(
+        Error{ErrorCode::kIo,
+              out.string() + ": cannot create folder: " + ec.message()});
+  if (auto s = io::WriteOutputMarker(out, "bench"); !s) return fail(s.error());
   // A failed run must not leave an earlier run's results looking current.
   if (args.stop_after.empty()) fs::remove(out / "results.json", ec);
   const bench::StageCache cache(args.cache.empty() ? out / "cache"
@@ -337,7 +348,8 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
        "The map with an arrow for each query frame's true pose and its "
        "top-1 predicted pose, mirrored confusions in another colour"},
   };
-  auto figures_stage = io::StagedDirectory::Create(out / "figures");
+  auto figures_stage =
+      io::StagedDirectory::Create(out / "figures", {.kind = "figures"});
   if (!figures_stage) return fail(figures_stage.error());
   std::vector<reports::ReportFigure> figures;
   const bool has_scenarios = results["scenarios"].value("count", 0) > 0;
@@ -378,8 +390,9 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   auto write_report = [&]() -> Status {
     GIST_ASSIGN_OR_RETURN(const std::vector<reports::ReportTable> tables,
                           reports::BenchTables(results));
-    GIST_ASSIGN_OR_RETURN(auto tables_stage,
-                          io::StagedDirectory::Create(out / "tables"));
+    GIST_ASSIGN_OR_RETURN(
+        auto tables_stage,
+        io::StagedDirectory::Create(out / "tables", {.kind = "tables"}));
     for (const auto& t : tables) {
       GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
           tables_stage.path() / (t.id + ".csv"), reports::TableCsv(t)));
@@ -447,6 +460,11 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   args->out,
                   "Output folder (default out/bench-<preset>-seed<N>); stage "
                   "caches go to OUT/cache/ unless --cache");
+  cmd->add_flag(
+      "--force",
+      args->force,
+      "Replace an existing non-empty --out folder that gist did not write "
+      "(never an input, /, the home folder or a git work tree)");
   cmd->add_option("--cache",
                   args->cache,
                   "Stage cache folder (default OUT/cache); runs may share one "

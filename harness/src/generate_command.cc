@@ -4,6 +4,7 @@
 
 #include "commands.h"
 #include "gist/generators/store_generator.h"
+#include "gist/io/atomic_file.h"
 
 namespace gist::harness {
 namespace {
@@ -15,6 +16,7 @@ struct GenerateArgs {
   std::string out;
   std::vector<std::string> overrides;
   bool list_presets = false;
+  bool force = false;
 };
 
 int RunGenerate(const GenerateArgs& args, CliContext& ctx) {
@@ -36,6 +38,10 @@ int RunGenerate(const GenerateArgs& args, CliContext& ctx) {
   const std::string out = args.out.empty() ? "out/" + spec->name + "-seed" +
                                                  std::to_string(args.seed)
                                            : args.out;
+  if (auto s =
+          io::ClaimOutputFolder(out, {.kind = "store", .force = args.force});
+      !s)
+    return ctx.Fail("generate", s.error());
   ctx.StartStage("generate");
   auto store = generators::GenerateStore(*spec, args.seed, ctx.progress());
   if (!store) return ctx.Fail("generate", store.error());
@@ -88,6 +94,11 @@ void AddGenerateCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       ->capture_default_str();
   cmd->add_option(
       "--out", args->out, "Output folder (default out/<preset>-seed<N>)");
+  cmd->add_flag(
+      "--force",
+      args->force,
+      "Replace an existing non-empty --out folder that gist did not write "
+      "(never an input, /, the home folder or a git work tree)");
   cmd->add_option(
       "--set",
       args->overrides,

@@ -57,6 +57,7 @@ struct MapArgs {
   std::string instructions = "template";
   std::string judge = "rubric";
   LlmArgs llm;
+  bool force = false;
 };
 
 // "onnx:FILE" → FILE; "" otherwise.
@@ -215,6 +216,10 @@ Result<Backends> MakeBackends(const MapArgs& args,
 
 int RunMap(const MapArgs& args, CliContext& ctx) {
   auto fail = [&](const Error& e) { return ctx.Fail("map", e); };
+  const io::OutputOptions output{
+      .kind = "map", .inputs = {args.capture_dir}, .force = args.force};
+  if (auto s = io::ClaimOutputFolder(args.out, output); !s)
+    return fail(s.error());
   nlohmann::json config = bundle::DefaultMapConfig();
   config["simulated_detector"] =
       generators::ToJson(generators::SimulatedDetectorOptions{});
@@ -353,7 +358,7 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
     part.sensors = sensors;
   }
 
-  auto stage = io::StagedDirectory::Create(args.out);
+  auto stage = io::StagedDirectory::Create(args.out, output);
   if (!stage) return fail(stage.error());
   ctx.StartStage("write");
   if (auto s = bundle::WriteMapBundle(stage->path(),
@@ -502,6 +507,11 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   "Capture folder (Stray Scanner layout; RGB optional)")
       ->required();
   cmd->add_option("--out", args->out, "Map bundle folder to write")->required();
+  cmd->add_flag(
+      "--force",
+      args->force,
+      "Replace an existing non-empty --out folder that gist did not write "
+      "(never an input, /, the home folder or a git work tree)");
   cmd->add_option("--config",
                   args->config,
                   "JSON file of options: {\"occupancy\": {...}, "

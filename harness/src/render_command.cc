@@ -7,6 +7,7 @@
 #include "gist/common/json_override.h"
 #include "gist/common/json_reader.h"
 #include "gist/generators/capture_renderer.h"
+#include "gist/io/atomic_file.h"
 
 namespace gist::harness {
 namespace {
@@ -20,6 +21,7 @@ struct RenderArgs {
   int threads = 0;
   uint64_t seed = 1;
   std::vector<std::string> overrides;
+  bool force = false;
 };
 
 int RunRender(const RenderArgs& args, CliContext& ctx) {
@@ -40,6 +42,11 @@ int RunRender(const RenderArgs& args, CliContext& ctx) {
   if (!options) return ctx.Fail("render", options.error());
   const std::string out =
       args.out.empty() ? args.scene_dir + "/capture" : args.out;
+  if (auto s = io::ClaimOutputFolder(
+          out,
+          {.kind = "capture", .inputs = {args.scene_dir}, .force = args.force});
+      !s)
+    return ctx.Fail("render", s.error());
   ctx.StartStage("render");
   auto summary = generators::RenderCapture(
       args.scene_dir, out, *options, args.seed, ctx.progress());
@@ -75,6 +82,11 @@ void AddRenderCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       ->required();
   cmd->add_option(
       "--out", args->out, "Capture folder (default SCENE_DIR/capture)");
+  cmd->add_flag(
+      "--force",
+      args->force,
+      "Replace an existing non-empty --out folder that gist did not write "
+      "(never an input, /, the home folder or a git work tree)");
   cmd->add_option("--frames",
                   args->frames,
                   "Render only the first N frames (default: all)");

@@ -264,7 +264,8 @@ int RunMerge(const SweepArgs& args, CliContext& ctx) {
   const fs::path out =
       args.merge_out.empty() ? dir / "merge" : fs::path(args.merge_out);
   auto write = [&]() -> Status {
-    GIST_ASSIGN_OR_RETURN(auto stage, io::StagedDirectory::Create(out));
+    GIST_ASSIGN_OR_RETURN(
+        auto stage, io::StagedDirectory::Create(out, {.kind = "sweep merge"}));
     GIST_RETURN_IF_ERROR(io::WriteFileAtomic(stage.path() / "results.csv",
                                              sweep::MergedCsv(*merged)));
     GIST_RETURN_IF_ERROR(

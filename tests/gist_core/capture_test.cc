@@ -407,7 +407,7 @@ TEST(CaptureWriter, RoundTripsThroughTheReaderFromTwoThreads) {
   ASSERT_TRUE(WriteCapture(dir / "b", n, options).has_value());
   const auto a = FolderBytes(dir / "a");
   const auto b = FolderBytes(dir / "b");
-  EXPECT_EQ(a.size(), 3u * n + 3);  // rgb, depth, confidence + 3 CSVs
+  EXPECT_EQ(a.size(), 3u * n + 4);  // rgb, depth, confidence, 3 CSVs, marker
   EXPECT_TRUE(a == b);
   EXPECT_TRUE(ReadBytes(dir / "a" / "odometry.csv")
                   .starts_with("timestamp, frame, x, y, z, qx, qy, qz, qw, fx, "

@@ -24,6 +24,23 @@ done
 diff -r "$work/a" "$work/b" >/dev/null || fail "same seed gave different output"
 "$gist" -q generate --preset ci-small --seed 4 --out "$work/c" || fail "generate seed 4"
 cmp -s "$work/a/scene.json" "$work/c/scene.json" && fail "different seeds gave the same scene"
+# Never replace what generate did not write: a user's folder is refused (and
+# left as it was, no staging folder beside it) unless --force; a rerun over
+# its own output is fine.
+mkdir -p "$work/mine" && echo keep >"$work/mine/keep.txt"
+"$gist" -q generate --preset ci-small --seed 3 --out "$work/mine" 2>"$work/err.txt"
+[ $? -eq 1 ] || fail "generate over a user's folder: exit code not 1"
+grep -q -- "--force" "$work/err.txt" || fail "no --force hint: $(cat "$work/err.txt")"
+[ -f "$work/mine/keep.txt" ] || fail "a user's folder was replaced"
+ls -d "$work"/mine.partial-* >/dev/null 2>&1 && fail "a staging folder was left"
+"$gist" -q generate --preset ci-small --seed 3 --out "$work/mine" --force || fail "generate --force"
+[ -f "$work/mine/scene.json" ] && [ ! -e "$work/mine/keep.txt" ] || fail "--force did not replace"
+"$gist" -q generate --preset ci-small --seed 3 --out "$work/a" || fail "generate over its own output"
+"$gist" -q render "$work/a" --out "$work/a" --every 600 2>"$work/err.txt"
+[ $? -eq 1 ] && grep -q "is the input" "$work/err.txt" || fail "render over its store: $(cat "$work/err.txt")"
+[ -f "$work/a/scene.json" ] || fail "render replaced its input"
+"$gist" -q generate --preset ci-small --seed 3 --out / 2>"$work/err.txt"
+[ $? -eq 1 ] && grep -q "root" "$work/err.txt" || fail "generate --out /: $(cat "$work/err.txt")"
 for f in scene.json catalogue.json scenarios.csv products.csv aisle_graph.json occupancy.pgm \
          occupancy.yaml zones.png zones.json store.png; do
   [ -s "$work/a/$f" ] || fail "missing $f"

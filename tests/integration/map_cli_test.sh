@@ -114,6 +114,15 @@ expect_error bad-sensor-option "accuracy = 1.5" map "$work/cap" --out "$work/out
   --set simulated_labeler.accuracy=1.5
 [ ! -e "$work/out3" ] || fail "output left after a bad sensor option"
 expect_error bad-detector "--detector" map "$work/cap" --out "$work/out4" --detector yolo
+# Never replace the input, nor a folder gist did not write (unless --force).
+ls -R "$made/cap" >"$work/cap-before.txt"
+expect_error map-over-input "is the input" map "$work/cap" --out "$made/cap" --force
+expect_error map-over-parent "contains the input" map "$work/cap" --out "$made"
+ls -R "$made/cap" | cmp -s - "$work/cap-before.txt" || fail "the capture changed"
+mkdir -p "$work/mine" && echo keep >"$work/mine/keep.txt"
+expect_error map-over-user-folder "--force" map "$work/cap" --out "$work/mine"
+[ -f "$work/mine/keep.txt" ] || fail "a user's folder was replaced"
+expect_error map-over-store "gist wrote a store there" map "$work/cap" --out "$made/store"
 expect_error missing-model "nope.onnx" map "$work/cap" --out "$work/out5" --detector onnx:"$work/nope.onnx"
 [ ! -e "$work/out5" ] || fail "output left after a missing model"
 expect_error simulated-needs-truth "ground_truth" map "$work/scan" --out "$work/out6" --detector simulated

@@ -104,8 +104,10 @@ Result<CaptureWriter> CaptureWriter::Create(const fs::path& dir,
   }
   GIST_RETURN_IF_ERROR(
       ValidateIntrinsics(rgb_intrinsics, "CaptureWriter rgb_intrinsics"));
-  GIST_ASSIGN_OR_RETURN(io::StagedDirectory stage,
-                        io::StagedDirectory::Create(dir));
+  GIST_ASSIGN_OR_RETURN(
+      io::StagedDirectory stage,
+      io::StagedDirectory::Create(
+          dir, {.kind = "capture", .inputs = {}, .force = false}));
   for (const char* sub : {"rgb", "depth", "confidence"}) {
     std::error_code ec;
     fs::create_directory(stage.path() / sub, ec);

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <system_error>
@@ -71,11 +72,94 @@ StagedDirectory::StagedDirectory(StagedDirectory&& other) noexcept
       staging_(std::move(other.staging_)),
       active_(std::exchange(other.active_, false)) {}
 
-Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path) {
+namespace {
+
+// The absolute, normalised form of p (symlinks resolved where they exist).
+fs::path Resolved(const fs::path& p) {
+  std::error_code ec;
+  fs::path r = fs::weakly_canonical(fs::absolute(p, ec), ec);
+  if (ec) r = fs::absolute(p, ec).lexically_normal();
+  if (r.has_filename() == false) r = r.parent_path();
+  return r;
+}
+
+// a is b or lies inside b.
+bool Within(const fs::path& a, const fs::path& b) {
+  auto ai = a.begin();
+  for (auto bi = b.begin(); bi != b.end(); ++bi, ++ai) {
+    if (ai == a.end() || *ai != *bi) return false;
+  }
+  return true;
+}
+
+std::string MarkerKind(const fs::path& dir) {
+  std::ifstream in(dir / kOutputMarker);
+  std::string line;
+  if (!in || !std::getline(in, line)) return {};
+  constexpr std::string_view kPrefix = "gist output: ";
+  return line.starts_with(kPrefix) ? line.substr(kPrefix.size()) : "";
+}
+
+}  // namespace
+
+Status CheckOutputFolder(const fs::path& out, const OutputOptions& options) {
+  if (out.empty()) return InvalidArgument("output folder: empty path");
+  const fs::path target = Resolved(out);
+  const std::string name = out.string();
+  for (const fs::path& input : options.inputs) {
+    const fs::path in = Resolved(input);
+    if (Within(in, target))
+      return InvalidArgument(
+          name + ": the output " +
+          (in == target ? "is the input " : "contains the input ") +
+          input.string() +
+          "; choose another --out (inputs are never replaced)");
+  }
+  std::error_code ec;
+  if (!fs::exists(target, ec)) return Ok();
+  if (!fs::is_directory(target, ec))
+    return InvalidArgument(name + ": exists and is not a folder");
+  if (target == target.root_path())
+    return InvalidArgument(name + ": refusing to write into the root folder");
+  if (const char* home = std::getenv("HOME");
+      home != nullptr && *home != '\0' && Resolved(home) == target)
+    return InvalidArgument(name + ": refusing to replace the home folder");
+  if (fs::exists(target / ".git", ec))
+    return InvalidArgument(name +
+                           ": is a git work tree; refusing to replace it");
+  if (fs::is_empty(target, ec) && !ec) return Ok();
+  const std::string kind = MarkerKind(target);
+  if (kind == options.kind || options.force) return Ok();
+  return InvalidArgument(
+      name + ": exists and is not " +
+      (kind.empty()
+           ? std::string("a folder gist wrote")
+           : "a " + options.kind + " (gist wrote a " + kind + " there)") +
+      "; it would be replaced: choose another --out, remove it, or pass "
+      "--force");
+}
+
+Status ClaimOutputFolder(const fs::path& out, const OutputOptions& options) {
+  GIST_RETURN_IF_ERROR(CheckOutputFolder(out, options));
+  std::error_code ec;
+  if (!options.force || !fs::is_directory(out, ec) || fs::is_empty(out, ec) ||
+      MarkerKind(out) == options.kind)
+    return Ok();
+  return WriteOutputMarker(out, options.kind);
+}
+
+Status WriteOutputMarker(const fs::path& dir, std::string_view kind) {
+  return WriteFileAtomic(dir / kOutputMarker,
+                         "gist output: " + std::string(kind) + "\n");
+}
+
+Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path,
+                                                const OutputOptions& options) {
   fs::path target = final_path;
   if (target.has_filename() == false)
     target = target.parent_path();  // "out/" → "out"
   if (target.empty()) return InvalidArgument("output folder: empty path");
+  GIST_RETURN_IF_ERROR(CheckOutputFolder(target, options));
   std::error_code ec;
   fs::path parent = target.parent_path();
   if (!parent.empty()) {
@@ -93,7 +177,9 @@ Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path) {
   if (ec)
     return IoError(staging.string() +
                    ": cannot create folder: " + ec.message());
-  return StagedDirectory(target, staging);
+  StagedDirectory stage(target, staging);
+  GIST_RETURN_IF_ERROR(WriteOutputMarker(staging, options.kind));
+  return stage;
 }
 
 StagedDirectory::~StagedDirectory() {
