@@ -120,6 +120,7 @@ int RunCompare(const BenchArgs& args, CliContext& ctx) {
 }
 
 int RunBench(const BenchArgs& args, CliContext& ctx) {
+  RemoveStagingOnInterrupt();
   if (!args.compare.empty()) return RunCompare(args, ctx);
   const auto t_start = std::chrono::steady_clock::now();
   auto fail = [&](const Error& e) { return ctx.Fail("bench", e); };

@@ -1,10 +1,15 @@
 #include "gist/harness/cli_context.h"
 
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cstdio>
 #include <mutex>
+#include <thread>
+
+#include "gist/io/atomic_file.h"
 
 namespace gist::harness {
 namespace {
@@ -117,6 +122,27 @@ double CliContext::StopStage() {
   if (verbose && !quiet)
     std::fprintf(stderr, "gist: %s took %.3f s\n", stage_.c_str(), s);
   return s;
+}
+
+void RemoveStagingOnInterrupt() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    sigset_t signals;
+    sigemptyset(&signals);
+    sigaddset(&signals, SIGINT);
+    sigaddset(&signals, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    std::thread([signals] {
+      int sig = 0;
+      if (sigwait(&signals, &sig) != 0) return;
+      io::RemoveActiveStagingFolders();
+      constexpr char kMessage[] =
+          "gist: interrupted; the unfinished output was removed\n";
+      [[maybe_unused]] const ssize_t n =
+          ::write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
+      std::_Exit(128 + sig);
+    }).detach();
+  });
 }
 
 }  // namespace gist::harness

@@ -20,6 +20,7 @@ struct GenerateArgs {
 };
 
 int RunGenerate(const GenerateArgs& args, CliContext& ctx) {
+  RemoveStagingOnInterrupt();
   if (args.list_presets) {
     for (const auto& name : generators::PresetNames()) {
       auto spec = generators::LoadStoreSpec(name);

@@ -215,6 +215,7 @@ Result<Backends> MakeBackends(const MapArgs& args,
 }
 
 int RunMap(const MapArgs& args, CliContext& ctx) {
+  RemoveStagingOnInterrupt();
   auto fail = [&](const Error& e) { return ctx.Fail("map", e); };
   const io::OutputOptions output{
       .kind = "map", .inputs = {args.capture_dir}, .force = args.force};

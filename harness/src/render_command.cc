@@ -25,6 +25,7 @@ struct RenderArgs {
 };
 
 int RunRender(const RenderArgs& args, CliContext& ctx) {
+  RemoveStagingOnInterrupt();
   nlohmann::json config = generators::ToJson(generators::RenderOptions{});
   if (!args.config.empty()) {
     auto file = ReadJsonFile(args.config);

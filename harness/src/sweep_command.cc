@@ -239,6 +239,7 @@ int RunOne(const SweepArgs& args, CliContext& ctx, const std::string& what) {
 }
 
 int RunMerge(const SweepArgs& args, CliContext& ctx) {
+  RemoveStagingOnInterrupt();
   auto fail = [&](const Error& e) { return ctx.Fail("sweep merge", e); };
   auto fail_with = [&](std::unexpected<Error> e) { return fail(e.error()); };
   const fs::path dir(args.dir);

@@ -41,6 +41,26 @@ ls -d "$work"/mine.partial-* >/dev/null 2>&1 && fail "a staging folder was left"
 [ -f "$work/a/scene.json" ] || fail "render replaced its input"
 "$gist" -q generate --preset ci-small --seed 3 --out / 2>"$work/err.txt"
 [ $? -eq 1 ] && grep -q "root" "$work/err.txt" || fail "generate --out /: $(cat "$work/err.txt")"
+# A staging folder of a process that is gone (a crash, kill -9) is removed
+# by the next run; SIGTERM removes the run's own and exits 143.
+sh -c 'exit 0' & dead=$!
+wait $dead
+mkdir -p "$work/st.partial-$dead-0/junk"
+"$gist" -q generate --preset ci-small --seed 3 --out "$work/st" || fail "generate st"
+[ ! -e "$work/st.partial-$dead-0" ] || fail "a dead run's staging folder was left"
+"$gist" -q render "$work/st" --out "$work/cap" --every 6 2>"$work/err.txt" &
+pid=$!
+for _ in $(seq 200); do
+  ls -d "$work"/cap.partial-* >/dev/null 2>&1 && break
+  sleep 0.1
+done
+kill -TERM $pid
+wait $pid
+code=$?
+[ $code -eq 143 ] || fail "render after SIGTERM: exit $code"
+grep -q "interrupted" "$work/err.txt" || fail "no interrupt message: $(cat "$work/err.txt")"
+ls -d "$work"/cap.partial-* >/dev/null 2>&1 && fail "SIGTERM left a staging folder"
+[ ! -e "$work/cap" ] || fail "SIGTERM left an output"
 for f in scene.json catalogue.json scenarios.csv products.csv aisle_graph.json occupancy.pgm \
          occupancy.yaml zones.png zones.json store.png; do
   [ -s "$work/a/$f" ] || fail "missing $f"

@@ -1,11 +1,15 @@
 #include "gist/io/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <system_error>
 #include <vector>
 
@@ -13,6 +17,45 @@ namespace gist::io {
 namespace fs = std::filesystem;
 
 namespace {
+
+// The staging folders of live StagedDirectory objects.
+std::mutex& ActiveMutex() {
+  static std::mutex m;
+  return m;
+}
+std::set<std::string>& Active() {
+  static std::set<std::string> s;
+  return s;
+}
+
+// Staging folders ("DIR.partial-<pid>-<n>") and moved-aside outputs
+// ("DIR.old-<pid>-<n>") beside `target` whose process is gone: left by a
+// crash or a kill -9. Removed when the next run stages the same folder.
+void RemoveStaleSiblings(const fs::path& target) {
+  std::error_code ec;
+  const fs::path parent =
+      target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  const std::string base = target.filename().string();
+  std::vector<fs::path> stale;
+  for (const auto& e : fs::directory_iterator(parent, ec)) {
+    const std::string name = e.path().filename().string();
+    for (const std::string_view tag : {".partial-", ".old-"}) {
+      const std::string prefix = base + std::string(tag);
+      if (!name.starts_with(prefix)) continue;
+      const std::string rest = name.substr(prefix.size());
+      const size_t dash = rest.find('-');
+      if (dash == 0 || dash == std::string::npos) continue;
+      const std::string pid_text = rest.substr(0, dash);
+      if (pid_text.find_first_not_of("0123456789") != std::string::npos)
+        continue;
+      const long pid = std::strtol(pid_text.c_str(), nullptr, 10);
+      if (pid <= 0 || pid == ::getpid()) continue;
+      if (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
+        stale.push_back(e.path());
+    }
+  }
+  for (const auto& p : stale) fs::remove_all(p, ec);
+}
 
 std::string UniqueSuffix() {
   static std::atomic<unsigned> counter{0};
@@ -62,10 +105,20 @@ Status WriteImageAtomic(const fs::path& path, const cv::Mat& image) {
                        bytes.size()));
 }
 
+void RemoveActiveStagingFolders() {
+  std::lock_guard lock(ActiveMutex());
+  std::error_code ignored;
+  for (const std::string& p : Active()) fs::remove_all(p, ignored);
+  Active().clear();
+}
+
 StagedDirectory::StagedDirectory(fs::path final_path, fs::path staging)
     : final_(std::move(final_path)),
       staging_(std::move(staging)),
-      active_(true) {}
+      active_(true) {
+  std::lock_guard lock(ActiveMutex());
+  Active().insert(staging_.string());
+}
 
 StagedDirectory::StagedDirectory(StagedDirectory&& other) noexcept
     : final_(std::move(other.final_)),
@@ -171,6 +224,7 @@ Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path,
   if (fs::exists(target, ec) && !fs::is_directory(target, ec)) {
     return InvalidArgument(target.string() + ": exists and is not a folder");
   }
+  RemoveStaleSiblings(target);
   fs::path staging = target;
   staging += ".partial-" + UniqueSuffix();
   fs::create_directory(staging, ec);
@@ -186,6 +240,8 @@ StagedDirectory::~StagedDirectory() {
   if (!active_) return;
   std::error_code ignored;
   fs::remove_all(staging_, ignored);
+  std::lock_guard lock(ActiveMutex());
+  Active().erase(staging_.string());
 }
 
 Status StagedDirectory::Commit() {
@@ -212,6 +268,10 @@ Status StagedDirectory::Commit() {
                    ": cannot rename into place: " + ec.message());
   }
   active_ = false;
+  {
+    std::lock_guard lock(ActiveMutex());
+    Active().erase(staging_.string());
+  }
   if (!old.empty()) fs::remove_all(old, ec);
   return Ok();
 }

@@ -64,6 +64,12 @@ Status ClaimOutputFolder(const std::filesystem::path& out,
 Status WriteOutputMarker(const std::filesystem::path& dir,
                          std::string_view kind);
 
+// Removes the staging folders of this process's StagedDirectory objects
+// not yet committed or destroyed: what an interrupt handler calls before the
+// process exits (thread-safe; not async-signal-safe: call it from a thread
+// that waits for the signal, as harness::RemoveStagingOnInterrupt does).
+void RemoveActiveStagingFolders();
+
 class StagedDirectory {
  public:
   // Creates the staging folder beside `final_path` after CheckOutputFolder,

@@ -51,4 +51,12 @@ class CliContext {
 // True when stderr is an interactive terminal.
 bool StderrIsTty();
 
+// From here on SIGINT and SIGTERM remove the staging folders of the outputs
+// being written (io::RemoveActiveStagingFolders) and end the process with
+// 130 / 143. Blocks both signals in the calling thread, so call it from the
+// main thread before any other starts (threads started later inherit the
+// mask; one thread waits for the signals). Idempotent. The commands that
+// write folders call it first; `gist serve` keeps its own handlers.
+void RemoveStagingOnInterrupt();
+
 }  // namespace gist::harness
