@@ -145,24 +145,18 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
                                config->spec.name.c_str(),
                                static_cast<unsigned long long>(args.seed)))
           : fs::path(args.out);
+  std::error_code ec;
   // A bench folder from before output markers (results.json or report.md
-  // beside its stage cache) is a previous bench output: marked, not refused,
-  // so that `bash scripts/run.sh` runs again over it.
-  {
-    std::error_code e;
-    if (!fs::exists(out / io::kOutputMarker, e) &&
-        fs::is_directory(out / "cache", e) &&
-        (fs::exists(out / "results.json", e) ||
-         fs::exists(out / "report.md", e))) {
-      if (auto s = io::WriteOutputMarker(out, "bench"); !s)
-        return fail(s.error());
-    }
-  }
-  if (auto s =
-          io::ClaimOutputFolder(out, {.kind = "bench", .force = args.force});
+  // beside its stage cache) is a previous bench output, claimed as if with
+  // --force, so that `bash scripts/run.sh` runs again over it.
+  const bool earlier_bench = !fs::exists(out / io::kOutputMarker, ec) &&
+                             fs::is_directory(out / "cache", ec) &&
+                             (fs::exists(out / "results.json", ec) ||
+                              fs::exists(out / "report.md", ec));
+  if (auto s = io::ClaimOutputFolder(
+          out, {.kind = "bench", .force = args.force || earlier_bench});
       !s)
     return fail(s.error());
-  std::error_code ec;
   fs::create_directories(out, ec);
   if (ec)
     return fail(

@@ -88,10 +88,9 @@ MapStart StartOf(const capture::Capture& capture) {
   const Eigen::Isometry3d& pose = capture.frame(0).world_T_camera;
   const map::Pose2 floor = map::FloorPose(pose);
   start.position_m = floor.translation();
-  // FloorPose falls back to the camera's x axis when its optical axis is
-  // near vertical; a heading is given only for a camera that looked ahead.
-  const Eigen::Vector3d f = pose.linear().col(2);
-  if (std::hypot(f.x(), f.z()) >= 0.2)
+  // A heading only for a camera that looked ahead (FloorPose falls back to
+  // its x axis otherwise).
+  if (map::LooksAcrossTheFloor(pose))
     start.heading_deg = floor.yaw * 180.0 / std::numbers::pi;
   return start;
 }

@@ -211,7 +211,6 @@ Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path,
   fs::path target = final_path;
   if (target.has_filename() == false)
     target = target.parent_path();  // "out/" → "out"
-  if (target.empty()) return InvalidArgument("output folder: empty path");
   GIST_RETURN_IF_ERROR(CheckOutputFolder(target, options));
   std::error_code ec;
   fs::path parent = target.parent_path();
@@ -220,9 +219,6 @@ Result<StagedDirectory> StagedDirectory::Create(const fs::path& final_path,
     if (ec)
       return IoError(parent.string() +
                      ": cannot create folder: " + ec.message());
-  }
-  if (fs::exists(target, ec) && !fs::is_directory(target, ec)) {
-    return InvalidArgument(target.string() + ": exists and is not a folder");
   }
   RemoveStaleSiblings(target);
   fs::path staging = target;

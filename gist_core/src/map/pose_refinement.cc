@@ -235,10 +235,15 @@ Status SliceNode(const capture::Capture& capture,
 
 }  // namespace
 
+bool LooksAcrossTheFloor(const Eigen::Isometry3d& world_T_camera) {
+  const Eigen::Vector3d f = world_T_camera.linear().col(2);
+  return std::hypot(f.x(), f.z()) >= 0.2;
+}
+
 Pose2 FloorPose(const Eigen::Isometry3d& world_T_camera) {
   const Eigen::Matrix3d& r = world_T_camera.linear();
-  Eigen::Vector3d f = r.col(2);
-  if (std::hypot(f.x(), f.z()) < 0.2) f = r.col(0);
+  const Eigen::Vector3d f =
+      LooksAcrossTheFloor(world_T_camera) ? r.col(2) : r.col(0);
   const Eigen::Vector3d& t = world_T_camera.translation();
   return {t.x(), -t.z(), std::atan2(-f.z(), f.x())};
 }

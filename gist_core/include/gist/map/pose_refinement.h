@@ -226,6 +226,9 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
 // (x, −z) and the heading of its optical axis about world +y (of its x axis
 // when it looks straight up or down). The plane refinement works in.
 Pose2 FloorPose(const Eigen::Isometry3d& world_T_camera);
+// Whether FloorPose's heading is the optical axis's (the camera did not look
+// straight up or down).
+bool LooksAcrossTheFloor(const Eigen::Isometry3d& world_T_camera);
 
 // One loop-closure attempt: the current node (its first frame, to_frame)
 // matched against an earlier visit, tied to the visit's node nearest the
