@@ -102,7 +102,8 @@ Status StoreSpec::Validate() const {
     return InvalidArgument("kind = \"" + kind +
                            "\": must be \"grocery\" or \"warehouse\"");
   }
-  GIST_RETURN_IF_ERROR(range("store.area_m2", store.area_m2, 20, 100000));
+  // The limit on predicted work (store_spec.h): refused before generating.
+  GIST_RETURN_IF_ERROR(range("store.area_m2", store.area_m2, 20, 20000));
   GIST_RETURN_IF_ERROR(range("store.aspect_min", store.aspect_min, 0.5, 3));
   GIST_RETURN_IF_ERROR(
       range("store.aspect_max", store.aspect_max, store.aspect_min, 3));

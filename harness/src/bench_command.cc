@@ -22,6 +22,7 @@
 #include "bench/bench_config.h"
 #include "bench/bench_results.h"
 #include "bench/stage_cache.h"
+#include "cli_flags.h"
 #include "commands.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/json_override.h"
@@ -463,11 +464,13 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       ->capture_default_str();
   cmd->add_option(
          "--seed", args->seed, "Seed of the store, the walk and the sensors")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(SeedValue());
   cmd->add_option("--out",
                   args->out,
                   "Output folder (default out/bench-<preset>-seed<N>); stage "
-                  "caches go to OUT/cache/ unless --cache");
+                  "caches go to OUT/cache/ unless --cache")
+      ->check(NonEmptyPath());
   cmd->add_flag(
       "--force",
       args->force,
@@ -477,7 +480,8 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   args->cache,
                   "Stage cache folder (default OUT/cache); runs may share one "
                   "at once: a stage is built by one run, the others wait and "
-                  "reuse it");
+                  "reuse it")
+      ->check(NonEmptyPath());
   cmd->add_option("--stop-after",
                   args->stop_after,
                   "Stop after this stage, writing only the cache (a sweep's "
@@ -501,16 +505,19 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       "generate)");
   cmd->add_option("--frames",
                   args->request.frames,
-                  "Render only the first N frames (default: all)");
-  cmd->add_option(
-      "--every",
-      args->request.every,
-      "Render a frame every K poses (default 6: 10 fps; ci-small 60: 1 fps, as "
-      "CI runs it)");
+                  "Render only the first N frames (default: all)")
+      ->check(IntegerIn(1, 2147483647));
+  cmd->add_option("--every",
+                  args->request.every,
+                  "Render a frame every K poses (default 6: 10 fps; ci-small "
+                  "60: 1 fps, as "
+                  "CI runs it)")
+      ->check(IntegerIn(1, 100000));
   cmd->add_option("--threads",
                   args->request.threads,
                   "Worker threads for render and map (default: every core for "
-                  "render, 2 for map)");
+                  "render, 2 for map)")
+      ->check(IntegerIn(1, 1024));
   cmd->add_option("--compare",
                   args->compare,
                   "Compare two results.json files: each numeric key, A, B, "

@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "cli_flags.h"
 #include "commands.h"
 #include "gist/generators/store_generator.h"
 #include "gist/io/atomic_file.h"
@@ -88,13 +89,16 @@ void AddGenerateCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
          "--preset", args->preset, "Embedded preset (see --list-presets)")
       ->capture_default_str();
   cmd->add_option(
-      "--spec", args->spec, "Store spec JSON file (instead of --preset)");
+         "--spec", args->spec, "Store spec JSON file (instead of --preset)")
+      ->check(NonEmptyPath());
   cmd->add_option("--seed",
                   args->seed,
                   "Random seed; same spec + seed → identical output")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(SeedValue());
   cmd->add_option(
-      "--out", args->out, "Output folder (default out/<preset>-seed<N>)");
+         "--out", args->out, "Output folder (default out/<preset>-seed<N>)")
+      ->check(NonEmptyPath());
   cmd->add_flag(
       "--force",
       args->force,

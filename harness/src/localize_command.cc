@@ -15,6 +15,7 @@
 #include <numbers>
 
 #include "backends.h"
+#include "cli_flags.h"
 #include "commands.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/capture/capture.h"
@@ -214,8 +215,10 @@ void AddLocalizeCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       ->required();
   cmd->add_option("--capture", args->capture_dir, "Capture folder")->required();
   cmd->add_option("--frame", args->frame, "Frame index to localize")
-      ->required();
-  cmd->add_option("--k", args->k, "Hypotheses to return (default 5)");
+      ->required()
+      ->check(IntegerIn(0, 2147483647));
+  cmd->add_option("--k", args->k, "Hypotheses to return (default 5)")
+      ->check(IntegerIn(1, 1000));
   cmd->add_option("--text-encoder",
                   args->text_encoder,
                   "Label-text encoder: tfidf (default, offline) or onnx:FILE "
@@ -242,7 +245,8 @@ void AddLocalizeCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   "simulated or none");
   cmd->add_option("--sensor-seed",
                   args->sensor_seed,
-                  "Seed of the simulated detector and labeller (default 1)");
+                  "Seed of the simulated detector and labeller (default 1)")
+      ->check(SeedValue());
   cmd->callback(
       [args, &ctx, exit_code] { *exit_code = RunLocalize(*args, ctx); });
 }

@@ -73,6 +73,10 @@ std::optional<fs::path> CaptureDir(const fs::path& map_dir) {
   std::error_code ec;
   if (p.is_absolute())
     return fs::is_directory(p, ec) ? std::optional(p) : std::nullopt;
+  // Format 3 on: relative to the bundle. Earlier bundles stored the path as
+  // given to `gist map` (relative to its working folder): tried after.
+  const fs::path from_bundle = map_dir / p;
+  if (fs::is_directory(from_bundle, ec)) return from_bundle.lexically_normal();
   if (fs::is_directory(p, ec)) return p;
   const fs::path beside = map_dir.parent_path() / p;
   if (fs::is_directory(beside, ec)) return beside;

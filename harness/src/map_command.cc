@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 
+#include "cli_flags.h"
 #include "commands.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/capture/capture.h"
@@ -507,7 +508,9 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   args->capture_dir,
                   "Capture folder (Stray Scanner layout; RGB optional)")
       ->required();
-  cmd->add_option("--out", args->out, "Map bundle folder to write")->required();
+  cmd->add_option("--out", args->out, "Map bundle folder to write")
+      ->required()
+      ->check(NonEmptyPath());
   cmd->add_flag(
       "--force",
       args->force,
@@ -516,14 +519,16 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option("--config",
                   args->config,
                   "JSON file of options: {\"occupancy\": {...}, "
-                  "\"topology\": {...}, \"route\": {...}} (see map.json)");
+                  "\"topology\": {...}, \"route\": {...}} (see map.json)")
+      ->check(NonEmptyPath());
   cmd->add_option("--set",
                   args->overrides,
                   "Override an option, e.g. --set topology.merge_radius_m=0.8 "
                   "(repeatable)");
   cmd->add_option("--threads",
                   args->threads,
-                  "Worker threads for the occupancy build (default 2)");
+                  "Worker threads for the occupancy build (default 2)")
+      ->check(IntegerIn(1, 1024));
   cmd->add_option("--embedder",
                   args->embedder,
                   "Frame embedder: classical (default, no weights) or "
@@ -558,7 +563,8 @@ void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   "dishes); default: the one shipped in gist_core/data");
   cmd->add_option("--sensor-seed",
                   args->sensor_seed,
-                  "Seed of the simulated detector and labeller (default 1)");
+                  "Seed of the simulated detector and labeller (default 1)")
+      ->check(SeedValue());
   cmd->add_flag("--no-metrics",
                 args->no_metrics,
                 "Do not score against the capture's ground truth");

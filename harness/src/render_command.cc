@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "cli_flags.h"
 #include "commands.h"
 #include "gist/common/json_override.h"
 #include "gist/common/json_reader.h"
@@ -82,7 +83,8 @@ void AddRenderCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
          "scene_dir", args->scene_dir, "Folder written by `gist generate`")
       ->required();
   cmd->add_option(
-      "--out", args->out, "Capture folder (default SCENE_DIR/capture)");
+         "--out", args->out, "Capture folder (default SCENE_DIR/capture)")
+      ->check(NonEmptyPath());
   cmd->add_flag(
       "--force",
       args->force,
@@ -90,14 +92,18 @@ void AddRenderCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       "(never an input, /, the home folder or a git work tree)");
   cmd->add_option("--frames",
                   args->frames,
-                  "Render only the first N frames (default: all)");
+                  "Render only the first N frames (default: all)")
+      ->check(IntegerIn(1, 2147483647));
   cmd->add_option("--every",
                   args->every,
-                  "Write a frame every K poses (default 6: 10 fps)");
+                  "Write a frame every K poses (default 6: 10 fps)")
+      ->check(IntegerIn(1, 100000));
   cmd->add_option("--seed", args->seed, "Seed of the walk and the sensor noise")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(SeedValue());
   cmd->add_option(
-      "--threads", args->threads, "Worker threads (default: every core)");
+         "--threads", args->threads, "Worker threads (default: every core)")
+      ->check(IntegerIn(1, 1024));
   cmd->add_option("--config",
                   args->config,
                   "JSON file of render options (see render.json in a capture)");

@@ -53,20 +53,24 @@ struct RouteArgs {
   LlmArgs llm;
 };
 
-// "X,Y" → two numbers; false for anything else (a product name).
-bool ParsePoint(const std::string& s, Eigen::Vector2d* p) {
+// "X,Y" → two numbers; nullopt for anything else (a product name). Two
+// numbers that are not both finite ("nan,nan", "inf,2") are an error, not a
+// product called "nan,nan".
+Result<std::optional<Eigen::Vector2d>> ParsePoint(const std::string& s) {
   const size_t comma = s.find(',');
   if (comma == std::string::npos || s.find(',', comma + 1) != std::string::npos)
-    return false;
+    return std::nullopt;
   const std::string a = s.substr(0, comma), b = s.substr(comma + 1);
   char* end = nullptr;
   const double x = std::strtod(a.c_str(), &end);
-  if (a.empty() || *end != '\0') return false;
+  if (a.empty() || *end != '\0') return std::nullopt;
   const double y = std::strtod(b.c_str(), &end);
-  if (b.empty() || *end != '\0') return false;
-  if (!std::isfinite(x) || !std::isfinite(y)) return false;
-  *p = {x, y};
-  return true;
+  if (b.empty() || *end != '\0') return std::nullopt;
+  if (!std::isfinite(x) || !std::isfinite(y)) {
+    return InvalidArgument("--to " + s +
+                           ": the coordinates must be finite numbers");
+  }
+  return Eigen::Vector2d(x, y);
 }
 
 int RunRoute(const RouteArgs& args, CliContext& ctx) {
@@ -99,8 +103,10 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
   auto route_options = routing::RouteOptionsFromJson(options, "--set route");
   if (!route_options) return fail(route_options.error());
 
-  Eigen::Vector2d to_point;
-  if (ParsePoint(args.to, &to_point)) {
+  auto parsed_to = ParsePoint(args.to);
+  if (!parsed_to) return fail(parsed_to.error());
+  if (parsed_to->has_value()) {
+    const Eigen::Vector2d to_point = **parsed_to;
     // Between two map points: the route itself (the original form).
     if (args.from.size() != 2)
       return fail(Error{ErrorCode::kInvalidArgument,

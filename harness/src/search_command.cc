@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "cli_flags.h"
 #include "commands.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/json_reader.h"
@@ -200,7 +201,8 @@ void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_flag("--json", args->json, "Print the answer and route as JSON");
   cmd->add_option(
       "--ontology", args->ontology, "Ontology file (default: the shipped one)");
-  cmd->add_option("--top", args->top, "Results to list (1..1000, default 10)");
+  cmd->add_option("--top", args->top, "Results to list (1..1000, default 10)")
+      ->check(IntegerIn(1, 1000));
   cmd->add_option("--search",
                   args->search,
                   "Matcher: ontology (default, offline) or llm (the "

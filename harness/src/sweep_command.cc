@@ -20,6 +20,7 @@
 #include <system_error>
 
 #include "bench/bench_config.h"
+#include "cli_flags.h"
 #include "commands.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
@@ -326,7 +327,9 @@ void AddSweepCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                    "Sweep spec (JSON file), or a shipped one: paper-ablation, "
                    "ci-small-ablation, ci-small, drift, drift-ci-small")
       ->required();
-  plan->add_option("--out", args->dir, "Sweep folder")->required();
+  plan->add_option("--out", args->dir, "Sweep folder")
+      ->required()
+      ->check(NonEmptyPath());
   plan->add_option("--cache",
                    args->cache,
                    "Stage cache shared by the jobs (default DIR/cache); "
@@ -351,7 +354,9 @@ void AddSweepCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
     one->add_option("dir", args->dir, "Sweep folder (gist sweep plan --out)")
         ->required()
         ->check(CLI::ExistingDirectory);
-    one->add_option("id", args->id, "Job number (0-based)")->required();
+    one->add_option("id", args->id, "Job number (0-based)")
+        ->required()
+        ->check(IntegerIn(0, 2147483647));
     one->callback([args, &ctx, exit_code, what] {
       *exit_code = RunOne(*args, ctx, what);
     });

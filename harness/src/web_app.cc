@@ -10,6 +10,7 @@
 #include "gist/capture/capture.h"
 #include "gist/common/strings.h"
 #include "gist/instructions/instructions.h"
+#include "gist/io/bounded_read.h"
 #include "gist/localize/localizer.h"
 #include "gist/localize/pose_map.h"
 #include "gist/localize/text_encoder.h"
@@ -423,8 +424,25 @@ WebResponse WebApp::Localize(const WebRequest& r) const {
   }
 
   if (!image.empty()) {
+    // The header first: a small upload may claim a huge picture.
+    constexpr int kMaxSide = 8192;
+    const std::optional<io::ImageHeader> header = io::ImageHeaderOf(image);
+    if (!header) return JsonError(400, "body: not a JPEG or PNG image");
+    if (header->width < 1 || header->height < 1 || header->width > kMaxSide ||
+        header->height > kMaxSide) {
+      return JsonError(413,
+                       StrFormat("body: a %d × %d image: sides must be in "
+                                 "[1, %d]",
+                                 header->width,
+                                 header->height,
+                                 kMaxSide));
+    }
     const std::vector<uchar> bytes(image.begin(), image.end());
-    const cv::Mat bgr = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    cv::Mat bgr;
+    try {
+      bgr = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    } catch (const cv::Exception&) {
+    }
     if (bgr.empty()) return JsonError(400, "body: not a JPEG or PNG image");
     // The labellers gist has offline are the simulator's, which read a
     // capture's ground truth by frame index; a frame from elsewhere has no

@@ -105,4 +105,45 @@ TEST(ApplyOverride, RejectsMissingEqualsAndEmptyParts) {
 }
 
 }  // namespace
+TEST(JsonReader, IntegersOutOfTheFieldsRangeAreErrorsNotWrapped) {
+  // 2^32 + 3 would become 3 in an int.
+  auto o = Parse({{"levels", 4294967299ull}});
+  ASSERT_FALSE(o.has_value());
+  EXPECT_EQ(o.error().message,
+            "store.levels: = 4294967299: too large for an integer here (at "
+            "most 2147483647)");
+  o = Parse({{"levels", -4294967299ll}});
+  ASSERT_FALSE(o.has_value());
+  EXPECT_NE(o.error().message.find("out of range"), std::string::npos);
+  uint32_t count = 7;
+  const nlohmann::json negative = {{"count", -1}};
+  JsonReader r(negative, "x");
+  r.Optional("count", count);
+  EXPECT_EQ(r.Finish().error().message, "x.count: = -1: must not be negative");
+  EXPECT_EQ(count, 7u);
+}
+
+TEST(ParseJson, ARepeatedKeyIsAnErrorNamingItsPath) {
+  auto j = ParseJson(R"({"a": {"b": 1, "c": [{"d": 1, "d": 2}]}})", "f.json");
+  ASSERT_FALSE(j.has_value());
+  EXPECT_EQ(j.error().message,
+            "f.json: the key \"a.c[].d\" appears twice in one object (one "
+            "value would be lost)");
+  j = ParseJson(R"({"a": 1, "a": 1})", "g.json");
+  ASSERT_FALSE(j.has_value());
+  EXPECT_NE(j.error().message.find("\"a\" appears twice"), std::string::npos);
+  // The same key in different objects is fine.
+  EXPECT_TRUE(ParseJson(R"({"a": {"x": 1}, "b": {"x": 2}, "c": [{"x": 1},
+                         {"x": 2}]})",
+                        "h.json")
+                  .has_value());
+}
+
+TEST(ParseJson, NumbersBeyondDoubleAreMalformed) {
+  auto j = ParseJson(R"({"a": 1e400})", "f.json");
+  ASSERT_FALSE(j.has_value());
+  EXPECT_NE(j.error().message.find("f.json: malformed JSON"),
+            std::string::npos);
+}
+
 }  // namespace gist

@@ -193,7 +193,9 @@ TEST(MapBundle, RejectsUnknownVersionsAndBrokenProducts) {
   rewrite(future);
   auto err = ReadMapBundle(fx.dir / "map");
   ASSERT_FALSE(err.has_value());
-  EXPECT_NE(err.error().message.find("format_version 3 is not supported"),
+  EXPECT_NE(err.error().message.find("format_version " +
+                                     std::to_string(kMapFormatVersion + 1) +
+                                     " is not supported"),
             std::string::npos)
       << err.error().message;
 

@@ -45,3 +45,7 @@ add_test(NAME cli.sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cli_test.
 set_tests_properties(cli.sweep PROPERTIES LABELS integration TIMEOUT 600 FIXTURES_SETUP sweep_ci)
 add_test(NAME cli.sweep_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_slurm_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_BINARY_DIR}/sweep_ci)
 set_tests_properties(cli.sweep_slurm PROPERTIES LABELS integration TIMEOUT 300 FIXTURES_REQUIRED sweep_ci RUN_SERIAL TRUE)
+# The bad-input catalogue: wrong flags, damaged captures and bundles, absurd
+# specs, foreign output folders; exit code, message, nothing written.
+add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL})
+set_tests_properties(cli.bad_input PROPERTIES LABELS integration TIMEOUT 600 FIXTURES_REQUIRED ci_small_map)

@@ -34,7 +34,7 @@ for f in map.json occupancy.pgm occupancy.yaml graph.geojson graph.graphml \
          mosaics/mosaic_000.jpg; do
   [ -s "$work/map/$f" ] || fail "missing map/$f"
 done
-grep -q '"format_version": 2' "$work/map/map.json" || fail "map.json format_version"
+grep -q '"format_version": 3' "$work/map/map.json" || fail "map.json format_version"
 grep -q '"products": \[' "$work/map/map.json" || fail "map.json has no products"
 grep -q '"labeler": "simulated"' "$work/map/map.json" || fail "map.json labeler"
 grep -q '"labeler_sensitivity"' "$work/map/metrics.json" || fail "metrics.json sensitivity"

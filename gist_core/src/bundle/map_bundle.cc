@@ -6,6 +6,7 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
+#include "gist/io/bounded_read.h"
 #include "gist/topology/graph_io.h"
 
 namespace gist::bundle {
@@ -95,6 +96,25 @@ MapStart StartOf(const capture::Capture& capture) {
   return start;
 }
 
+namespace {
+
+// The capture folder relative to the bundle, so the bundle reads the same
+// from any working folder and moves with its capture (absolute when there is
+// no relative path). `bundle_dir` may be the staging sibling of the final
+// folder: the same parent, so the same relative path.
+std::string CapturePathFromBundle(const std::string& capture_dir,
+                                  const fs::path& bundle_dir) {
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(capture_dir, ec);
+  if (ec) return capture_dir;
+  const fs::path relative =
+      fs::relative(absolute, fs::absolute(bundle_dir), ec);
+  if (ec || relative.empty()) return absolute.generic_string();
+  return relative.generic_string();
+}
+
+}  // namespace
+
 Status WriteMapBundle(const fs::path& dir,
                       const std::string& capture_dir,
                       const capture::Capture& capture,
@@ -110,7 +130,7 @@ Status WriteMapBundle(const fs::path& dir,
   nlohmann::json doc = {
       {"format_version", kMapFormatVersion},
       {"capture",
-       {{"path", capture_dir},
+       {{"path", CapturePathFromBundle(capture_dir, dir)},
         {"frames", capture.size()},
         {"has_rgb", capture.has_rgb()},
         {"has_confidence", capture.has_confidence()}}},
@@ -183,7 +203,77 @@ Status WriteMapBundle(const fs::path& dir,
   return Ok();
 }
 
+namespace {
+
+// map.json's "occupancy" block describes the grid it was written with; a PGM
+// or YAML that disagrees was replaced or edited after the fact.
+Status CheckGridAgrees(const nlohmann::json& doc,
+                       const map::OccupancyGrid& grid,
+                       const fs::path& dir,
+                       const std::string& source) {
+  if (!doc.contains("occupancy")) return Ok();
+  const nlohmann::json& o = doc["occupancy"];
+  int64_t width = 0, height = 0;
+  double resolution = 0;
+  std::vector<double> origin;
+  JsonReader r(o, "occupancy");
+  r.Required("width", width);
+  r.Required("height", height);
+  r.Required("resolution_m", resolution);
+  r.Required("origin_m", origin);
+  if (!r.ok()) {
+    GIST_RETURN_IF_ERROR(r.Finish());
+  }
+  const std::string grid_file = (dir / "occupancy.pgm").string();
+  if (width != grid.width() || height != grid.height()) {
+    return ParseError(StrFormat(
+        "%s: %d × %d cells, but %s says occupancy is %lld × %lld: the grid "
+        "was replaced or edited",
+        grid_file.c_str(),
+        grid.width(),
+        grid.height(),
+        source.c_str(),
+        static_cast<long long>(width),
+        static_cast<long long>(height)));
+  }
+  if (origin.size() != 2 || std::abs(resolution - grid.resolution_m()) > 1e-9 ||
+      std::abs(origin[0] - grid.origin_m().x()) > 1e-6 ||
+      std::abs(origin[1] - grid.origin_m().y()) > 1e-6) {
+    return ParseError((dir / "occupancy.yaml").string() +
+                      ": resolution or origin differs from " + source +
+                      " occupancy: the grid was replaced or edited");
+  }
+  return Ok();
+}
+
+// GraphFromJson recomputes lengths from the nodes; a stored length that is
+// not a positive finite number is a corrupt file, not a value to ignore.
+Status CheckEdgeLengths(const nlohmann::json& graph,
+                        const std::string& source) {
+  if (!graph.is_object() || !graph.contains("edges") ||
+      !graph["edges"].is_array())
+    return Ok();  // GraphFromJson reports it
+  const nlohmann::json& edges = graph["edges"];
+  for (size_t i = 0; i < edges.size(); ++i) {
+    if (!edges[i].is_object() || !edges[i].contains("length_m")) continue;
+    const nlohmann::json& l = edges[i]["length_m"];
+    if (!l.is_number() || !std::isfinite(l.get<double>()) ||
+        !(l.get<double>() > 0)) {
+      return ParseError(
+          StrFormat("%s.edges[%zu].length_m = %s: must be a "
+                    "positive number of metres",
+                    source.c_str(),
+                    i,
+                    l.dump().c_str()));
+    }
+  }
+  return Ok();
+}
+
+}  // namespace
+
 Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
+  GIST_RETURN_IF_ERROR(io::CheckFolder(dir, "map bundle folder"));
   const fs::path path = dir / "map.json";
   if (!fs::exists(path)) {
     return NotFound(path.string() +
@@ -195,14 +285,14 @@ Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
       !doc["format_version"].is_number_integer()) {
     return ParseError(source + ": format_version missing");
   }
-  const int version = doc["format_version"].get<int>();
+  const int64_t version = doc["format_version"].get<int64_t>();
   if (version < 1 || version > kMapFormatVersion) {
     return ParseError(source + ": format_version " + std::to_string(version) +
                       " is not supported (this build reads 1 to " +
                       std::to_string(kMapFormatVersion) + ")");
   }
   LoadedMap out;
-  out.format_version = version;
+  out.format_version = static_cast<int>(version);
   if (!doc.contains("parameters") || !doc.contains("graph")) {
     return ParseError(source + ": needs \"parameters\" and \"graph\"");
   }
@@ -211,7 +301,11 @@ Result<LoadedMap> ReadMapBundle(const fs::path& dir) {
       MapParametersFromJson(doc["parameters"], source + ": parameters"));
   GIST_ASSIGN_OR_RETURN(
       out.graph, topology::GraphFromJson(doc["graph"], source + ": graph"));
-  GIST_ASSIGN_OR_RETURN(out.grid, map::ReadRosMap(dir / "occupancy.yaml"));
+  GIST_ASSIGN_OR_RETURN(
+      out.grid,
+      map::ReadRosMap(dir / "occupancy.yaml", {.gist_values_only = true}));
+  GIST_RETURN_IF_ERROR(CheckGridAgrees(doc, out.grid, dir, source));
+  GIST_RETURN_IF_ERROR(CheckEdgeLengths(doc["graph"], source + ": graph"));
   if (doc.contains("start")) {
     GIST_ASSIGN_OR_RETURN(out.start,
                           StartFromJson(doc["start"], source + ": start"));

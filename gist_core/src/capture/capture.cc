@@ -33,6 +33,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "gist/io/bounded_read.h"
+
 #if defined(GIST_CORE_HAS_VIDEOIO)
 #include <deque>
 #include <map>
@@ -72,6 +74,10 @@ namespace {
 
 constexpr uintmax_t kMaxCsvBytes = uintmax_t{1} << 30;
 constexpr int kMaxImageSide = 1 << 15;
+// Depth sensors give far smaller maps than cameras (ARKit 256 × 192, the
+// largest time-of-flight sensors about 1 MP): a larger depth PNG is not a
+// depth map, and is refused before a frame is decoded.
+constexpr int kMaxDepthSide = 4096;
 
 std::string Num(double v) {
   char buf[32];
@@ -252,6 +258,15 @@ struct OdometryRow {
   int line = 0;
 };
 
+// A long table written row by row (odometry, IMU) that does not end with a
+// newline was most likely cut inside its last row, which may still parse.
+Status CheckEndsWithNewline(const fs::path& path, std::string_view text) {
+  if (text.empty() || text.back() == '\n') return Ok();
+  return ParseError(path.string() +
+                    ": does not end with a newline: the last row may be cut "
+                    "short (if it is whole, add the newline)");
+}
+
 Result<std::vector<OdometryRow>> ReadOdometry(const fs::path& path) {
   const std::string file = path.string();
   GIST_ASSIGN_OR_RETURN(const std::string text, ReadText(path));
@@ -343,6 +358,8 @@ Result<std::vector<OdometryRow>> ReadOdometry(const fs::path& path) {
     }
     out.push_back(std::move(r));
   }
+  // Last: a parse error in the rows says more than a missing newline.
+  GIST_RETURN_IF_ERROR(CheckEndsWithNewline(path, text));
   return out;
 }
 
@@ -421,6 +438,7 @@ Result<std::vector<ImuSample>> ReadImu(const fs::path& path) {
     }
     out.push_back(s);
   }
+  GIST_RETURN_IF_ERROR(CheckEndsWithNewline(path, text));
   return out;
 }
 
@@ -435,65 +453,20 @@ std::unordered_set<std::string> ListFiles(const fs::path& dir) {
   return names;
 }
 
-struct ImageHeader {
-  int width = 0, height = 0;
-};
+using io::ImageHeader;
+using io::ReadImageHeader;
 
-uint32_t BigEndian32(const unsigned char* p) {
-  return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) |
-         (uint32_t{p[2]} << 8) | uint32_t{p[3]};
-}
-
-// The size from a PNG IHDR or a JPEG SOF marker, without decoding; nullopt
-// when the bytes are neither (corrupt, or another format).
-std::optional<ImageHeader> ReadImageHeader(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::vector<unsigned char> b(1 << 20);
-  in.read(reinterpret_cast<char*>(b.data()),
-          static_cast<std::streamsize>(b.size()));
-  b.resize(static_cast<size_t>(in.gcount()));
-  static constexpr unsigned char kPng[8] = {
-      0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  if (b.size() >= 24 && std::equal(kPng, kPng + 8, b.begin())) {
-    if (std::string_view(reinterpret_cast<const char*>(&b[12]), 4) != "IHDR") {
-      return std::nullopt;
-    }
-    const uint32_t w = BigEndian32(&b[16]), h = BigEndian32(&b[20]);
-    // PNG allows 2^31 − 1; clamp so the int stays valid for the size checks.
-    const auto side = [](uint32_t v) {
-      return static_cast<int>(std::min<uint32_t>(v, INT32_MAX));
-    };
-    return ImageHeader{side(w), side(h)};
-  }
-  if (b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
-    size_t p = 2;
-    while (p + 4 <= b.size()) {
-      if (b[p] != 0xFF) return std::nullopt;
-      const unsigned char m = b[p + 1];
-      if (m == 0xFF) {  // fill byte
-        ++p;
-        continue;
-      }
-      if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) {  // no length
-        p += 2;
-        continue;
-      }
-      if (m == 0xD9 || m == 0xDA) return std::nullopt;  // no SOF before data
-      const size_t len = (size_t{b[p + 2]} << 8) | b[p + 3];
-      if (len < 2) return std::nullopt;
-      const bool sof =
-          m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
-      if (sof) {
-        if (p + 9 > b.size()) return std::nullopt;
-        const int h = (b[p + 5] << 8) | b[p + 6];
-        const int w = (b[p + 7] << 8) | b[p + 8];
-        return ImageHeader{w, h};
-      }
-      p += 2 + len;
-    }
-  }
-  return std::nullopt;
+// The last bytes of a file (at most 64), for the JPEG end-of-image check.
+std::string FileTail(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) return {};
+  const std::streamoff size = in.tellg();
+  const std::streamoff n = std::min<std::streamoff>(size, 64);
+  std::string tail(static_cast<size_t>(n), '\0');
+  in.seekg(size - n);
+  in.read(tail.data(), n);
+  tail.resize(static_cast<size_t>(in.gcount()));
+  return tail;
 }
 
 std::string DescribeType(const cv::Mat& m) {
@@ -546,6 +519,17 @@ Result<cv::Mat> LoadImage(
   }
   cv::Mat image;
   const bool jpeg = path.extension() == ".jpg" || path.extension() == ".jpeg";
+  if (jpeg) {
+    // A JPEG's first bytes and its last two (FF D9, end of image): a cut file
+    // is an error here, where libjpeg would only warn and fill it with grey.
+    std::string ends = FileTail(path);
+    ends.insert(0, "\xFF\xD8");
+    if (!io::JpegLooksComplete(ends)) {
+      return ParseError(name +
+                        ": truncated JPEG (no end-of-image marker at the end "
+                        "of the file)");
+    }
+  }
   if (reduce > 1 && flags == cv::IMREAD_COLOR && jpeg) {
     flags = reduce == 2   ? cv::IMREAD_REDUCED_COLOR_2
             : reduce == 4 ? cv::IMREAD_REDUCED_COLOR_4
@@ -701,9 +685,7 @@ std::optional<ImageHeader> VideoSize(const fs::path&) { return std::nullopt; }
 
 Result<Capture> Capture::Open(const fs::path& dir) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) {
-    return NotFound(dir.string() + ": capture folder does not exist");
-  }
+  GIST_RETURN_IF_ERROR(io::CheckFolder(dir, "capture folder"));
   const fs::path odometry_path = dir / "odometry.csv";
   const fs::path camera_path = dir / "camera_matrix.csv";
   const fs::path depth_dir = dir / "depth";
@@ -794,6 +776,19 @@ Result<Capture> Capture::Open(const fs::path& dir) {
   const auto inside = [&](const Intrinsics& ki) {
     return ki.cx >= 0 && ki.cx < ki.width && ki.cy >= 0 && ki.cy < ki.height;
   };
+  // fx, fy in [0.05, 100] × the image width: a horizontal field of view
+  // between about 1° and 170°. Beyond it the intrinsics are garbage (fx =
+  // 1e-300 would otherwise surface as a failed floor estimate).
+  const auto focal_error = [&](const Intrinsics& ki) -> std::string {
+    const double lo = 0.05 * ki.width, hi = 100.0 * ki.width;
+    if (ki.fx >= lo && ki.fx <= hi && ki.fy >= lo && ki.fy <= hi) return {};
+    return "fx = " + Num(ki.fx) + ", fy = " + Num(ki.fy) +
+           ": not focal lengths of a " + SizeText(ki.width, ki.height) +
+           " camera (a field of view of 1° to 170° needs both in [" + Num(lo) +
+           ", " + Num(hi) + "] pixels)";
+  };
+  if (const std::string e = focal_error(rgb_k); !e.empty())
+    return ParseError(camera_path.string() + ": " + e);
   if (!inside(rgb_k)) {
     return ParseError(camera_path.string() + ": principal point (" +
                       Num(rgb_k.cx) + ", " + Num(rgb_k.cy) +
@@ -804,6 +799,11 @@ Result<Capture> Capture::Open(const fs::path& dir) {
     if (!r.frame.rgb_intrinsics) continue;
     r.frame.rgb_intrinsics->width = rgb_k.width;
     r.frame.rgb_intrinsics->height = rgb_k.height;
+    if (const std::string e = focal_error(*r.frame.rgb_intrinsics);
+        !e.empty()) {
+      return ParseError(odometry_path.string() + ":" + std::to_string(r.line) +
+                        ": " + e);
+    }
     if (!inside(*r.frame.rgb_intrinsics)) {
       return ParseError(odometry_path.string() + ":" + std::to_string(r.line) +
                         ": principal point (" +
@@ -822,8 +822,13 @@ Result<Capture> Capture::Open(const fs::path& dir) {
   const double rgb_aspect = static_cast<double>(rgb_k.width) / rgb_k.height;
   const double depth_aspect =
       static_cast<double>(depth_size->width) / std::max(1, depth_size->height);
+  if (depth_size->width > kMaxDepthSide || depth_size->height > kMaxDepthSide) {
+    return ParseError(first_depth.string() + ": size " +
+                      SizeText(depth_size->width, depth_size->height) +
+                      " is not a depth map's (sides up to " +
+                      std::to_string(kMaxDepthSide) + " pixels)");
+  }
   if (depth_size->width <= 0 || depth_size->height <= 0 ||
-      depth_size->width > kMaxImageSide || depth_size->height > kMaxImageSide ||
       std::abs(depth_aspect / rgb_aspect - 1) > 0.01) {
     return ParseError(first_depth.string() + ": size " +
                       SizeText(depth_size->width, depth_size->height) +

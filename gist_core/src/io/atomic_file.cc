@@ -5,12 +5,14 @@
 
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <system_error>
+#include <thread>
 #include <vector>
 
 namespace gist::io {
@@ -107,8 +109,23 @@ Status WriteImageAtomic(const fs::path& path, const cv::Mat& image) {
 
 void RemoveActiveStagingFolders() {
   std::lock_guard lock(ActiveMutex());
-  std::error_code ignored;
-  for (const std::string& p : Active()) fs::remove_all(p, ignored);
+  for (const std::string& p : Active()) {
+    // Worker threads may still be writing into the folder: renamed first
+    // (atomic), their next open under the old path fails, and the few files
+    // opened before the rename are caught by the retries. The new name keeps
+    // the "DIR.partial-<pid>-" pattern, so a run killed meanwhile leaves a
+    // folder the next run of the same output removes.
+    fs::path doomed = p + "-removing";
+    std::error_code ec;
+    fs::rename(p, doomed, ec);
+    if (ec) doomed = p;
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      ec.clear();
+      fs::remove_all(doomed, ec);
+      if (!ec && !fs::exists(doomed, ec)) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
   Active().clear();
 }
 

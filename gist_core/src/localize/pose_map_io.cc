@@ -7,6 +7,7 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
+#include "gist/io/bounded_read.h"
 #include "gist/localize/pose_map.h"
 
 namespace gist::localize {
@@ -120,11 +121,11 @@ Status WritePoseMap(const PoseMap& map, const fs::path& path) {
 
 Result<PoseMap> ReadPoseMap(const fs::path& path) {
   const std::string src = path.string();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return NotFound(src + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string bytes = ss.str();
+  // paper-grocery's pose map is ~21 MB, the 3,600 m² warehouse's ~10× that.
+  constexpr uint64_t kMaxPoseMapBytes = uint64_t{2} << 30;
+  GIST_ASSIGN_OR_RETURN(
+      const std::string bytes,
+      io::ReadFileBounded(path, kMaxPoseMapBytes, "a pose map"));
   if (bytes.size() < sizeof kMagic + 4 + 8 ||
       std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
     return ParseError(src + ": not a pose map (no GISTPOSE header)");

@@ -6,9 +6,12 @@
 #include <iomanip>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <sstream>
 
+#include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
+#include "gist/io/bounded_read.h"
 
 namespace gist::map {
 namespace fs = std::filesystem;
@@ -111,8 +114,10 @@ namespace {
 
 // The map_server YAML is flat "key: value"; this reads exactly that subset.
 Result<std::map<std::string, std::string>> ReadFlatYaml(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound(path.string() + ": cannot open for reading");
+  GIST_ASSIGN_OR_RETURN(
+      const std::string text,
+      io::ReadFileBounded(path, 1 << 20, "a map_server YAML file"));
+  std::istringstream in(text);
   std::map<std::string, std::string> values;
   std::string line;
   int line_no = 0;
@@ -138,7 +143,8 @@ Result<std::map<std::string, std::string>> ReadFlatYaml(const fs::path& path) {
 
 }  // namespace
 
-Result<OccupancyGrid> ReadRosMap(const fs::path& yaml_path) {
+Result<OccupancyGrid> ReadRosMap(const fs::path& yaml_path,
+                                 const RosMapReadOptions& options) {
   GIST_ASSIGN_OR_RETURN(auto values, ReadFlatYaml(yaml_path));
   const std::string where = yaml_path.string();
   for (const char* key : {"image",
@@ -181,18 +187,47 @@ Result<OccupancyGrid> ReadRosMap(const fs::path& yaml_path) {
   fs::path image_path = values["image"];
   if (image_path.is_relative())
     image_path = yaml_path.parent_path() / image_path;
-  cv::Mat image = cv::imread(image_path.string(), cv::IMREAD_GRAYSCALE);
-  if (image.empty())
-    return ParseError(image_path.string() +
-                      ": missing or not a readable image");
-  constexpr int kMaxSide = 100000;
-  if (image.cols > kMaxSide || image.rows > kMaxSide) {
-    return InvalidArgument(image_path.string() + ": image is absurdly large");
+  const std::string image_name = image_path.string();
+  GIST_RETURN_IF_ERROR(io::CheckRegularFile(image_path));
+  const std::optional<io::ImageHeader> header = io::ReadImageHeader(image_path);
+  if (!header) {
+    return ParseError(image_name +
+                      ": not a PGM or PNG image (corrupt or truncated header)");
   }
+  if (header->width < 1 || header->height < 1 ||
+      header->width > options.max_side || header->height > options.max_side) {
+    return InvalidArgument(StrFormat(
+        "%s: the header says %d × %d pixels: a map's sides must be in [1, %d]",
+        image_name.c_str(),
+        header->width,
+        header->height,
+        options.max_side));
+  }
+  cv::Mat image;
+  try {
+    image = cv::imread(image_name, cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    return ParseError(image_name + ": cannot decode: " + e.what());
+  }
+  if (image.empty())
+    return ParseError(image_name + ": cannot decode (corrupt or truncated)");
   OccupancyGrid grid(image.cols, image.rows, resolution, {ox, oy});
   for (int y = 0; y < image.rows; ++y) {
     const uint8_t* in = image.ptr<uint8_t>(y);
     for (int x = 0; x < image.cols; ++x) {
+      if (options.gist_values_only && in[x] != kPgmFree &&
+          in[x] != kPgmUnknown && in[x] != kPgmOccupied) {
+        return ParseError(StrFormat(
+            "%s: pixel (%d, %d) is %d: a gist map holds only %d (free), %d "
+            "(unknown) and %d (occupied)",
+            image_name.c_str(),
+            x,
+            y,
+            in[x],
+            kPgmFree,
+            kPgmUnknown,
+            kPgmOccupied));
+      }
       const double shade = in[x] / 255.0;
       const double occ = negate ? shade : 1.0 - shade;
       Cell c = Cell::kUnknown;

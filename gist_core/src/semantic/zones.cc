@@ -17,6 +17,7 @@
 #include "gist/common/parallel.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
+#include "gist/io/bounded_read.h"
 #include "option_checks.h"
 
 namespace gist::semantic {
@@ -592,9 +593,22 @@ Status WriteZoneIndexPng(const ZoneMap& zones,
 
 Result<cv::Mat> ReadZoneIndexPng(const std::filesystem::path& path,
                                  int num_zones) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec))
-    return NotFound(path.string() + ": no such file");
+  GIST_RETURN_IF_ERROR(io::CheckRegularFile(path));
+  // The raster has the occupancy grid's size; its header is checked before
+  // the image is decoded (a forged header would otherwise allocate it).
+  constexpr int kMaxSide = 20000;
+  const std::optional<io::ImageHeader> header = io::ReadImageHeader(path);
+  if (!header || header->width < 1 || header->height < 1 ||
+      header->width > kMaxSide || header->height > kMaxSide) {
+    return ParseError(
+        path.string() +
+        (header ? StrFormat(": the header says %d × %d pixels: sides must be "
+                            "in [1, %d]",
+                            header->width,
+                            header->height,
+                            kMaxSide)
+                : std::string(": not a PNG image (corrupt or truncated)")));
+  }
   cv::Mat image;
   try {
     image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);

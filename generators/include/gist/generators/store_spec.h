@@ -24,7 +24,10 @@ struct StoreSpec {
 
   struct Store {
     // Floor area of the rectangular outline. Paper: 3,500 sq ft ≈ 325 m². Range
-    // [20, 100000].
+    // [20, 20000]: generation grows faster than the area (measured on 2
+    // cores: 3,600 m² 6 s, 10,000 m² 23 s), and beyond 20,000 m² (5.5× the
+    // warehouse preset) generating, rendering and mapping would each take
+    // tens of minutes, so a larger value is refused up front.
     double area_m2 = 325.0;
     // Width/depth ratio drawn uniformly in [aspect_min, aspect_max] per seed.
     // Range [0.5, 3].

@@ -43,7 +43,9 @@
 
 namespace gist::bundle {
 
-inline constexpr int kMapFormatVersion = 2;
+// 3: capture.path is relative to the bundle folder (or absolute); 1 and 2
+// wrote it as given to `gist map`, relative to its working folder.
+inline constexpr int kMapFormatVersion = 3;
 
 // Every option of the geometric pipeline, grouped as in map.json.
 struct MapParameters {

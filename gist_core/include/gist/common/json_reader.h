@@ -10,6 +10,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -24,10 +26,18 @@
 namespace gist {
 
 // Parses text as JSON; the error names `source` (a file path, or "--set").
+// A key repeated within one object is an error (nlohmann would keep the last).
 Result<nlohmann::json> ParseJson(std::string_view text,
                                  std::string_view source);
-// Reads and parses a JSON file; errors name the path.
-Result<nlohmann::json> ReadJsonFile(const std::string& path);
+
+// The size cap of ReadJsonFile: far above any file gist writes (a warehouse's
+// map.json is a few MB), far below what would exhaust memory when parsed.
+inline constexpr uint64_t kMaxJsonFileBytes = uint64_t{64} << 20;
+
+// Reads and parses a JSON file of at most `max_bytes`; errors name the path
+// (missing, a folder, too large, malformed, a repeated key).
+Result<nlohmann::json> ReadJsonFile(const std::string& path,
+                                    uint64_t max_bytes = kMaxJsonFileBytes);
 
 class JsonReader {
  public:
@@ -99,7 +109,32 @@ void JsonReader::Read(const nlohmann::json& value,
     out = value.get<bool>();
   } else if constexpr (std::is_integral_v<T>) {
     if (!value.is_number_integer()) return Fail(key, "must be an integer");
-    out = value.get<T>();
+    // Range-checked before the conversion, which would wrap (4294967299 → 3).
+    using Limits = std::numeric_limits<T>;
+    if (value.is_number_unsigned()) {
+      const uint64_t v = value.get<uint64_t>();
+      if (v > static_cast<uint64_t>(Limits::max())) {
+        return Fail(key,
+                    "= " + std::to_string(v) + ": too large for an integer " +
+                        "here (at most " + std::to_string(Limits::max()) + ")");
+      }
+      out = static_cast<T>(v);
+    } else {
+      const int64_t v = value.get<int64_t>();
+      if constexpr (std::is_unsigned_v<T>) {
+        if (v < 0) {
+          return Fail(key, "= " + std::to_string(v) + ": must not be negative");
+        }
+      } else {
+        if (v < static_cast<int64_t>(Limits::min()) ||
+            v > static_cast<int64_t>(Limits::max())) {
+          return Fail(key,
+                      "= " + std::to_string(v) + ": out of range for an " +
+                          "integer here");
+        }
+      }
+      out = static_cast<T>(v);
+    }
   } else if constexpr (std::is_floating_point_v<T>) {
     if (!value.is_number()) return Fail(key, "must be a number");
     out = value.get<T>();

@@ -74,7 +74,18 @@ Status WriteRosMap(const OccupancyGrid& grid,
                    const std::filesystem::path& folder,
                    const std::string& stem);
 
+struct RosMapReadOptions {
+  // Only the three values WriteRosMap writes (0 occupied, 205 unknown, 254
+  // free) may appear: for a map bundle's own grid, where any other value
+  // means the image was edited or replaced. Off: any grey value is
+  // thresholded, as map_server does.
+  bool gist_values_only = false;
+  // The image's sides are checked from its header, before it is decoded.
+  int max_side = 20000;  // 1 km at 5 cm
+};
+
 // Reads a map_server YAML (trinary mode) and the image it names.
-Result<OccupancyGrid> ReadRosMap(const std::filesystem::path& yaml_path);
+Result<OccupancyGrid> ReadRosMap(const std::filesystem::path& yaml_path,
+                                 const RosMapReadOptions& options = {});
 
 }  // namespace gist::map
