@@ -21,6 +21,7 @@
 #pragma GCC diagnostic pop
 
 #include "gist/generators/scene_mesh.h"
+#include "gist/io/bounded_read.h"
 #include "gist/scenes/embedded_data.h"
 
 namespace gist::generators {
@@ -168,11 +169,8 @@ Result<AssetLibrary> AssetLibrary::LoadFolder(
   AssetLibrary library;
   for (const std::filesystem::path& file : files) {
     const std::string label = file.string();
-    std::ifstream in(file, std::ios::binary);
-    if (!in) return IoError(label + ": cannot open");
-    std::string text((std::istreambuf_iterator<char>(in)),
-                     std::istreambuf_iterator<char>());
-    if (in.bad()) return IoError(label + ": cannot read");
+    GIST_ASSIGN_OR_RETURN(const std::string text,
+                          io::ReadFileBounded(file, 256 << 20, "an OBJ mesh"));
     GIST_ASSIGN_OR_RETURN(Mesh mesh, ParseObj(text, label));
     library.meshes_.emplace_back(file.stem().string(), std::move(mesh));
   }

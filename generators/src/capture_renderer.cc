@@ -13,6 +13,7 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/io/atomic_file.h"
+#include "gist/io/bounded_read.h"
 #include "gist/scenes/scene.h"
 
 namespace gist::generators {
@@ -110,11 +111,7 @@ std::string PosesCsv(const std::vector<capture::Frame>& frames) {
 }
 
 Result<std::string> ReadBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return NotFound(path.string() + ": cannot open for reading");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return io::ReadFileBounded(path, uint64_t{1} << 30, "a store file");
 }
 
 cv::Scalar InstanceColor(uint32_t i) {

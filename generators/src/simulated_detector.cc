@@ -11,6 +11,7 @@
 #include "gist/common/random.h"
 #include "gist/common/strings.h"
 #include "gist/generators/simulated_sensors.h"
+#include "gist/io/bounded_read.h"
 #include "simulated_sensors_internal.h"
 
 namespace gist::generators {
@@ -183,8 +184,10 @@ int Poisson(Rng& rng, double mean) {
 }
 
 Result<std::vector<Eigen::Isometry3d>> ReadPoses(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound(path.string() + ": cannot open for reading");
+  GIST_ASSIGN_OR_RETURN(
+      const std::string text,
+      io::ReadFileBounded(path, uint64_t{1} << 30, "a pose table"));
+  std::istringstream in(text);
   std::string line;
   std::vector<Eigen::Isometry3d> poses;
   int line_no = 0;
@@ -231,8 +234,9 @@ Result<std::vector<Eigen::Isometry3d>> ReadPoses(const fs::path& path) {
 }
 
 Result<Eigen::Matrix3d> ReadCameraMatrix(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound(path.string() + ": cannot open for reading");
+  GIST_ASSIGN_OR_RETURN(const std::string text,
+                        io::ReadFileBounded(path, 1 << 20, "a camera matrix"));
+  std::istringstream in(text);
   Eigen::Matrix3d k;
   std::string line;
   for (int r = 0; r < 3; ++r) {

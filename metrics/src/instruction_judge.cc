@@ -9,6 +9,7 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 #include "gist/instructions/landmarks.h"
+#include "gist/io/bounded_read.h"
 #include "gist/routing/route.h"
 
 #ifndef GIST_METRICS_DATA_DIR
@@ -284,11 +285,8 @@ Result<JudgeConfig> JudgeConfig::FromJson(const nlohmann::json& j,
 }
 
 Result<JudgeConfig> JudgeConfig::Load(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return IoError(path.string() + ": cannot open the judge config");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  GIST_ASSIGN_OR_RETURN(const std::string text,
+                        io::ReadFileBounded(path, 16 << 20, "a judge config"));
   GIST_ASSIGN_OR_RETURN(nlohmann::json j, ParseJson(text, path.string()));
   GIST_ASSIGN_OR_RETURN(JudgeConfig c, FromJson(j, path.string()));
   uint64_t h = 0xcbf29ce484222325ull;

@@ -11,6 +11,7 @@
 
 #include "gist/common/random.h"
 #include "gist/common/strings.h"
+#include "gist/io/bounded_read.h"
 
 namespace gist::metrics {
 namespace {
@@ -37,8 +38,10 @@ std::string Trim(std::string s) {
 
 Result<TruePoses> ReadTruePoses(const std::filesystem::path& capture_dir) {
   const std::filesystem::path path = capture_dir / "ground_truth" / "poses.csv";
-  std::ifstream in(path);
-  if (!in) return NotFound(path.string() + ": cannot open (no ground truth)");
+  GIST_ASSIGN_OR_RETURN(
+      const std::string text,
+      io::ReadFileBounded(path, uint64_t{1} << 30, "a pose table"));
+  std::istringstream in(text);
   TruePoses out;
   std::string line;
   int line_no = 0;

@@ -8,11 +8,13 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 #include "gist/common/json_reader.h"
 #include "gist/common/option_checks.h"
 #include "gist/common/strings.h"
+#include "gist/io/bounded_read.h"
 
 namespace gist::metrics {
 namespace {
@@ -228,8 +230,10 @@ nlohmann::json ToJson(const TrajectoryError& e) {
 
 Result<std::vector<TumPose>> ReadTumTrajectory(
     const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return NotFound(path.string() + ": cannot open");
+  GIST_ASSIGN_OR_RETURN(
+      const std::string text,
+      io::ReadFileBounded(path, uint64_t{1} << 30, "a TUM trajectory"));
+  std::istringstream in(text);
   std::vector<TumPose> out;
   std::string line;
   int line_no = 0;

@@ -13,6 +13,7 @@
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
+#include "gist/io/bounded_read.h"
 
 namespace gist::models {
 namespace {
@@ -418,11 +419,11 @@ Result<ChatReply> ChatClient::Complete(const ChatRequest& request) {
 
   if (!options_.cache_dir.empty()) {
     const fs::path path = CachePath(options_.cache_dir, key);
-    std::ifstream in(path, std::ios::binary);
-    if (in) {
-      std::stringstream ss;
-      ss << in.rdbuf();
-      const json cached = json::parse(ss.str(), nullptr, false);
+    std::error_code exists_ec;
+    if (fs::exists(path, exists_ec)) {
+      auto text = io::ReadFileBounded(path, 64 << 20, "a cached reply");
+      if (!text) return fail(text.error());
+      const json cached = json::parse(*text, nullptr, false);
       if (cached.is_discarded() || !cached.is_object() ||
           !cached.contains("content") || !cached["content"].is_string())
         return fail(Error{ErrorCode::kParse,

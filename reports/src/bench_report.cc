@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "gist/common/strings.h"
+#include "gist/io/bounded_read.h"
 
 namespace gist::reports {
 namespace {
@@ -1004,15 +1005,12 @@ Result<std::string> BenchReportHtml(const nlohmann::json& r,
       } else {
         const ReportFigure* f = FindById(figures, id);
         if (f == nullptr || !Exists(f->png)) continue;
-        std::ifstream in(f->png, std::ios::binary);
-        if (!in.is_open())
-          return IoError(f->png.string() + ": cannot read the figure");
-        std::ostringstream bytes;
-        bytes << in.rdbuf();
-        body += "<figure>\n<img src=\"data:image/png;base64," +
-                Base64(bytes.str()) + "\" alt=\"" + EscapeHtml(f->alt) +
-                "\">\n<figcaption>" + EscapeHtml(f->title) +
-                "</figcaption>\n</figure>\n";
+        GIST_ASSIGN_OR_RETURN(
+            const std::string png,
+            io::ReadFileBounded(f->png, 256 << 20, "a report figure"));
+        body += "<figure>\n<img src=\"data:image/png;base64," + Base64(png) +
+                "\" alt=\"" + EscapeHtml(f->alt) + "\">\n<figcaption>" +
+                EscapeHtml(f->title) + "</figcaption>\n</figure>\n";
       }
     }
     if (!body.empty())

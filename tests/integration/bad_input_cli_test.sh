@@ -30,15 +30,19 @@ snapshot() {
   find "$work/in" "$work/cwd" "$fixture" -printf '%p|%s|%T@|%y\n' 2>/dev/null | sort
 }
 
-# expect NAME EXIT PATTERN ARGS...: `gist ARGS` run in $cwd exits EXIT, its
+# expect NAME EXIT PATTERN ARGS...: `gist ARGS` run in $cwd/NAME exits EXIT, its
 # first stderr line matches PATTERN (grep -E), and no file changed.
 expect() {
   local name=$1 want=$2 pattern=$3
   shift 3
   local before after rc first
+  # Each case in a folder of its own, so one case's stray output cannot
+  # change what the next one meets.
+  local here=$cwd/$name
+  mkdir -p "$here"
   before=$(snapshot)
   local t0=$SECONDS
-  (cd "$cwd" && timeout 60 "$gist" "$@" >"$work/out.txt" 2>"$work/err.txt" </dev/null)
+  (cd "$here" && timeout 60 "$gist" "$@" >"$work/out.txt" 2>"$work/err.txt" </dev/null)
   rc=$?
   [ $((SECONDS - t0)) -le 20 ] || echo "slow case: $name took $((SECONDS - t0)) s"
   after=$(snapshot)

@@ -5,8 +5,10 @@
 #include <iterator>
 #include <mutex>
 #include <opencv2/dnn.hpp>
+#include <sstream>
 
 #include "gist/common/strings.h"
+#include "gist/io/bounded_read.h"
 
 namespace gist::localize {
 namespace {
@@ -139,8 +141,10 @@ Result<WordPieceTokenizer> WordPieceTokenizer::FromTokens(
 }
 
 Result<WordPieceTokenizer> WordPieceTokenizer::Load(const fs::path& vocab) {
-  std::ifstream in(vocab, std::ios::binary);
-  if (!in) return NotFound(vocab.string() + ": vocabulary file not found");
+  GIST_ASSIGN_OR_RETURN(
+      const std::string text,
+      io::ReadFileBounded(vocab, 64 << 20, "a WordPiece vocabulary"));
+  std::istringstream in(text);
   std::vector<std::string> tokens;
   std::string line;
   while (std::getline(in, line)) {
@@ -252,9 +256,10 @@ Result<std::unique_ptr<TextEncoder>> MakeOnnxTextEncoder(
                              : options.vocab;
   GIST_ASSIGN_OR_RETURN(WordPieceTokenizer tokenizer,
                         WordPieceTokenizer::Load(vocab));
-  std::ifstream in(options.model, std::ios::binary);
-  std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)),
-                           std::istreambuf_iterator<char>());
+  GIST_ASSIGN_OR_RETURN(
+      const std::string model_bytes,
+      io::ReadFileBounded(options.model, io::kMaxModelBytes, "an ONNX model"));
+  std::vector<uchar> bytes(model_bytes.begin(), model_bytes.end());
   cv::dnn::Net net;
   try {
     net = cv::dnn::readNetFromONNX(bytes);
@@ -267,11 +272,9 @@ Result<std::unique_ptr<TextEncoder>> MakeOnnxTextEncoder(
   net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
   net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
   // The name says which model and vocabulary made the pose map's vectors.
-  const std::string vocab_text = [&] {
-    std::ifstream v(vocab, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(v)),
-                       std::istreambuf_iterator<char>());
-  }();
+  GIST_ASSIGN_OR_RETURN(
+      const std::string vocab_text,
+      io::ReadFileBounded(vocab, 64 << 20, "a WordPiece vocabulary"));
   const std::string name = StrFormat(
       "onnx-%s-%08llx",
       options.model.stem().string().c_str(),

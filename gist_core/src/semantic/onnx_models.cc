@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "gist/common/strings.h"
+#include "gist/io/bounded_read.h"
 #include "gist/semantic/detector.h"
 #include "gist/semantic/frame_embedder.h"
 
@@ -53,12 +54,10 @@ class NetPool {
     if (!fs::is_regular_file(model, ec)) {
       return NotFound(model.string() + ": ONNX model file not found");
     }
-    std::ifstream in(model, std::ios::binary);
-    std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
-    if (!in.good() && !in.eof()) {
-      return IoError(model.string() + ": cannot read the ONNX model");
-    }
+    GIST_ASSIGN_OR_RETURN(
+        const std::string data,
+        io::ReadFileBounded(model, io::kMaxModelBytes, "an ONNX model"));
+    std::vector<uchar> bytes(data.begin(), data.end());
     auto pool = std::unique_ptr<NetPool>(new NetPool(model, std::move(bytes)));
     // Parse once now so that a corrupt file fails here, naming it.
     GIST_ASSIGN_OR_RETURN(std::unique_ptr<cv::dnn::Net> net, pool->Parse());

@@ -13,6 +13,7 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "gist/io/bounded_read.h"
 
 namespace gist::harness::bench {
 namespace {
@@ -21,11 +22,8 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 std::string ReadSmallFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return {};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  auto text = io::ReadFileBounded(p, 64 << 20, "a small text file");
+  return text ? *std::move(text) : std::string();
 }
 
 std::string Trim(std::string s) {

@@ -20,6 +20,10 @@
 
 namespace gist::io {
 
+// The cap on a model file (ONNX detectors, embedders and text encoders):
+// larger than any model that runs on a CPU here.
+inline constexpr uint64_t kMaxModelBytes = uint64_t{4} << 30;
+
 // Why `path` cannot be read as a regular file, or Ok: it does not exist, it is
 // a folder, a symlink loop, a device or pipe. Errors name the path.
 Status CheckRegularFile(const std::filesystem::path& path);
