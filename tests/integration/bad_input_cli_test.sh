@@ -97,6 +97,9 @@ expect spec-folder 1 "is a folder" generate --spec "$in/a-folder.json" --out x
 expect spec-duplicate-key 1 "store.area_m2. appears twice" generate --spec "$in/dup.json" --out x
 expect spec-int-wrap 1 "shelving.levels.*too large" generate --preset ci-small --set shelving.levels=4294967299 --out x
 expect spec-area-beyond-limit 1 "store.area_m2.*20000" generate --preset ci-small --set store.area_m2=100000 --out x
+expect set-number-overflow 1 "--set occupancy.resolution_m=1e400: number overflow" map "$fixture/cap" --out x --set occupancy.resolution_m=1e400
+expect set-negative-frames 1 "max_frames = -5: must be >= 0" render "$fixture/store" --out x --set max_frames=-5
+expect set-int-beyond-range 1 "occupancy.threads = 4294967299: must be in" map "$fixture/cap" --out x --set occupancy.threads=4294967299
 expect spec-missing 1 "no such file" generate --spec "$in/nothing.json" --out x
 expect config-3gb 1 "too large" map "$fixture/cap" --out x --config "$in/huge.json"
 expect config-folder 1 "is a folder" map "$fixture/cap" --out x --config "$in/a-folder.json"

@@ -16,7 +16,13 @@ Status ApplyOverride(nlohmann::json& config, std::string_view assignment) {
   try {
     value = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error&) {
-    value = text;
+    value = text;  // not JSON: the text itself (--set name=paper)
+  } catch (const nlohmann::json::exception& e) {
+    // JSON, but not representable: a number beyond a double (1e400).
+    std::string what = e.what();
+    if (auto pos = what.find("] "); pos != std::string::npos)
+      what = what.substr(pos + 2);
+    return InvalidArgument("--set " + std::string(assignment) + ": " + what);
   }
   nlohmann::json* node = &config;
   size_t start = 0;
