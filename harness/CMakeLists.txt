@@ -17,10 +17,10 @@ target_compile_definitions(gist PRIVATE GIST_VERSION="${PROJECT_VERSION}")
 set_target_properties(gist PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 gist_target_options(gist)
 
-# gist serve: the page (harness/web/) embedded into the binary, and
-# cpp-httplib (Debian's libcpp-httplib-dev: a header and a shared library).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# gist serve: the page (harness/web/) embedded into the binary. Its HTTP
+# server is our own (src/web_server.cc, epoll and a worker pool; README's
+# dependency table says why no library): threads only.
+find_package(Threads REQUIRED)
 set(GIST_WEB_FILES ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html
                    ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
                    ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css)
@@ -33,4 +33,4 @@ add_custom_command(OUTPUT ${GIST_WEB_HEADER}
   COMMENT "Embedding the gist serve page" VERBATIM)
 target_sources(gist_harness PRIVATE ${GIST_WEB_HEADER})
 target_include_directories(gist_harness PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(gist_harness PUBLIC PkgConfig::CPP_HTTPLIB)
+target_link_libraries(gist_harness PUBLIC Threads::Threads)

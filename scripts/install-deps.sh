@@ -17,8 +17,8 @@ packages=(
   python3-onnx python3-numpy
   # models/: the OpenAI-compatible endpoint client.
   libcurl4-openssl-dev
-  # gist serve (cpp-httplib) and its browser test (tests/web: Chromium, Node.js).
-  libcpp-httplib-dev chromium nodejs
+  # gist serve's browser test (tests/web: Chromium, Node.js).
+  chromium nodejs
   # gist sweep's runners and their tests: GNU parallel, a single-node Slurm.
   parallel slurm-wlm munge
 )

@@ -1,11 +1,12 @@
 // gist serve: the search and routing web page and its JSON API on a map
 // bundle (paper §4.2, §4.4), for a phone in the store.
 //
-//   gist serve MAP [--port 8080] [--host 127.0.0.1]
+//   gist serve MAP [--port 8080] [--host 127.0.0.1] [--header-timeout-s 10]
 //
 // Bound to the loopback address unless --host says otherwise. The map is
-// loaded once and shared read-only by httplib's worker threads; see
-// web_app.h for the endpoints and their error answers. Runs until
+// loaded once and shared read-only by the server's worker threads; see
+// web_app.h for the endpoints and their error answers, web_server.h for the
+// limits on slow or many connections (ServerLimits, one flag each). Runs until
 // interrupted (SIGINT/SIGTERM stop it cleanly, exit 0). Exit 1 when the map
 // cannot be loaded or the address cannot be bound.
 #include <cstdio>
@@ -22,7 +23,7 @@ struct ServeArgs {
   std::string map_dir;
   std::string host = "127.0.0.1";
   int port = 8080;
-  int threads = 32;
+  ServerLimits limits;  // but max_body_bytes, which is app.max_body_bytes
   std::string ontology;
   WebApp::Options app;
 };
@@ -34,16 +35,16 @@ int RunServe(const ServeArgs& args, CliContext& ctx) {
                       StrFormat("--port %d: must be in [0, 65535] (0: any "
                                 "free port)",
                                 args.port)});
-  if (args.threads < 1 || args.threads > 256)
-    return fail(
-        Error{ErrorCode::kInvalidArgument,
-              StrFormat("--threads %d: must be in [1, 256]", args.threads)});
+  if (args.limits.threads < 1 || args.limits.threads > 256)
+    return fail(Error{
+        ErrorCode::kInvalidArgument,
+        StrFormat("--threads %d: must be in [1, 256]", args.limits.threads)});
+  ServerLimits limits = args.limits;
+  limits.max_body_bytes = args.app.max_body_bytes;
+  // Before the map is loaded: a bad flag fails at once.
+  if (auto valid = limits.Validate(); !valid) return fail(valid.error());
   auto app = WebApp::Create(args.map_dir, args.app, args.ontology);
   if (!app) return fail(app.error());
-
-  ServerLimits limits;
-  limits.max_body_bytes = args.app.max_body_bytes;
-  limits.threads = args.threads;
   // The address on stdout, always (scripts read the port from it).
   const std::string host_text = args.host.find(':') != std::string::npos
                                     ? "[" + args.host + "]"
@@ -76,10 +77,34 @@ void AddServeCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   "Address to bind (default 127.0.0.1: this machine only)");
   cmd->add_option(
       "--port", args->port, "TCP port (default 8080; 0: any free port)");
-  cmd->add_option(
-      "--threads",
-      args->threads,
-      "Worker threads, one per open connection (1..256, default 32)");
+  cmd->add_option("--threads",
+                  args->limits.threads,
+                  "Worker threads: requests answered at once (1..256, default "
+                  "32); open connections cost none");
+  cmd->add_option("--header-timeout-s",
+                  args->limits.header_timeout_s,
+                  "Seconds a request's head may take from its first byte, "
+                  "however it trickles; then 408 (default 10)");
+  cmd->add_option("--body-timeout-s",
+                  args->limits.body_timeout_s,
+                  "Seconds a request body may take after its head; then 408 "
+                  "(default 60)");
+  cmd->add_option("--idle-timeout-s",
+                  args->limits.idle_timeout_s,
+                  "Seconds a keep-alive connection may wait for its next "
+                  "request (default 5)");
+  cmd->add_option("--write-timeout-s",
+                  args->limits.write_timeout_s,
+                  "Seconds to send one answer before the connection is cut "
+                  "(default 30)");
+  cmd->add_option("--max-connections",
+                  args->limits.max_connections,
+                  "Open connections in all; more get 503 (1..65536, default "
+                  "1024)");
+  cmd->add_option("--max-connections-per-address",
+                  args->limits.max_connections_per_address,
+                  "Open connections from one client address; more get 429 "
+                  "(1..65536, default 32)");
   cmd->add_option(
       "--ontology", args->ontology, "Ontology file (default: the shipped one)");
   cmd->add_option("--max-param-bytes",

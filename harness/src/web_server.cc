@@ -1,133 +1,866 @@
 #include "web_server.h"
 
-#include <httplib.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/epoll.h>
+#include <sys/eventfd.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
 #include <csignal>
+#include <cstring>
+#include <deque>
 #include <exception>
+#include <mutex>
+#include <thread>
+#include <unordered_map>
+#include <utility>
+#include <vector>
 
 #include "gist/common/strings.h"
+#include "http_request.h"
 
 namespace gist::harness {
 namespace {
 
-void Send(const WebResponse& w, httplib::Response& res) {
-  res.status = w.status;
-  res.set_content(w.body, w.content_type.c_str());
-  res.set_header("X-Content-Type-Options", "nosniff");
-  res.set_header("Referrer-Policy", "no-referrer");
-  res.set_header("Content-Security-Policy",
-                 "default-src 'self'; img-src 'self' data:; "
-                 "frame-ancestors 'none'; base-uri 'none'; form-action 'self'");
-  if (w.content_type == "application/json")
-    res.set_header("Cache-Control", "no-store");
+using Clock = std::chrono::steady_clock;
+
+constexpr HttpHeadLimits kHeadLimits{};
+// After a closing answer the unread rest of the request is drained for this
+// long: closing a socket with unread bytes resets the connection, and a
+// reset can make the client drop the answer before reading it.
+constexpr std::chrono::seconds kLinger{2};
+// Deadlines are checked this often, so they hold to within this.
+constexpr std::chrono::milliseconds kTick{100};
+// Bytes one read of one connection takes before others get their turn.
+constexpr size_t kReadChunkBytes = 64 * 1024;
+constexpr size_t kReadTurnBytes = 256 * 1024;
+// epoll data of the two sockets that are not connections.
+constexpr uint64_t kListenId = 0;
+constexpr uint64_t kWakeId = 1;
+
+Clock::duration Seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(s));
 }
 
-httplib::Server* g_server = nullptr;
+const char* Reason(int status) {
+  switch (status) {
+    case 200:
+      return "OK";
+    case 201:
+      return "Created";
+    case 204:
+      return "No Content";
+    case 400:
+      return "Bad Request";
+    case 403:
+      return "Forbidden";
+    case 404:
+      return "Not Found";
+    case 405:
+      return "Method Not Allowed";
+    case 408:
+      return "Request Timeout";
+    case 413:
+      return "Content Too Large";
+    case 414:
+      return "URI Too Long";
+    case 415:
+      return "Unsupported Media Type";
+    case 417:
+      return "Expectation Failed";
+    case 422:
+      return "Unprocessable Content";
+    case 429:
+      return "Too Many Requests";
+    case 431:
+      return "Request Header Fields Too Large";
+    case 500:
+      return "Internal Server Error";
+    case 501:
+      return "Not Implemented";
+    case 503:
+      return "Service Unavailable";
+    case 505:
+      return "HTTP Version Not Supported";
+    default:
+      return status < 400 ? "OK" : "Error";
+  }
+}
 
-void StopOnSignal(int) {
-  if (g_server) g_server->stop();
+// One answer's bytes: status line, headers (with the security headers every
+// answer carries), and the body unless the request was HEAD.
+std::string SerializeResponse(const WebResponse& w,
+                              bool head_only,
+                              bool keep_alive,
+                              bool http10) {
+  std::string out;
+  out.reserve(w.body.size() + 512);
+  out += StrFormat("HTTP/1.1 %d %s\r\n", w.status, Reason(w.status));
+  out += "Content-Type: " + w.content_type + "\r\n";
+  out += "Content-Length: " + std::to_string(w.body.size()) + "\r\n";
+  out +=
+      "X-Content-Type-Options: nosniff\r\n"
+      "Referrer-Policy: no-referrer\r\n"
+      "Content-Security-Policy: default-src 'self'; img-src 'self' data:; "
+      "frame-ancestors 'none'; base-uri 'none'; form-action 'self'\r\n";
+  if (w.content_type == "application/json")
+    out += "Cache-Control: no-store\r\n";
+  if (!keep_alive)
+    out += "Connection: close\r\n";
+  else if (http10)
+    out += "Connection: keep-alive\r\n";
+  out += "\r\n";
+  if (!head_only) out += w.body;
+  return out;
+}
+
+// The client address without its port, as a map key; an IPv4-mapped IPv6
+// address counts as its IPv4 one.
+std::string AddressKey(const sockaddr_storage& sa) {
+  if (sa.ss_family == AF_INET) {
+    const auto& a = reinterpret_cast<const sockaddr_in&>(sa);
+    return std::string("4") +
+           std::string(reinterpret_cast<const char*>(&a.sin_addr), 4);
+  }
+  if (sa.ss_family == AF_INET6) {
+    const auto& a = reinterpret_cast<const sockaddr_in6&>(sa);
+    const char* bytes = reinterpret_cast<const char*>(&a.sin6_addr);
+    if (IN6_IS_ADDR_V4MAPPED(&a.sin6_addr))
+      return std::string("4") + std::string(bytes + 12, 4);
+    return std::string("6") + std::string(bytes, 16);
+  }
+  return "?";
+}
+
+Status CheckSeconds(const char* field, double value) {
+  if (!(value > 0 && value <= 3600))
+    return InvalidArgument(
+        StrFormat("serve.%s = %g: must be in (0, 3600]", field, value));
+  return {};
+}
+
+Status CheckCount(const char* field, int64_t value, int64_t max) {
+  if (value < 1 || value > max)
+    return InvalidArgument(StrFormat("serve.%s = %lld: must be in [1, %lld]",
+                                     field,
+                                     static_cast<long long>(value),
+                                     static_cast<long long>(max)));
+  return {};
 }
 
 }  // namespace
 
-void MountWebApp(const WebApp& app,
-                 const ServerLimits& limits,
-                 httplib::Server* server) {
-  const int threads = limits.threads;
-  server->new_task_queue = [threads] {
-    return new httplib::ThreadPool(static_cast<size_t>(threads));
-  };
-  server->set_payload_max_length(static_cast<size_t>(limits.max_body_bytes));
-  server->set_read_timeout(limits.read_timeout_s, 0);
-  // httplib gives a keep-alive connection its worker thread until it closes:
-  // a bounded number of requests and a short idle time keep connections
-  // beyond the pool's size from starving.
-  server->set_keep_alive_max_count(100);
-  server->set_keep_alive_timeout(2);
-  // Without it, Nagle's algorithm meets the client's delayed ACK and every
-  // keep-alive answer after the first waits ~40 ms.
-  server->set_tcp_nodelay(true);
-  // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, which lets
-  // a second process bind the same port and take half of its connections.
-  server->set_socket_options([](socket_t sock) {
-    int yes = 1;
-    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
-  });
-  const auto handler = [&app](const httplib::Request& req,
-                              httplib::Response& res) {
-    WebRequest w;
-    w.method = req.method;
-    w.path = req.path;
-    for (const auto& [k, v] : req.params) w.params.emplace_back(k, v);
-    w.content_type = req.get_header_value("Content-Type");
-    w.body = req.body;
-    Send(app.Handle(w), res);
-  };
-  // Every path of every method goes to the app, which knows its few files
-  // and endpoints; nothing is served from the file system.
-  server->Get(".*", handler);
-  server->Post(".*", handler);
-  server->Put(".*", handler);
-  server->Patch(".*", handler);
-  server->Delete(".*", handler);
-  server->Options(".*", handler);
-  // httplib's own refusals (a malformed request line, a body or URI too
-  // large) get a JSON body too.
-  server->set_error_handler(httplib::Server::HandlerWithResponse(
-      [](const httplib::Request&, httplib::Response& res) {
-        if (!res.body.empty())
-          return httplib::Server::HandlerResponse::Unhandled;
-        const char* message = res.status == 413   ? "request body too large"
-                              : res.status == 414 ? "request URI too long"
-                              : res.status == 404 ? "not found"
-                              : res.status == 405 ? "method not allowed"
-                                                  : "bad request";
-        Send(JsonError(res.status, message), res);
-        return httplib::Server::HandlerResponse::Handled;
-      }));
-  server->set_exception_handler([](const httplib::Request&,
-                                   httplib::Response& res,
-                                   std::exception_ptr ep) {
-    std::string what = "internal error";
-    try {
-      if (ep) std::rethrow_exception(ep);
-    } catch (const std::exception& e) {
-      what += std::string(": ") + e.what();
-    } catch (...) {
-    }
-    Send(JsonError(500, what), res);
-  });
+Status ServerLimits::Validate() const {
+  GIST_RETURN_IF_ERROR(
+      CheckCount("max_body_bytes", max_body_bytes, int64_t{1} << 40));
+  GIST_RETURN_IF_ERROR(CheckCount("threads", threads, 256));
+  GIST_RETURN_IF_ERROR(CheckSeconds("header_timeout_s", header_timeout_s));
+  GIST_RETURN_IF_ERROR(CheckSeconds("body_timeout_s", body_timeout_s));
+  GIST_RETURN_IF_ERROR(CheckSeconds("idle_timeout_s", idle_timeout_s));
+  GIST_RETURN_IF_ERROR(CheckSeconds("write_timeout_s", write_timeout_s));
+  GIST_RETURN_IF_ERROR(CheckCount("max_connections", max_connections, 65536));
+  GIST_RETURN_IF_ERROR(CheckCount(
+      "max_connections_per_address", max_connections_per_address, 65536));
+  return {};
 }
+
+struct WebServer::Impl {
+  // Where a connection is in its request/answer cycle.
+  enum class Phase {
+    kIdle,       // waiting for the first byte of a request (or sending the
+                 // answer to the last one)
+    kHead,       // the head is arriving (header deadline)
+    kBody,       // the body is arriving (body deadline)
+    kHandling,   // a worker is answering; nothing more is parsed
+    kClosing,    // sending a last answer, then lingering
+    kLingering,  // written side shut; unread bytes are drained, then close
+  };
+
+  struct Connection {
+    uint64_t id = 0;
+    int fd = -1;
+    std::string address;
+    Phase phase = Phase::kIdle;
+    Clock::time_point phase_deadline;  // of kIdle, kHead, kBody, kLingering
+    Clock::time_point write_deadline;  // while `out` is not empty
+    std::string in;                    // received, not yet consumed
+    size_t scanned = 0;                // of the head in `in`
+    HttpRequestHead head;              // kBody, kHandling
+    std::string out;                   // answers being sent, in order
+    size_t sent = 0;                   // bytes of `out` already sent
+    bool readable = false;  // epoll said so and no read has hit EAGAIN
+    bool writable = true;
+    bool peer_closed = false;  // the client shut its side
+    bool queued = false;       // in ready_
+    bool dead = false;         // closed; erased after this turn
+  };
+
+  struct Job {
+    uint64_t connection = 0;
+    WebRequest request;
+    bool head_only = false;
+    bool keep_alive = true;
+    bool http10 = false;
+  };
+  struct Done {
+    uint64_t connection = 0;
+    std::string bytes;
+    bool keep_alive = true;
+  };
+
+  struct Counters {
+    std::atomic<int64_t> connections_accepted{0};
+    std::atomic<int64_t> refused_per_address{0};
+    std::atomic<int64_t> refused_capacity{0};
+    std::atomic<int64_t> requests_answered{0};
+    std::atomic<int64_t> requests_refused{0};
+    std::atomic<int64_t> header_timeouts{0};
+    std::atomic<int64_t> body_timeouts{0};
+    std::atomic<int64_t> idle_closes{0};
+    std::atomic<int64_t> write_timeouts{0};
+  };
+
+  Impl(const WebApp& a, const ServerLimits& l) : app(a), limits(l) {}
+  ~Impl();
+
+  Status Run();
+  void Stop();
+  void WorkerLoop();
+
+  void AcceptAll(Clock::time_point now);
+  void RefuseAtAccept(int fd, int status, const char* message);
+  void Process(Connection& c, Clock::time_point now);
+  bool Read(Connection& c);
+  bool Advance(Connection& c, Clock::time_point now);
+  bool Write(Connection& c, Clock::time_point now);
+  void Refuse(Connection& c,
+              int status,
+              const std::string& message,
+              Clock::time_point now);
+  void Send(Connection& c, std::string bytes, Clock::time_point now);
+  void Dispatch(Connection& c);
+  void Close(Connection& c);
+  size_t ReadBound(const Connection& c) const;
+  void DrainDone(Clock::time_point now);
+  void CheckDeadlines(Clock::time_point now);
+
+  const WebApp& app;
+  const ServerLimits limits;
+  int listen_fd = -1;
+  int epoll_fd = -1;
+  int wake_fd = -1;  // eventfd: answers are done, or Stop was called
+  int port = 0;
+  std::atomic<bool> stop_requested{false};
+  Counters counters;
+
+  std::mutex jobs_mutex;
+  std::condition_variable jobs_cv;
+  std::deque<Job> jobs;
+  bool workers_stop = false;
+  std::vector<std::thread> workers;
+
+  std::mutex done_mutex;
+  std::vector<Done> done;
+
+  // The event thread's own.
+  std::unordered_map<uint64_t, std::unique_ptr<Connection>> connections;
+  std::unordered_map<std::string, int> per_address;
+  std::vector<uint64_t> ready;  // readable connections that yielded a turn
+  std::vector<uint64_t> dead;
+  uint64_t next_id = 2;
+  bool accept_paused = false;
+  Clock::time_point accept_resume;
+  std::vector<char> read_buffer = std::vector<char>(kReadChunkBytes);
+};
+
+WebServer::Impl::~Impl() {
+  for (auto& [id, c] : connections)
+    if (!c->dead) ::close(c->fd);
+  if (listen_fd >= 0) ::close(listen_fd);
+  if (epoll_fd >= 0) ::close(epoll_fd);
+  if (wake_fd >= 0) ::close(wake_fd);
+}
+
+void WebServer::Impl::Stop() {
+  stop_requested.store(true);
+  const uint64_t one = 1;
+  // Nothing to do when the eventfd's counter is full: a wake-up is pending.
+  [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof(one));
+}
+
+void WebServer::Impl::WorkerLoop() {
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock<std::mutex> lock(jobs_mutex);
+      jobs_cv.wait(lock, [&] { return workers_stop || !jobs.empty(); });
+      if (workers_stop) return;
+      job = std::move(jobs.front());
+      jobs.pop_front();
+    }
+    WebResponse response;
+    try {
+      response = app.Handle(job.request);
+    } catch (const std::exception& e) {
+      response = JsonError(500, std::string("internal error: ") + e.what());
+    } catch (...) {
+      response = JsonError(500, "internal error");
+    }
+    Done d{
+        job.connection,
+        SerializeResponse(response, job.head_only, job.keep_alive, job.http10),
+        job.keep_alive};
+    bool was_empty = false;
+    {
+      std::lock_guard<std::mutex> lock(done_mutex);
+      was_empty = done.empty();
+      done.push_back(std::move(d));
+    }
+    // The event thread takes every answer at once, so one wake-up is
+    // enough until it has.
+    if (was_empty) {
+      const uint64_t one = 1;
+      [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof(one));
+    }
+  }
+}
+
+Status WebServer::Impl::Run() {
+  for (int i = 0; i < limits.threads; ++i)
+    workers.emplace_back([this] { WorkerLoop(); });
+  Status status;
+  std::vector<epoll_event> events(256);
+  Clock::time_point last_check = Clock::now();
+  while (!stop_requested.load()) {
+    // Connections that yielded their turn with bytes left to read go after
+    // this round's events (which cannot wait for them).
+    std::vector<uint64_t> turn;
+    turn.swap(ready);
+    const int timeout_ms = !turn.empty() ? 0
+                           : connections.empty() && !accept_paused
+                               ? -1
+                               : static_cast<int>(kTick.count());
+    const int n = ::epoll_wait(
+        epoll_fd, events.data(), static_cast<int>(events.size()), timeout_ms);
+    if (n < 0 && errno != EINTR) {
+      status = IoError(std::string("gist serve: epoll_wait: ") +
+                       std::strerror(errno));
+      break;
+    }
+    const Clock::time_point now = Clock::now();
+    for (int i = 0; i < n; ++i) {
+      const uint64_t id = events[i].data.u64;
+      if (id == kListenId) {
+        AcceptAll(now);
+      } else if (id == kWakeId) {
+        uint64_t count = 0;
+        [[maybe_unused]] const ssize_t r =
+            ::read(wake_fd, &count, sizeof(count));
+        DrainDone(now);
+      } else if (auto it = connections.find(id); it != connections.end()) {
+        Connection& c = *it->second;
+        const uint32_t e = events[i].events;
+        if (e & (EPOLLIN | EPOLLRDHUP | EPOLLHUP | EPOLLERR)) c.readable = true;
+        if (e & (EPOLLOUT | EPOLLHUP | EPOLLERR)) c.writable = true;
+        Process(c, now);
+      }
+    }
+    for (uint64_t id : turn)
+      if (auto it = connections.find(id); it != connections.end()) {
+        it->second->queued = false;
+        Process(*it->second, now);
+      }
+    if (now - last_check >= kTick) {
+      CheckDeadlines(now);
+      last_check = now;
+    }
+    for (uint64_t id : dead) connections.erase(id);
+    dead.clear();
+  }
+  {
+    std::lock_guard<std::mutex> lock(jobs_mutex);
+    workers_stop = true;
+  }
+  jobs_cv.notify_all();
+  for (auto& w : workers) w.join();
+  workers.clear();
+  return status;
+}
+
+void WebServer::Impl::AcceptAll(Clock::time_point now) {
+  // A bounded batch per turn, so that a flood of connections does not
+  // starve the open ones.
+  for (int i = 0; i < 64; ++i) {
+    sockaddr_storage sa{};
+    socklen_t length = sizeof(sa);
+    const int fd = ::accept4(listen_fd,
+                             reinterpret_cast<sockaddr*>(&sa),
+                             &length,
+                             SOCK_NONBLOCK | SOCK_CLOEXEC);
+    if (fd < 0) {
+      if (errno == EINTR || errno == ECONNABORTED) continue;
+      if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS ||
+          errno == ENOMEM) {
+        // Out of descriptors: new connections wait in the kernel's queue
+        // until some close (the listening socket is watched again then).
+        epoll_event ev{};
+        ev.data.u64 = kListenId;
+        ::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, listen_fd, &ev);
+        accept_paused = true;
+        accept_resume = now + kTick;
+      }
+      return;
+    }
+    std::string address = AddressKey(sa);
+    if (static_cast<int64_t>(connections.size() - dead.size()) >=
+        limits.max_connections) {
+      counters.refused_capacity.fetch_add(1);
+      RefuseAtAccept(fd, 503, "too many connections: try again later");
+      continue;
+    }
+    const auto count = per_address.find(address);
+    if (count != per_address.end() &&
+        count->second >= limits.max_connections_per_address) {
+      counters.refused_per_address.fetch_add(1);
+      RefuseAtAccept(fd, 429, "too many connections from this address");
+      continue;
+    }
+    const int yes = 1;
+    // Without it, Nagle's algorithm meets the client's delayed ACK and every
+    // keep-alive answer after the first waits ~40 ms.
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof(yes));
+    auto c = std::make_unique<Connection>();
+    c->id = next_id++;
+    c->fd = fd;
+    c->phase_deadline = now + Seconds(limits.idle_timeout_s);
+    epoll_event ev{};
+    ev.events = EPOLLIN | EPOLLOUT | EPOLLRDHUP | EPOLLET;
+    ev.data.u64 = c->id;
+    if (::epoll_ctl(epoll_fd, EPOLL_CTL_ADD, fd, &ev) != 0) {
+      ::close(fd);
+      continue;
+    }
+    ++per_address[address];
+    c->address = std::move(address);
+    counters.connections_accepted.fetch_add(1);
+    connections.emplace(c->id, std::move(c));
+  }
+}
+
+void WebServer::Impl::RefuseAtAccept(int fd, int status, const char* message) {
+  // Best effort, without waiting: take what the client already sent (so
+  // that the close is not a reset), answer, close.
+  [[maybe_unused]] const ssize_t r =
+      ::recv(fd, read_buffer.data(), read_buffer.size(), MSG_DONTWAIT);
+  const std::string bytes =
+      SerializeResponse(JsonError(status, message), false, false, false);
+  [[maybe_unused]] const ssize_t n =
+      ::send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  ::shutdown(fd, SHUT_WR);
+  ::close(fd);
+}
+
+size_t WebServer::Impl::ReadBound(const Connection& c) const {
+  // A body is read whole; beyond the request at hand, at most one head's
+  // worth of pipelined bytes is held, then TCP pushes back.
+  const size_t beyond = kHeadLimits.max_head_bytes + 1;
+  if (c.phase == Phase::kBody)
+    return static_cast<size_t>(c.head.content_length) + beyond;
+  return beyond;
+}
+
+bool WebServer::Impl::Read(Connection& c) {
+  const bool discard =
+      c.phase == Phase::kClosing || c.phase == Phase::kLingering;
+  size_t taken = 0;
+  while (taken < kReadTurnBytes && (discard || c.in.size() < ReadBound(c))) {
+    const size_t want =
+        discard ? read_buffer.size()
+                : std::min(read_buffer.size(), ReadBound(c) - c.in.size());
+    const ssize_t r = ::recv(c.fd, read_buffer.data(), want, 0);
+    if (r > 0) {
+      if (!discard) c.in.append(read_buffer.data(), static_cast<size_t>(r));
+      taken += static_cast<size_t>(r);
+      continue;
+    }
+    if (r == 0) {
+      c.peer_closed = true;
+      c.readable = false;
+      return true;
+    }
+    if (errno == EINTR) continue;
+    if (errno == EAGAIN || errno == EWOULDBLOCK) {
+      c.readable = false;
+      return true;
+    }
+    return false;  // reset or another socket error
+  }
+  return true;
+}
+
+void WebServer::Impl::Send(Connection& c,
+                           std::string bytes,
+                           Clock::time_point now) {
+  if (c.out.empty()) c.write_deadline = now + Seconds(limits.write_timeout_s);
+  if (c.out.empty())
+    c.out = std::move(bytes);
+  else
+    c.out += bytes;
+}
+
+void WebServer::Impl::Refuse(Connection& c,
+                             int status,
+                             const std::string& message,
+                             Clock::time_point now) {
+  counters.requests_refused.fetch_add(1);
+  Send(c,
+       SerializeResponse(JsonError(status, message), false, false, false),
+       now);
+  c.phase = Phase::kClosing;
+  c.in.clear();
+}
+
+void WebServer::Impl::Dispatch(Connection& c) {
+  Job job;
+  job.connection = c.id;
+  job.request.method = c.head.method;
+  job.request.path = std::move(c.head.path);
+  job.request.params = std::move(c.head.params);
+  job.request.content_type = std::string(c.head.Header("content-type"));
+  const auto length = static_cast<size_t>(c.head.content_length);
+  if (c.in.size() == length) {
+    job.request.body = std::move(c.in);
+    c.in.clear();
+  } else {
+    job.request.body = c.in.substr(0, length);
+    c.in.erase(0, length);
+  }
+  job.head_only = c.head.method == "HEAD";
+  job.keep_alive = c.head.keep_alive;
+  job.http10 = c.head.minor_version == 0;
+  c.phase = Phase::kHandling;
+  {
+    std::lock_guard<std::mutex> lock(jobs_mutex);
+    jobs.push_back(std::move(job));
+  }
+  jobs_cv.notify_one();
+}
+
+bool WebServer::Impl::Advance(Connection& c, Clock::time_point now) {
+  switch (c.phase) {
+    case Phase::kIdle:
+      // The next request waits until the last answer is out: answers go
+      // in order, and a client that does not read gets no more work done.
+      if (!c.out.empty()) return false;
+      if (c.in.empty()) {
+        if (c.peer_closed) Close(c);
+        return false;
+      }
+      c.phase = Phase::kHead;
+      c.scanned = 0;
+      c.phase_deadline = now + Seconds(limits.header_timeout_s);
+      return true;
+    case Phase::kHead: {
+      HttpHeadParse p = ParseHttpHead(c.in, c.scanned, kHeadLimits);
+      if (p.outcome == HttpHeadOutcome::kIncomplete) {
+        c.scanned = p.scanned;
+        if (c.peer_closed) Close(c);
+        return false;
+      }
+      if (p.outcome == HttpHeadOutcome::kRefused) {
+        Refuse(c, p.status, p.message, now);
+        return true;
+      }
+      c.head = std::move(p.head);
+      c.in.erase(0, p.head_bytes);
+      if (c.head.content_length > limits.max_body_bytes) {
+        Refuse(c,
+               413,
+               StrFormat("request body too large (the limit is %lld bytes)",
+                         static_cast<long long>(limits.max_body_bytes)),
+               now);
+        return true;
+      }
+      if (c.head.expect_continue && c.head.content_length > 0 &&
+          static_cast<int64_t>(c.in.size()) < c.head.content_length)
+        Send(c, "HTTP/1.1 100 Continue\r\n\r\n", now);
+      c.phase = Phase::kBody;
+      c.phase_deadline = now + Seconds(limits.body_timeout_s);
+      return true;
+    }
+    case Phase::kBody:
+      if (static_cast<int64_t>(c.in.size()) < c.head.content_length) {
+        if (c.peer_closed) Close(c);
+        return false;
+      }
+      Dispatch(c);
+      return true;
+    case Phase::kHandling:
+    case Phase::kClosing:
+      return false;
+    case Phase::kLingering:
+      if (c.peer_closed) Close(c);
+      return false;
+  }
+  return false;
+}
+
+bool WebServer::Impl::Write(Connection& c, Clock::time_point now) {
+  while (c.sent < c.out.size()) {
+    const ssize_t w = ::send(
+        c.fd, c.out.data() + c.sent, c.out.size() - c.sent, MSG_NOSIGNAL);
+    if (w > 0) {
+      c.sent += static_cast<size_t>(w);
+      continue;
+    }
+    if (w < 0 && errno == EINTR) continue;
+    if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      c.writable = false;
+      return false;
+    }
+    Close(c);  // the client is gone
+    return false;
+  }
+  c.out.clear();
+  c.sent = 0;
+  if (c.phase == Phase::kClosing) {
+    ::shutdown(c.fd, SHUT_WR);
+    c.phase = Phase::kLingering;
+    c.phase_deadline = now + kLinger;
+  } else if (c.phase == Phase::kIdle) {
+    c.phase_deadline = now + Seconds(limits.idle_timeout_s);
+  }
+  return true;
+}
+
+void WebServer::Impl::Process(Connection& c, Clock::time_point now) {
+  if (c.dead) return;
+  if (c.readable && !c.peer_closed &&
+      (c.phase == Phase::kClosing || c.phase == Phase::kLingering ||
+       c.in.size() < ReadBound(c)) &&
+      !Read(c)) {
+    Close(c);
+    return;
+  }
+  for (bool changed = true; changed && !c.dead;) {
+    changed = Advance(c, now);
+    if (!c.dead && !c.out.empty() && c.writable) changed |= Write(c, now);
+  }
+  // Bytes may be left to read: come back after the others had a turn.
+  if (!c.dead && !c.queued && c.readable && !c.peer_closed &&
+      c.in.size() < ReadBound(c)) {
+    c.queued = true;
+    ready.push_back(c.id);
+  }
+}
+
+void WebServer::Impl::Close(Connection& c) {
+  if (c.dead) return;
+  c.dead = true;
+  ::close(c.fd);
+  if (auto it = per_address.find(c.address);
+      it != per_address.end() && --it->second <= 0)
+    per_address.erase(it);
+  dead.push_back(c.id);
+}
+
+void WebServer::Impl::DrainDone(Clock::time_point now) {
+  std::vector<Done> finished;
+  {
+    std::lock_guard<std::mutex> lock(done_mutex);
+    finished.swap(done);
+  }
+  for (Done& d : finished) {
+    counters.requests_answered.fetch_add(1);
+    auto it = connections.find(d.connection);
+    if (it == connections.end() || it->second->dead) continue;
+    Connection& c = *it->second;
+    c.phase = d.keep_alive ? Phase::kIdle : Phase::kClosing;
+    Send(c, std::move(d.bytes), now);
+    Process(c, now);
+  }
+}
+
+void WebServer::Impl::CheckDeadlines(Clock::time_point now) {
+  if (accept_paused && now >= accept_resume) {
+    epoll_event ev{};
+    ev.events = EPOLLIN;
+    ev.data.u64 = kListenId;
+    ::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, listen_fd, &ev);
+    accept_paused = false;
+  }
+  for (auto& [id, conn] : connections) {
+    Connection& c = *conn;
+    if (c.dead) continue;
+    if (!c.out.empty()) {
+      if (now >= c.write_deadline) {
+        counters.write_timeouts.fetch_add(1);
+        Close(c);
+      }
+      continue;
+    }
+    if (now < c.phase_deadline) continue;
+    switch (c.phase) {
+      case Phase::kIdle:
+        counters.idle_closes.fetch_add(1);
+        Close(c);
+        break;
+      case Phase::kHead:
+        counters.header_timeouts.fetch_add(1);
+        Refuse(c,
+               408,
+               StrFormat("request head not complete within %g s",
+                         limits.header_timeout_s),
+               now);
+        Process(c, now);
+        break;
+      case Phase::kBody:
+        counters.body_timeouts.fetch_add(1);
+        Refuse(c,
+               408,
+               StrFormat("request body not complete within %g s",
+                         limits.body_timeout_s),
+               now);
+        Process(c, now);
+        break;
+      case Phase::kLingering:
+        Close(c);
+        break;
+      case Phase::kHandling:
+      case Phase::kClosing:
+        break;
+    }
+  }
+}
+
+WebServer::WebServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+WebServer::~WebServer() = default;
+
+int WebServer::port() const { return impl_->port; }
+Status WebServer::Run() { return impl_->Run(); }
+void WebServer::Stop() { impl_->Stop(); }
+
+ServerCounters WebServer::counters() const {
+  const Impl::Counters& c = impl_->counters;
+  ServerCounters s;
+  s.connections_accepted = c.connections_accepted.load();
+  s.refused_per_address = c.refused_per_address.load();
+  s.refused_capacity = c.refused_capacity.load();
+  s.requests_answered = c.requests_answered.load();
+  s.requests_refused = c.requests_refused.load();
+  s.header_timeouts = c.header_timeouts.load();
+  s.body_timeouts = c.body_timeouts.load();
+  s.idle_closes = c.idle_closes.load();
+  s.write_timeouts = c.write_timeouts.load();
+  return s;
+}
+
+Result<std::unique_ptr<WebServer>> WebServer::Bind(const WebApp& app,
+                                                   const ServerLimits& limits,
+                                                   const std::string& host,
+                                                   int port) {
+  GIST_RETURN_IF_ERROR(limits.Validate());
+  const auto cannot_bind = [&] {
+    return port == 0 ? IoError("--host " + host + ": cannot bind")
+                     : IoError(StrFormat("--host %s --port %d: cannot bind (in "
+                                         "use, or not an address of this "
+                                         "machine)",
+                                         host.c_str(),
+                                         port));
+  };
+  auto impl = std::make_unique<Impl>(app, limits);
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+  addrinfo* found = nullptr;
+  if (::getaddrinfo(host.empty() ? nullptr : host.c_str(),
+                    std::to_string(port).c_str(),
+                    &hints,
+                    &found) != 0)
+    return cannot_bind();
+  for (addrinfo* a = found; a && impl->listen_fd < 0; a = a->ai_next) {
+    const int fd = ::socket(
+        a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd < 0) continue;
+    // SO_REUSEADDR only: SO_REUSEPORT would let a second process bind the
+    // same port and take half of its connections.
+    const int yes = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+    if (::bind(fd, a->ai_addr, a->ai_addrlen) == 0 &&
+        ::listen(fd, SOMAXCONN) == 0)
+      impl->listen_fd = fd;
+    else
+      ::close(fd);
+  }
+  ::freeaddrinfo(found);
+  if (impl->listen_fd < 0) return cannot_bind();
+  sockaddr_storage bound{};
+  socklen_t length = sizeof(bound);
+  ::getsockname(impl->listen_fd, reinterpret_cast<sockaddr*>(&bound), &length);
+  impl->port = ntohs(bound.ss_family == AF_INET6
+                         ? reinterpret_cast<sockaddr_in6&>(bound).sin6_port
+                         : reinterpret_cast<sockaddr_in&>(bound).sin_port);
+
+  impl->epoll_fd = ::epoll_create1(EPOLL_CLOEXEC);
+  impl->wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (impl->epoll_fd < 0 || impl->wake_fd < 0)
+    return IoError(std::string("gist serve: ") + std::strerror(errno));
+  epoll_event ev{};
+  ev.events = EPOLLIN;
+  ev.data.u64 = kListenId;
+  ::epoll_ctl(impl->epoll_fd, EPOLL_CTL_ADD, impl->listen_fd, &ev);
+  ev.data.u64 = kWakeId;
+  ::epoll_ctl(impl->epoll_fd, EPOLL_CTL_ADD, impl->wake_fd, &ev);
+  return std::unique_ptr<WebServer>(new WebServer(std::move(impl)));
+}
+
+namespace {
+
+std::atomic<WebServer*> g_server{nullptr};
+
+void StopOnSignal(int) {
+  if (WebServer* s = g_server.load()) s->Stop();
+}
+
+// Room for max_connections sockets under the process's open-file limit,
+// as far as its hard limit allows.
+void RaiseOpenFileLimit(int max_connections) {
+  rlimit rl{};
+  if (::getrlimit(RLIMIT_NOFILE, &rl) != 0) return;
+  const rlim_t wanted = static_cast<rlim_t>(max_connections) + 64;
+  if (rl.rlim_cur >= wanted) return;
+  rl.rlim_cur =
+      rl.rlim_max == RLIM_INFINITY ? wanted : std::min(wanted, rl.rlim_max);
+  ::setrlimit(RLIMIT_NOFILE, &rl);
+}
+
+}  // namespace
 
 Status ServeUntilSignal(const WebApp& app,
                         const ServerLimits& limits,
                         const std::string& host,
                         int port,
                         const std::function<void(int port)>& on_bound) {
-  httplib::Server server;
-  MountWebApp(app, limits, &server);
-  if (port == 0) {
-    port = server.bind_to_any_port(host);
-    if (port < 0)
-      return MakeError(ErrorCode::kIo, "--host " + host + ": cannot bind");
-  } else if (!server.bind_to_port(host, port)) {
-    return MakeError(ErrorCode::kIo,
-                     StrFormat("--host %s --port %d: cannot bind (in use, or "
-                               "not an address of this machine)",
-                               host.c_str(),
-                               port));
-  }
-  on_bound(port);
-  g_server = &server;
+  GIST_ASSIGN_OR_RETURN(auto server, WebServer::Bind(app, limits, host, port));
+  RaiseOpenFileLimit(limits.max_connections);
+  on_bound(server->port());
+  g_server.store(server.get());
   std::signal(SIGINT, StopOnSignal);
   std::signal(SIGTERM, StopOnSignal);
-  const bool ok = server.listen_after_bind();
+  Status served = server->Run();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  g_server = nullptr;
-  if (!ok) return MakeError(ErrorCode::kIo, "the server stopped on an error");
-  return {};
+  g_server.store(nullptr);
+  return served;
 }
 
 }  // namespace gist::harness

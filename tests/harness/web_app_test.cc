@@ -1,15 +1,15 @@
 #include "web_app.h"
 
 #include <gtest/gtest.h>
-#include <httplib.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
-#include "gist/capture/capture.h"
-#include "gist/semantic/product_map.h"
+#include "harness/http_test_client.h"
+#include "harness/tiny_web_map.h"
 #include "web_server.h"
 
 namespace gist::harness {
@@ -17,69 +17,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A one-frame capture (no ground truth), a 4 m × 2 m free grid with a shelf
-// along its top, a one-edge graph and two mapped products: the smallest
-// bundle gist serve answers on.
+// The smallest bundle gist serve answers on (harness/tiny_web_map.h).
 class WebAppTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new fs::path(fs::temp_directory_path() /
                         ("gist_web_app_test_" + std::to_string(::getpid())));
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
-    capture::Intrinsics k{700, 700, 480, 360, 960, 720};
-    auto writer = capture::CaptureWriter::Create(*dir_ / "cap", k, {});
-    ASSERT_TRUE(writer.has_value());
-    cv::Mat depth(capture::kDepthHeight,
-                  capture::kDepthWidth,
-                  CV_16UC1,
-                  cv::Scalar(1500));
-    ASSERT_TRUE(writer->WriteFrame(0, {}, depth, {}));
-    capture::Frame f;
-    f.id = capture::FrameId(0);
-    f.world_T_camera.translation() = Eigen::Vector3d(0.3, 0, -0.8);
-    ASSERT_TRUE(writer->Finish({f}, {}));
-    auto cap = capture::Capture::Open(*dir_ / "cap");
-    ASSERT_TRUE(cap.has_value());
-
-    map::OccupancyBuild occupancy;
-    occupancy.grid = map::OccupancyGrid(80, 40, 0.05, {0, 0}, map::Cell::kFree);
-    occupancy.grid.FillBox({0, 1.6}, {4, 2}, map::Cell::kOccupied);
-    topology::Topology topology;
-    topology.graph.AddEdge(
-        topology.graph.AddNode({0.5, 0.8}, topology::NodeKind::kEndpoint),
-        topology.graph.AddNode({3.5, 0.8}, topology::NodeKind::kEndpoint));
-    semantic::SemanticBuild semantic;
-    semantic::Mosaic m;
-    m.image = cv::Mat(100, 100, CV_8UC3, cv::Scalar(255, 255, 255));
-    semantic.mosaics.push_back(m);
-    auto add = [&](const char* name, const char* brand, double x) {
-      semantic::Product p;
-      p.label = {true, name, brand, "bag", "dal", false};
-      p.key = std::string(name) + "|" + brand;
-      p.position_m = {x, 1.6};
-      p.raw_position_m = {x, 1.7};
-      p.access_m = {x, 1.55};
-      p.height_m = 1.1;
-      p.count = 2;
-      p.sharp = true;
-      p.id = static_cast<int>(semantic.products.products.size());
-      semantic.products.products.push_back(p);
-    };
-    add("Laxmi Chana Dal", "Laxmi", 2.0);
-    add("Swad Basmati Rice", "Swad", 3.2);
-    semantic::BindProducts(topology.graph, occupancy.grid, &semantic.products);
-    bundle::SemanticPart part{
-        &semantic, "classical", "simulated", "simulated", {}};
-    fs::create_directories(*dir_ / "map");
-    auto written = bundle::WriteMapBundle(*dir_ / "map",
-                                          (*dir_ / "cap").string(),
-                                          *cap,
-                                          {},
-                                          occupancy,
-                                          topology,
-                                          &part);
-    ASSERT_TRUE(written) << written.error().message;
+    test_support::WriteTinyWebMap(*dir_);
     auto app = WebApp::Create(*dir_ / "map", {});
     ASSERT_TRUE(app.has_value()) << app.error().message;
     app_ = app->release();
@@ -317,75 +261,76 @@ TEST(WebAppOptions, ValidateNamesTheField) {
 // Over a real socket on an ephemeral loopback port: hostile requests get
 // 4xx and the server keeps answering, also under concurrent load.
 TEST_F(WebAppTest, ServerOnLoopbackSurvivesHostileRequests) {
-  httplib::Server server;
   ServerLimits limits;
   limits.max_body_bytes = 64 * 1024;
   limits.threads = 4;
-  MountWebApp(*app_, limits, &server);
-  const int port = server.bind_to_any_port("127.0.0.1");
-  ASSERT_GT(port, 0);
-  std::thread listener([&] { server.listen_after_bind(); });
-  while (!server.is_running())
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  test_support::RunningServer server(*app_, limits);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  // One request on its own connection: the answer, or status -1.
+  auto get = [&](const std::string& target, std::string body = {}) {
+    const int fd = test_support::Connect(server.port());
+    test_support::Answer a;
+    a.status = -1;
+    if (fd < 0) return a;
+    const std::string method = body.empty() ? "GET" : "POST";
+    test_support::SendAll(
+        fd,
+        method + " " + target + " HTTP/1.1\r\nHost: t\r\n" +
+            (body.empty() ? ""
+                          : "Content-Type: image/jpeg\r\nContent-Length: " +
+                                std::to_string(body.size()) + "\r\n") +
+            "\r\n" + body);
+    auto answers = test_support::ReadAnswers(fd, 1, deadline);
+    ::close(fd);
+    return answers.empty() ? a : answers[0];
+  };
+  auto status = [&](const std::string& target) { return get(target).status; };
 
-  // The port is this server's alone (no SO_REUSEPORT).
-  {
-    httplib::Server second;
-    MountWebApp(*app_, limits, &second);
-    EXPECT_FALSE(second.bind_to_port("127.0.0.1", port));
-  }
+  const auto ok = get("/api/search?q=basmati%20rice");
+  EXPECT_EQ(ok.status, 200);
+  EXPECT_TRUE(ok.HasField("X-Content-Type-Options: nosniff"));
 
-  httplib::Client client("127.0.0.1", port);
-  client.set_read_timeout(10, 0);
-  auto ok = client.Get("/api/search?q=basmati%20rice");
-  ASSERT_TRUE(ok);
-  EXPECT_EQ(ok->status, 200);
-  EXPECT_EQ(ok->get_header_value("X-Content-Type-Options"), "nosniff");
-
-  auto status = [&](httplib::Result r) { return r ? r->status : -1; };
-  EXPECT_EQ(status(client.Get("/../../etc/passwd")), 404);
-  EXPECT_EQ(status(client.Get("/%2e%2e/%2e%2e/etc/passwd")), 404);
-  EXPECT_EQ(status(client.Get("/api/search?q=%ff%fe")), 400);
-  EXPECT_EQ(status(client.Get("/api/search")), 400);
-  EXPECT_EQ(status(client.Get("/api/route?to=")), 400);
-  EXPECT_EQ(status(client.Get("/api/search?q=" + std::string(2000, 'x'))), 400);
-  // Longer than httplib's request-line limit (8 kB): refused by httplib.
-  const auto huge = client.Get("/api/search?q=" + std::string(20000, 'x'));
-  ASSERT_TRUE(huge);
-  EXPECT_GE(huge->status, 400);
-  EXPECT_LT(huge->status, 500);
-  EXPECT_NE(huge->body.find("\"error\""), std::string::npos);
+  EXPECT_EQ(status("/../../etc/passwd"), 404);
+  EXPECT_EQ(status("/%2e%2e/%2e%2e/etc/passwd"), 404);
+  EXPECT_EQ(status("/api/search?q=%ff%fe"), 400);
+  EXPECT_EQ(status("/api/search"), 400);
+  EXPECT_EQ(status("/api/route?to="), 400);
+  EXPECT_EQ(status("/api/search?q=" + std::string(2000, 'x')), 400);
+  // Longer than the request-line limit (8 kB): refused by the server.
+  const auto huge = get("/api/search?q=" + std::string(20000, 'x'));
+  EXPECT_EQ(huge.status, 414);
+  EXPECT_NE(huge.body.find("\"error\""), std::string::npos);
   // A body over the limit: 413 before it is read.
-  const auto big =
-      client.Post("/api/localize", std::string(128 * 1024, 'x'), "image/jpeg");
-  ASSERT_TRUE(big);
-  EXPECT_EQ(big->status, 413);
-  EXPECT_NE(big->body.find("\"error\""), std::string::npos);
+  const auto big = get("/api/localize", std::string(128 * 1024, 'x'));
+  EXPECT_EQ(big.status, 413);
+  EXPECT_NE(big.body.find("\"error\""), std::string::npos);
 
-  // Concurrent clients: every answer equals the single-threaded one.
-  const std::string expected =
-      client.Get("/api/route?to=Laxmi%20Chana%20Dal")->body;
+  // Concurrent keep-alive clients: every answer equals the single-threaded
+  // one.
+  const std::string expected = get("/api/route?to=Laxmi%20Chana%20Dal").body;
+  ASSERT_FALSE(expected.empty());
   std::atomic<int> mismatches{0};
   std::vector<std::thread> workers;
   for (int t = 0; t < 4; ++t) {
     workers.emplace_back([&] {
-      httplib::Client c("127.0.0.1", port);
+      const int fd = test_support::Connect(server.port());
       for (int i = 0; i < 25; ++i) {
-        auto r = c.Get("/api/route?to=Laxmi%20Chana%20Dal");
-        if (!r || r->status != 200 || r->body != expected) ++mismatches;
-        auto s = c.Get("/api/search?q=%c0%af");
-        if (!s || s->status != 400) ++mismatches;
+        test_support::SendAll(
+            fd,
+            "GET /api/route?to=Laxmi%20Chana%20Dal HTTP/1.1\r\n\r\n"
+            "GET /api/search?q=%c0%af HTTP/1.1\r\n\r\n");
+        const auto a = test_support::ReadAnswers(fd, 2, deadline);
+        if (a.size() != 2 || a[0].status != 200 || a[0].body != expected ||
+            a[1].status != 400)
+          ++mismatches;
       }
+      ::close(fd);
     });
   }
   for (auto& w : workers) w.join();
   EXPECT_EQ(mismatches.load(), 0);
-
-  auto after = client.Get("/api/search?q=chana");
-  ASSERT_TRUE(after);
-  EXPECT_EQ(after->status, 200);
-  server.stop();
-  listener.join();
+  EXPECT_EQ(status("/api/search?q=chana"), 200);
 }
 
 }  // namespace
