@@ -15,7 +15,6 @@
 #include <condition_variable>
 #include <csignal>
 #include <cstring>
-#include <deque>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -41,9 +40,6 @@ constexpr std::chrono::milliseconds kTick{100};
 // Bytes one read of one connection takes before others get their turn.
 constexpr size_t kReadChunkBytes = 64 * 1024;
 constexpr size_t kReadTurnBytes = 256 * 1024;
-// epoll data of the two sockets that are not connections.
-constexpr uint64_t kListenId = 0;
-constexpr uint64_t kWakeId = 1;
 
 Clock::duration Seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(
@@ -179,13 +175,15 @@ struct WebServer::Impl {
                  // answer to the last one)
     kHead,       // the head is arriving (header deadline)
     kBody,       // the body is arriving (body deadline)
-    kHandling,   // a worker is answering; nothing more is parsed
     kClosing,    // sending a last answer, then lingering
     kLingering,  // written side shut; unread bytes are drained, then close
   };
 
+  // A connection is touched by one serving thread at a time: its socket is
+  // armed EPOLLONESHOT, so the thread an event went to has it alone until it
+  // arms it again (or frees it). The timer thread only reads the watched
+  // deadline and shuts the socket past it, under registry_mutex.
   struct Connection {
-    uint64_t id = 0;
     int fd = -1;
     std::string address;
     Phase phase = Phase::kIdle;
@@ -193,27 +191,19 @@ struct WebServer::Impl {
     Clock::time_point write_deadline;  // while `out` is not empty
     std::string in;                    // received, not yet consumed
     size_t scanned = 0;                // of the head in `in`
-    HttpRequestHead head;              // kBody, kHandling
+    HttpRequestHead head;              // kBody
     std::string out;                   // answers being sent, in order
     size_t sent = 0;                   // bytes of `out` already sent
-    bool readable = false;  // epoll said so and no read has hit EAGAIN
-    bool writable = true;
-    bool peer_closed = false;  // the client shut its side
-    bool queued = false;       // in ready_
-    bool dead = false;         // closed; erased after this turn
-  };
-
-  struct Job {
-    uint64_t connection = 0;
-    WebRequest request;
-    bool head_only = false;
-    bool keep_alive = true;
-    bool http10 = false;
-  };
-  struct Done {
-    uint64_t connection = 0;
-    std::string bytes;
-    bool keep_alive = true;
+    bool peer_closed = false;          // read the client's end
+    bool hung_up = false;              // epoll said the client shut its side
+    bool dead = false;                 // to be freed by its thread
+    // For the timer: the deadline in force while the socket is armed
+    // (steady-clock nanoseconds), whether passing it only ends the
+    // connection (idle, lingering, an unread answer) or earns a 408 (head,
+    // body), and whether the timer has shut the socket for it.
+    std::atomic<int64_t> watched_deadline_ns{0};
+    std::atomic<bool> close_on_expiry{false};
+    std::atomic<bool> expired{false};
   };
 
   struct Counters {
@@ -233,12 +223,17 @@ struct WebServer::Impl {
 
   Status Run();
   void Stop();
-  void WorkerLoop();
+  Status ServeLoop();
+  void TimerLoop();
 
-  void AcceptAll(Clock::time_point now);
-  void RefuseAtAccept(int fd, int status, const char* message);
-  void Process(Connection& c, Clock::time_point now);
-  bool Read(Connection& c);
+  void AcceptAll(std::vector<char>& buffer);
+  void RefuseAtAccept(int fd,
+                      int status,
+                      const char* message,
+                      std::vector<char>& buffer);
+  void OnEvent(Connection& c, uint32_t events, std::vector<char>& buffer);
+  void Expire(Connection& c, Clock::time_point now);
+  bool Read(Connection& c, std::vector<char>& buffer);
   bool Advance(Connection& c, Clock::time_point now);
   bool Write(Connection& c, Clock::time_point now);
   void Refuse(Connection& c,
@@ -246,44 +241,44 @@ struct WebServer::Impl {
               const std::string& message,
               Clock::time_point now);
   void Send(Connection& c, std::string bytes, Clock::time_point now);
-  void Dispatch(Connection& c);
+  void Answer(Connection& c);
   void Close(Connection& c);
+  void Free(Connection* c);
+  void Arm(Connection& c);
   size_t ReadBound(const Connection& c) const;
-  void DrainDone(Clock::time_point now);
-  void CheckDeadlines(Clock::time_point now);
 
   const WebApp& app;
   const ServerLimits limits;
   int listen_fd = -1;
   int epoll_fd = -1;
-  int wake_fd = -1;  // eventfd: answers are done, or Stop was called
+  int wake_fd = -1;  // eventfd: Stop was called
   int port = 0;
   std::atomic<bool> stop_requested{false};
+  std::atomic<bool> accept_paused{false};
   Counters counters;
 
-  std::mutex jobs_mutex;
-  std::condition_variable jobs_cv;
-  std::deque<Job> jobs;
-  bool workers_stop = false;
-  std::vector<std::thread> workers;
-
-  std::mutex done_mutex;
-  std::vector<Done> done;
-
-  // The event thread's own.
-  std::unordered_map<uint64_t, std::unique_ptr<Connection>> connections;
+  // Every open connection, for the timer, the caps and the final close.
+  std::mutex registry_mutex;
+  std::unordered_map<Connection*, std::unique_ptr<Connection>> registry;
   std::unordered_map<std::string, int> per_address;
-  std::vector<uint64_t> ready;  // readable connections that yielded a turn
-  std::vector<uint64_t> dead;
-  uint64_t next_id = 2;
-  bool accept_paused = false;
-  Clock::time_point accept_resume;
-  std::vector<char> read_buffer = std::vector<char>(kReadChunkBytes);
+
+  std::mutex timer_mutex;
+  std::condition_variable timer_cv;
+  bool timer_stop = false;
 };
 
+namespace {
+
+int64_t Nanoseconds(Clock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             t.time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
 WebServer::Impl::~Impl() {
-  for (auto& [id, c] : connections)
-    if (!c->dead) ::close(c->fd);
+  for (auto& [key, c] : registry) ::close(c->fd);
   if (listen_fd >= 0) ::close(listen_fd);
   if (epoll_fd >= 0) ::close(epoll_fd);
   if (wake_fd >= 0) ::close(wake_fd);
@@ -296,108 +291,78 @@ void WebServer::Impl::Stop() {
   [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof(one));
 }
 
-void WebServer::Impl::WorkerLoop() {
-  for (;;) {
-    Job job;
-    {
-      std::unique_lock<std::mutex> lock(jobs_mutex);
-      jobs_cv.wait(lock, [&] { return workers_stop || !jobs.empty(); });
-      if (workers_stop) return;
-      job = std::move(jobs.front());
-      jobs.pop_front();
-    }
-    WebResponse response;
-    try {
-      response = app.Handle(job.request);
-    } catch (const std::exception& e) {
-      response = JsonError(500, std::string("internal error: ") + e.what());
-    } catch (...) {
-      response = JsonError(500, "internal error");
-    }
-    Done d{
-        job.connection,
-        SerializeResponse(response, job.head_only, job.keep_alive, job.http10),
-        job.keep_alive};
-    bool was_empty = false;
-    {
-      std::lock_guard<std::mutex> lock(done_mutex);
-      was_empty = done.empty();
-      done.push_back(std::move(d));
-    }
-    // The event thread takes every answer at once, so one wake-up is
-    // enough until it has.
-    if (was_empty) {
-      const uint64_t one = 1;
-      [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof(one));
-    }
-  }
-}
-
 Status WebServer::Impl::Run() {
-  for (int i = 0; i < limits.threads; ++i)
-    workers.emplace_back([this] { WorkerLoop(); });
-  Status status;
-  std::vector<epoll_event> events(256);
-  Clock::time_point last_check = Clock::now();
-  while (!stop_requested.load()) {
-    // Connections that yielded their turn with bytes left to read go after
-    // this round's events (which cannot wait for them).
-    std::vector<uint64_t> turn;
-    turn.swap(ready);
-    const int timeout_ms = !turn.empty() ? 0
-                           : connections.empty() && !accept_paused
-                               ? -1
-                               : static_cast<int>(kTick.count());
-    const int n = ::epoll_wait(
-        epoll_fd, events.data(), static_cast<int>(events.size()), timeout_ms);
-    if (n < 0 && errno != EINTR) {
-      status = IoError(std::string("gist serve: epoll_wait: ") +
-                       std::strerror(errno));
-      break;
-    }
-    const Clock::time_point now = Clock::now();
-    for (int i = 0; i < n; ++i) {
-      const uint64_t id = events[i].data.u64;
-      if (id == kListenId) {
-        AcceptAll(now);
-      } else if (id == kWakeId) {
-        uint64_t count = 0;
-        [[maybe_unused]] const ssize_t r =
-            ::read(wake_fd, &count, sizeof(count));
-        DrainDone(now);
-      } else if (auto it = connections.find(id); it != connections.end()) {
-        Connection& c = *it->second;
-        const uint32_t e = events[i].events;
-        if (e & (EPOLLIN | EPOLLRDHUP | EPOLLHUP | EPOLLERR)) c.readable = true;
-        if (e & (EPOLLOUT | EPOLLHUP | EPOLLERR)) c.writable = true;
-        Process(c, now);
-      }
-    }
-    for (uint64_t id : turn)
-      if (auto it = connections.find(id); it != connections.end()) {
-        it->second->queued = false;
-        Process(*it->second, now);
-      }
-    if (now - last_check >= kTick) {
-      CheckDeadlines(now);
-      last_check = now;
-    }
-    for (uint64_t id : dead) connections.erase(id);
-    dead.clear();
-  }
+  std::vector<std::thread> threads;
+  std::vector<Status> statuses(static_cast<size_t>(limits.threads));
+  for (int i = 1; i < limits.threads; ++i)
+    threads.emplace_back([this, &statuses, i] {
+      statuses[static_cast<size_t>(i)] = ServeLoop();
+    });
+  std::thread timer([this] { TimerLoop(); });
+  statuses[0] = ServeLoop();
+  // One thread's epoll failure stops them all.
+  Stop();
+  for (auto& t : threads) t.join();
   {
-    std::lock_guard<std::mutex> lock(jobs_mutex);
-    workers_stop = true;
+    std::lock_guard<std::mutex> lock(timer_mutex);
+    timer_stop = true;
   }
-  jobs_cv.notify_all();
-  for (auto& w : workers) w.join();
-  workers.clear();
-  return status;
+  timer_cv.notify_all();
+  timer.join();
+  {
+    std::lock_guard<std::mutex> lock(registry_mutex);
+    for (auto& [key, c] : registry) ::close(c->fd);
+    registry.clear();
+    per_address.clear();
+  }
+  for (Status& s : statuses)
+    if (!s) return s;
+  return {};
 }
 
-void WebServer::Impl::AcceptAll(Clock::time_point now) {
+Status WebServer::Impl::ServeLoop() {
+  std::vector<char> buffer(kReadChunkBytes);
+  while (!stop_requested.load()) {
+    // One event at a time: the thread that takes it serves that
+    // connection; the others keep waiting for the rest.
+    epoll_event ev{};
+    const int n = ::epoll_wait(epoll_fd, &ev, 1, -1);
+    if (n < 0 && errno != EINTR)
+      return IoError(std::string("gist serve: epoll_wait: ") +
+                     std::strerror(errno));
+    if (n <= 0 || ev.data.ptr == &wake_fd) continue;
+    if (ev.data.ptr == &listen_fd) {
+      AcceptAll(buffer);
+      continue;
+    }
+    OnEvent(*static_cast<Connection*>(ev.data.ptr), ev.events, buffer);
+  }
+  return {};
+}
+
+void WebServer::Impl::TimerLoop() {
+  std::unique_lock<std::mutex> lock(timer_mutex);
+  while (!timer_stop) {
+    timer_cv.wait_for(lock, kTick);
+    if (accept_paused.exchange(false)) {
+      epoll_event ev{};
+      ev.events = EPOLLIN | EPOLLONESHOT;
+      ev.data.ptr = &listen_fd;
+      ::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, listen_fd, &ev);
+    }
+    const int64_t now = Nanoseconds(Clock::now());
+    std::lock_guard<std::mutex> registry_lock(registry_mutex);
+    for (auto& [key, c] : registry)
+      // Shutting the socket wakes its connection (EOF, or a hang-up), and
+      // its thread, seeing `expired`, answers 408 or closes.
+      if (now >= c->watched_deadline_ns.load() && !c->expired.exchange(true))
+        ::shutdown(c->fd, c->close_on_expiry.load() ? SHUT_RDWR : SHUT_RD);
+  }
+}
+
+void WebServer::Impl::AcceptAll(std::vector<char>& buffer) {
   // A bounded batch per turn, so that a flood of connections does not
-  // starve the open ones.
+  // starve the open ones; then the listening socket is armed again.
   for (int i = 0; i < 64; ++i) {
     sockaddr_storage sa{};
     socklen_t length = sizeof(sa);
@@ -410,56 +375,67 @@ void WebServer::Impl::AcceptAll(Clock::time_point now) {
       if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS ||
           errno == ENOMEM) {
         // Out of descriptors: new connections wait in the kernel's queue
-        // until some close (the listening socket is watched again then).
-        epoll_event ev{};
-        ev.data.u64 = kListenId;
-        ::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, listen_fd, &ev);
-        accept_paused = true;
-        accept_resume = now + kTick;
+        // until the timer arms the listening socket again.
+        accept_paused.store(true);
+        return;
       }
-      return;
+      break;
     }
-    std::string address = AddressKey(sa);
-    if (static_cast<int64_t>(connections.size() - dead.size()) >=
-        limits.max_connections) {
-      counters.refused_capacity.fetch_add(1);
-      RefuseAtAccept(fd, 503, "too many connections: try again later");
-      continue;
-    }
-    const auto count = per_address.find(address);
-    if (count != per_address.end() &&
-        count->second >= limits.max_connections_per_address) {
-      counters.refused_per_address.fetch_add(1);
-      RefuseAtAccept(fd, 429, "too many connections from this address");
-      continue;
-    }
-    const int yes = 1;
-    // Without it, Nagle's algorithm meets the client's delayed ACK and every
-    // keep-alive answer after the first waits ~40 ms.
-    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof(yes));
     auto c = std::make_unique<Connection>();
-    c->id = next_id++;
     c->fd = fd;
-    c->phase_deadline = now + Seconds(limits.idle_timeout_s);
-    epoll_event ev{};
-    ev.events = EPOLLIN | EPOLLOUT | EPOLLRDHUP | EPOLLET;
-    ev.data.u64 = c->id;
-    if (::epoll_ctl(epoll_fd, EPOLL_CTL_ADD, fd, &ev) != 0) {
-      ::close(fd);
-      continue;
+    c->address = AddressKey(sa);
+    {
+      std::lock_guard<std::mutex> lock(registry_mutex);
+      if (static_cast<int64_t>(registry.size()) >= limits.max_connections) {
+        counters.refused_capacity.fetch_add(1);
+        RefuseAtAccept(
+            fd, 503, "too many connections: try again later", buffer);
+        continue;
+      }
+      int& count = per_address[c->address];
+      if (count >= limits.max_connections_per_address) {
+        counters.refused_per_address.fetch_add(1);
+        RefuseAtAccept(
+            fd, 429, "too many connections from this address", buffer);
+        continue;
+      }
+      ++count;
+      const int yes = 1;
+      // Without it, Nagle's algorithm meets the client's delayed ACK and
+      // every keep-alive answer after the first waits ~40 ms.
+      ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof(yes));
+      c->phase_deadline = Clock::now() + Seconds(limits.idle_timeout_s);
+      c->watched_deadline_ns.store(Nanoseconds(c->phase_deadline));
+      c->close_on_expiry.store(true);
+      counters.connections_accepted.fetch_add(1);
+      Connection* raw = c.get();
+      registry.emplace(raw, std::move(c));
+      // Last: from here on another thread may have it.
+      epoll_event ev{};
+      ev.events = EPOLLIN | EPOLLRDHUP | EPOLLONESHOT;
+      ev.data.ptr = raw;
+      if (::epoll_ctl(epoll_fd, EPOLL_CTL_ADD, fd, &ev) != 0) {
+        if (--per_address[raw->address] <= 0) per_address.erase(raw->address);
+        registry.erase(raw);
+        ::close(fd);
+      }
     }
-    ++per_address[address];
-    c->address = std::move(address);
-    counters.connections_accepted.fetch_add(1);
-    connections.emplace(c->id, std::move(c));
   }
+  epoll_event ev{};
+  ev.events = EPOLLIN | EPOLLONESHOT;
+  ev.data.ptr = &listen_fd;
+  if (!accept_paused.load())
+    ::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, listen_fd, &ev);
 }
 
-void WebServer::Impl::RefuseAtAccept(int fd, int status, const char* message) {
+void WebServer::Impl::RefuseAtAccept(int fd,
+                                     int status,
+                                     const char* message,
+                                     std::vector<char>& buffer) {
   // Best effort, without waiting: take what the client already sent (so
   // that the close is not a reset), answer, close.
   [[maybe_unused]] const ssize_t r =
-      ::recv(fd, read_buffer.data(), read_buffer.size(), MSG_DONTWAIT);
+      ::recv(fd, buffer.data(), buffer.size(), MSG_DONTWAIT);
   const std::string bytes =
       SerializeResponse(JsonError(status, message), false, false, false);
   [[maybe_unused]] const ssize_t n =
@@ -477,30 +453,28 @@ size_t WebServer::Impl::ReadBound(const Connection& c) const {
   return beyond;
 }
 
-bool WebServer::Impl::Read(Connection& c) {
+bool WebServer::Impl::Read(Connection& c, std::vector<char>& buffer) {
   const bool discard =
       c.phase == Phase::kClosing || c.phase == Phase::kLingering;
   size_t taken = 0;
+  // Level-triggered: what is left after this turn brings another event.
   while (taken < kReadTurnBytes && (discard || c.in.size() < ReadBound(c))) {
     const size_t want =
-        discard ? read_buffer.size()
-                : std::min(read_buffer.size(), ReadBound(c) - c.in.size());
-    const ssize_t r = ::recv(c.fd, read_buffer.data(), want, 0);
+        discard ? buffer.size()
+                : std::min(buffer.size(), ReadBound(c) - c.in.size());
+    const ssize_t r = ::recv(c.fd, buffer.data(), want, 0);
     if (r > 0) {
-      if (!discard) c.in.append(read_buffer.data(), static_cast<size_t>(r));
+      if (!discard) c.in.append(buffer.data(), static_cast<size_t>(r));
       taken += static_cast<size_t>(r);
+      if (static_cast<size_t>(r) < want) return true;  // took all there was
       continue;
     }
     if (r == 0) {
       c.peer_closed = true;
-      c.readable = false;
       return true;
     }
     if (errno == EINTR) continue;
-    if (errno == EAGAIN || errno == EWOULDBLOCK) {
-      c.readable = false;
-      return true;
-    }
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return true;
     return false;  // reset or another socket error
   }
   return true;
@@ -509,11 +483,12 @@ bool WebServer::Impl::Read(Connection& c) {
 void WebServer::Impl::Send(Connection& c,
                            std::string bytes,
                            Clock::time_point now) {
-  if (c.out.empty()) c.write_deadline = now + Seconds(limits.write_timeout_s);
-  if (c.out.empty())
+  if (c.out.empty()) {
+    c.write_deadline = now + Seconds(limits.write_timeout_s);
     c.out = std::move(bytes);
-  else
+  } else {
     c.out += bytes;
+  }
 }
 
 void WebServer::Impl::Refuse(Connection& c,
@@ -528,30 +503,38 @@ void WebServer::Impl::Refuse(Connection& c,
   c.in.clear();
 }
 
-void WebServer::Impl::Dispatch(Connection& c) {
-  Job job;
-  job.connection = c.id;
-  job.request.method = c.head.method;
-  job.request.path = std::move(c.head.path);
-  job.request.params = std::move(c.head.params);
-  job.request.content_type = std::string(c.head.Header("content-type"));
+void WebServer::Impl::Answer(Connection& c) {
+  WebRequest request;
+  request.method = c.head.method;
+  request.path = std::move(c.head.path);
+  request.params = std::move(c.head.params);
+  request.content_type = std::string(c.head.Header("content-type"));
   const auto length = static_cast<size_t>(c.head.content_length);
   if (c.in.size() == length) {
-    job.request.body = std::move(c.in);
+    request.body = std::move(c.in);
     c.in.clear();
   } else {
-    job.request.body = c.in.substr(0, length);
+    request.body = c.in.substr(0, length);
     c.in.erase(0, length);
   }
-  job.head_only = c.head.method == "HEAD";
-  job.keep_alive = c.head.keep_alive;
-  job.http10 = c.head.minor_version == 0;
-  c.phase = Phase::kHandling;
-  {
-    std::lock_guard<std::mutex> lock(jobs_mutex);
-    jobs.push_back(std::move(job));
+  WebResponse response;
+  try {
+    response = app.Handle(request);
+  } catch (const std::exception& e) {
+    response = JsonError(500, std::string("internal error: ") + e.what());
+  } catch (...) {
+    response = JsonError(500, "internal error");
   }
-  jobs_cv.notify_one();
+  counters.requests_answered.fetch_add(1);
+  const bool keep_alive = c.head.keep_alive;
+  // The write deadline starts once the answer is ready.
+  Send(c,
+       SerializeResponse(response,
+                         c.head.method == "HEAD",
+                         keep_alive,
+                         c.head.minor_version == 0),
+       Clock::now());
+  c.phase = keep_alive ? Phase::kIdle : Phase::kClosing;
 }
 
 bool WebServer::Impl::Advance(Connection& c, Clock::time_point now) {
@@ -601,9 +584,8 @@ bool WebServer::Impl::Advance(Connection& c, Clock::time_point now) {
         if (c.peer_closed) Close(c);
         return false;
       }
-      Dispatch(c);
+      Answer(c);
       return true;
-    case Phase::kHandling:
     case Phase::kClosing:
       return false;
     case Phase::kLingering:
@@ -622,10 +604,7 @@ bool WebServer::Impl::Write(Connection& c, Clock::time_point now) {
       continue;
     }
     if (w < 0 && errno == EINTR) continue;
-    if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-      c.writable = false;
-      return false;
-    }
+    if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return false;
     Close(c);  // the client is gone
     return false;
   }
@@ -641,104 +620,102 @@ bool WebServer::Impl::Write(Connection& c, Clock::time_point now) {
   return true;
 }
 
-void WebServer::Impl::Process(Connection& c, Clock::time_point now) {
-  if (c.dead) return;
-  if (c.readable && !c.peer_closed &&
-      (c.phase == Phase::kClosing || c.phase == Phase::kLingering ||
-       c.in.size() < ReadBound(c)) &&
-      !Read(c)) {
+void WebServer::Impl::Expire(Connection& c, Clock::time_point now) {
+  if (!c.out.empty()) {
+    counters.write_timeouts.fetch_add(1);
     Close(c);
     return;
   }
-  for (bool changed = true; changed && !c.dead;) {
+  switch (c.phase) {
+    case Phase::kIdle:
+      counters.idle_closes.fetch_add(1);
+      Close(c);
+      break;
+    case Phase::kHead:
+      counters.header_timeouts.fetch_add(1);
+      Refuse(c,
+             408,
+             StrFormat("request head not complete within %g s",
+                       limits.header_timeout_s),
+             now);
+      break;
+    case Phase::kBody:
+      counters.body_timeouts.fetch_add(1);
+      Refuse(c,
+             408,
+             StrFormat("request body not complete within %g s",
+                       limits.body_timeout_s),
+             now);
+      break;
+    case Phase::kClosing:
+    case Phase::kLingering:
+      Close(c);
+      break;
+  }
+}
+
+void WebServer::Impl::OnEvent(Connection& c,
+                              uint32_t events,
+                              std::vector<char>& buffer) {
+  Clock::time_point now = Clock::now();
+  if (c.expired.exchange(false)) Expire(c, now);
+  if (events & EPOLLERR) Close(c);  // reset
+  if (events & (EPOLLRDHUP | EPOLLHUP)) c.hung_up = true;
+  if (!c.dead && (events & (EPOLLIN | EPOLLRDHUP | EPOLLHUP | EPOLLERR)) &&
+      !c.peer_closed &&
+      (c.phase == Phase::kClosing || c.phase == Phase::kLingering ||
+       c.in.size() < ReadBound(c)) &&
+      !Read(c, buffer))
+    Close(c);
+  for (bool changed = true; changed && !c.dead; now = Clock::now()) {
     changed = Advance(c, now);
-    if (!c.dead && !c.out.empty() && c.writable) changed |= Write(c, now);
+    if (!c.dead && !c.out.empty()) changed |= Write(c, now);
   }
-  // Bytes may be left to read: come back after the others had a turn.
-  if (!c.dead && !c.queued && c.readable && !c.peer_closed &&
-      c.in.size() < ReadBound(c)) {
-    c.queued = true;
-    ready.push_back(c.id);
+  // Nothing left to wait for once the client has gone and nothing is
+  // being sent.
+  if (!c.dead && c.peer_closed && c.out.empty()) Close(c);
+  if (c.dead)
+    Free(&c);
+  else
+    Arm(c);
+}
+
+void WebServer::Impl::Arm(Connection& c) {
+  // The deadline the timer watches until the next event.
+  const bool writing = !c.out.empty();
+  c.watched_deadline_ns.store(
+      Nanoseconds(writing ? c.write_deadline : c.phase_deadline));
+  c.close_on_expiry.store(writing || c.phase == Phase::kIdle ||
+                          c.phase == Phase::kLingering);
+  epoll_event ev{};
+  // Level-triggered: a hang-up already seen would fire at once again.
+  ev.events = (writing ? EPOLLOUT : EPOLLIN) | EPOLLONESHOT |
+              (c.hung_up ? 0u : static_cast<uint32_t>(EPOLLRDHUP));
+  ev.data.ptr = &c;
+  if (::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, c.fd, &ev) != 0) {
+    Close(c);
+    Free(&c);
   }
 }
 
-void WebServer::Impl::Close(Connection& c) {
-  if (c.dead) return;
-  c.dead = true;
-  ::close(c.fd);
-  if (auto it = per_address.find(c.address);
-      it != per_address.end() && --it->second <= 0)
-    per_address.erase(it);
-  dead.push_back(c.id);
-}
+void WebServer::Impl::Close(Connection& c) { c.dead = true; }
 
-void WebServer::Impl::DrainDone(Clock::time_point now) {
-  std::vector<Done> finished;
+void WebServer::Impl::Free(Connection* c) {
+  std::unique_ptr<Connection> owned;
   {
-    std::lock_guard<std::mutex> lock(done_mutex);
-    finished.swap(done);
-  }
-  for (Done& d : finished) {
-    counters.requests_answered.fetch_add(1);
-    auto it = connections.find(d.connection);
-    if (it == connections.end() || it->second->dead) continue;
-    Connection& c = *it->second;
-    c.phase = d.keep_alive ? Phase::kIdle : Phase::kClosing;
-    Send(c, std::move(d.bytes), now);
-    Process(c, now);
-  }
-}
-
-void WebServer::Impl::CheckDeadlines(Clock::time_point now) {
-  if (accept_paused && now >= accept_resume) {
-    epoll_event ev{};
-    ev.events = EPOLLIN;
-    ev.data.u64 = kListenId;
-    ::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, listen_fd, &ev);
-    accept_paused = false;
-  }
-  for (auto& [id, conn] : connections) {
-    Connection& c = *conn;
-    if (c.dead) continue;
-    if (!c.out.empty()) {
-      if (now >= c.write_deadline) {
-        counters.write_timeouts.fetch_add(1);
-        Close(c);
-      }
-      continue;
-    }
-    if (now < c.phase_deadline) continue;
-    switch (c.phase) {
-      case Phase::kIdle:
-        counters.idle_closes.fetch_add(1);
-        Close(c);
-        break;
-      case Phase::kHead:
-        counters.header_timeouts.fetch_add(1);
-        Refuse(c,
-               408,
-               StrFormat("request head not complete within %g s",
-                         limits.header_timeout_s),
-               now);
-        Process(c, now);
-        break;
-      case Phase::kBody:
-        counters.body_timeouts.fetch_add(1);
-        Refuse(c,
-               408,
-               StrFormat("request body not complete within %g s",
-                         limits.body_timeout_s),
-               now);
-        Process(c, now);
-        break;
-      case Phase::kLingering:
-        Close(c);
-        break;
-      case Phase::kHandling:
-      case Phase::kClosing:
-        break;
+    // Out of the registry first, then closed: the timer shuts sockets under
+    // this lock, so never one whose descriptor was reused.
+    std::lock_guard<std::mutex> lock(registry_mutex);
+    if (auto it = per_address.find(c->address);
+        it != per_address.end() && --it->second <= 0)
+      per_address.erase(it);
+    auto it = registry.find(c);
+    if (it != registry.end()) {
+      owned = std::move(it->second);
+      registry.erase(it);
     }
   }
+  ::close(c->fd);
 }
 
 WebServer::WebServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -815,10 +792,13 @@ Result<std::unique_ptr<WebServer>> WebServer::Bind(const WebApp& app,
   if (impl->epoll_fd < 0 || impl->wake_fd < 0)
     return IoError(std::string("gist serve: ") + std::strerror(errno));
   epoll_event ev{};
-  ev.events = EPOLLIN;
-  ev.data.u64 = kListenId;
+  ev.events = EPOLLIN | EPOLLONESHOT;
+  ev.data.ptr = &impl->listen_fd;
   ::epoll_ctl(impl->epoll_fd, EPOLL_CTL_ADD, impl->listen_fd, &ev);
-  ev.data.u64 = kWakeId;
+  // Level-triggered and never read: once Stop wrote to it, every serving
+  // thread sees it.
+  ev.events = EPOLLIN;
+  ev.data.ptr = &impl->wake_fd;
   ::epoll_ctl(impl->epoll_fd, EPOLL_CTL_ADD, impl->wake_fd, &ev);
   return std::unique_ptr<WebServer>(new WebServer(std::move(impl)));
 }

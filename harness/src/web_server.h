@@ -1,18 +1,20 @@
-// The HTTP/1.1 layer of `gist serve`: an event-driven front (one epoll
-// thread accepts, reads, times and writes every connection) and a pool of
-// worker threads that run WebApp::Handle. A connection costs a worker only
-// while its request is being answered: until then the event thread gathers
-// its bytes, so idle keep-alive sockets and clients that trickle their
-// request one byte at a time hold no thread. Each request must arrive within
-// total deadlines (its head, then its body, not just an idle timeout), each
-// client address may hold a bounded number of connections, and pipelined
-// requests are answered one after the other, in order. Every method and path
-// goes to the app; its WebResponse is sent with security headers (no
-// sniffing, no referrer, a same-origin content security policy, no caching of
-// JSON answers). The server's own refusals are JSON errors too: 400
-// malformed, 408 too slow, 413 body too large, 414 URI too long, 417, 429
-// too many connections from one address, 431 head too large, 501 chunked
-// bodies, 503 too many connections, 505 HTTP version.
+// The HTTP/1.1 layer of `gist serve`, event-driven: a pool of threads waits
+// on one epoll set holding every connection, and the thread a ready socket
+// goes to reads it, runs WebApp::Handle once a request is complete, and
+// writes the answer (leader/followers; each socket is armed one-shot, so one
+// thread has it at a time). A connection costs a thread only while it is
+// being served: idle keep-alive sockets and clients that trickle their
+// request one byte at a time hold none. Each request must arrive within
+// total deadlines (its head, then its body, not just an idle timeout; a
+// timer thread enforces them), each client address may hold a bounded
+// number of connections, and pipelined requests are answered one after the
+// other, in order. Every method and path goes to the app; its WebResponse is
+// sent with security headers (no sniffing, no referrer, a same-origin
+// content security policy, no caching of JSON answers). The server's own
+// refusals are JSON errors too: 400 malformed, 408 too slow, 413 body too
+// large, 414 URI too long, 417, 429 too many connections from one address,
+// 431 head too large, 501 chunked bodies, 503 too many connections, 505
+// HTTP version.
 //
 //   ServeUntilSignal(*app, limits, "127.0.0.1", 8080, [](int port) {...});
 // or, in-process (tests):
@@ -24,7 +26,6 @@
 //   t.join();
 #pragma once
 
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -39,8 +40,9 @@ struct ServerLimits {
   // Request bodies above this are refused (413) from their Content-Length,
   // before they are read. Range [1, 2^40].
   int64_t max_body_bytes = 16 << 20;
-  // Worker threads that run WebApp::Handle: how many requests are answered
-  // at once. Connections themselves cost no thread. Range [1, 256].
+  // Threads that serve ready sockets and run WebApp::Handle: how many
+  // requests are answered at once. Open connections cost no thread.
+  // Range [1, 256].
   int threads = 32;
   // Seconds from a request's first byte until its head (request line and
   // header fields) is complete; past it the client gets 408 and the
@@ -104,9 +106,9 @@ class WebServer {
   // The bound port (the chosen one when Bind was given 0).
   int port() const;
 
-  // Serves on the calling thread (the event thread; it starts and joins the
-  // workers) until Stop. On return every connection is closed and every
-  // worker joined. Errors: epoll itself failed (kIo). Call at most once.
+  // Serves on the calling thread and limits.threads - 1 more (started and
+  // joined here) until Stop. On return every connection is closed and every
+  // thread joined. Errors: epoll itself failed (kIo). Call at most once.
   Status Run();
 
   // Makes Run return soon; requests being answered are finished but not
