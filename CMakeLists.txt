@@ -6,6 +6,7 @@ option(GIST_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(GIST_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(GIST_CORE_ONLY "Build gist_core and its tests alone (proves the core needs no simulator)" OFF)
 set(GIST_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+option(GIST_FUZZ "Build the libFuzzer targets of fuzz/ (Clang >= 16; every target under ASan + UBSan with coverage)" OFF)
 
 set(CMAKE_CXX_STANDARD 23)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -35,6 +36,11 @@ if(GIST_BUILD_TESTS)
 endif()
 if(GIST_BUILD_BENCHMARKS AND NOT GIST_CORE_ONLY)
   add_subdirectory(benchmarks)
+endif()
+# The fuzz targets (GIST_FUZZ) and, in every build with tests, their replay of
+# fuzz/corpus and fuzz/crashes as unit tests.
+if((GIST_FUZZ OR GIST_BUILD_TESTS) AND NOT GIST_CORE_ONLY)
+  add_subdirectory(fuzz)
 endif()
 
 add_custom_target(format

@@ -50,8 +50,14 @@ function(gist_compile_alone)
 endfunction()
 
 function(gist_target_options target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic
                                            -Wnon-virtual-dtor -Wno-missing-field-initializers)
+  # Clang's nearest to GCC's -Wshadow=local (the fuzz build, GIST_FUZZ).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wshadow=local)
+  else()
+    target_compile_options(${target} PRIVATE -Wshadow-uncaptured-local)
+  endif()
   # GCC 12 at -O3 reports std::string members of aggregates as maybe-uninitialized
   # when they are not (GCC bug 105562 and relatives); the warning stays off.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
@@ -67,6 +73,30 @@ function(gist_target_options target)
     gist_unity(${target})
   endif()
 endfunction()
+
+# Clang before 19 announces C++20 concepts as unfinished (__cpp_concepts
+# 201907L) and libstdc++'s <expected> hides std::expected unless it is
+# 202002L. Clang 16 has what that header needs (P0848, conditionally trivial
+# special members; Clang 14 and 15 do not), so the macro is raised there.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 19)
+  if(CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
+    message(FATAL_ERROR "Clang ${CMAKE_CXX_COMPILER_VERSION} cannot compile libstdc++'s std::expected; "
+                        "use Clang 16 or later (Debian 12: apt-get install clang-16)")
+  endif()
+  add_compile_options(-D__cpp_concepts=202002L -Wno-builtin-macro-redefined -Wno-macro-redefined)
+endif()
+
+# libFuzzer targets (fuzz/): every gist target gets libFuzzer's coverage
+# instrumentation, and the sanitizers default to ASan + UBSan.
+if(GIST_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GIST_FUZZ needs Clang (CXX=clang++-16)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  if(NOT GIST_SANITIZE)
+    set(GIST_SANITIZE address,undefined)
+  endif()
+endif()
 
 if(GIST_SANITIZE)
   add_compile_options(-fsanitize=${GIST_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
