@@ -57,9 +57,12 @@ bool IsValidUtf8(std::string_view s) {
 }
 
 WebResponse JsonError(int status, std::string_view message) {
+  // Replace: a message may quote the request's method or path, which no one
+  // checked for UTF-8 (dump() would throw on them).
   return {status,
           "application/json",
-          nlohmann::json{{"error", std::string(message)}}.dump()};
+          nlohmann::json{{"error", std::string(message)}}.dump(
+              -1, ' ', false, nlohmann::json::error_handler_t::replace)};
 }
 
 namespace {
@@ -489,7 +492,9 @@ WebResponse WebApp::Localize(const WebRequest& r) const {
                         {"hypotheses", HypothesesJson(q, *loc.pose_map, map_)}};
   if (q.status != localize::QueryStatus::kOk) {
     doc["error"] = "no labels: the frame shows nothing the map can match";
-    return {422, "application/json", doc.dump()};
+    return {422,
+            "application/json",
+            doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)};
   }
   return Json(doc);
 }
