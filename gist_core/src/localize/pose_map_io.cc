@@ -69,7 +69,8 @@ class Reader {
     GIST_RETURN_IF_ERROR(Get(n, what));
     if ((bytes_.size() - pos_) / sizeof(T) < n) return Truncated(what);
     v.resize(n);
-    std::memcpy(v.data(), bytes_.data() + pos_, sizeof(T) * n);
+    // An empty vector's data() may be null, which memcpy must not be given.
+    if (n > 0) std::memcpy(v.data(), bytes_.data() + pos_, sizeof(T) * n);
     pos_ += sizeof(T) * n;
     return Ok();
   }
