@@ -163,13 +163,23 @@ Result<PoseMap> ReadPoseMap(const fs::path& path) {
   GIST_RETURN_IF_ERROR(r.Get(cols, "lattice"));
   GIST_RETURN_IF_ERROR(r.Get(rows, "lattice"));
   GIST_RETURN_IF_ERROR(r.Get(dim, "lattice"));
+  // The lattice (one int32 per cell and heading) is allocated from these
+  // numbers alone, as nothing else in the file grows with it: at most 2^25
+  // slots (128 MiB), room for a 1 km × 1 km store at the paper's 0.5 m cells
+  // and 8 headings.
+  constexpr int64_t kMaxLatticeSlots = int64_t{1} << 25;
   if (cols < 0 || rows < 0 || dim <= 0 ||
-      static_cast<int64_t>(cols) * rows * pm.options.headings > (1ll << 31)) {
-    return ParseError(StrFormat("%s: lattice %d × %d, dim %d is not valid",
-                                src.c_str(),
-                                cols,
-                                rows,
-                                dim));
+      static_cast<int64_t>(cols) * rows * pm.options.headings >
+          kMaxLatticeSlots) {
+    return ParseError(StrFormat(
+        "%s: lattice %d × %d × %d headings, dim %d is not valid (at most "
+        "%lld cells × headings)",
+        src.c_str(),
+        cols,
+        rows,
+        pm.options.headings,
+        dim,
+        static_cast<long long>(kMaxLatticeSlots)));
   }
   pm.origin_m = {ox, oy};
   pm.cols = cols;
