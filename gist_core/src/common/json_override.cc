@@ -13,9 +13,11 @@ Status ApplyOverride(nlohmann::json& config, std::string_view assignment) {
   const std::string key(assignment.substr(0, eq));
   const std::string text(assignment.substr(eq + 1));
   nlohmann::json value;
+  // Not JSON, or a number too large for a double (out_of_range.406, not a
+  // parse_error): the text as a string.
   try {
     value = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error&) {
+  } catch (const nlohmann::json::exception&) {
     value = text;
   }
   nlohmann::json* node = &config;

@@ -9,9 +9,10 @@ Result<nlohmann::json> ParseJson(std::string_view text,
                                  std::string_view source) {
   try {
     return nlohmann::json::parse(text.begin(), text.end());
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     // nlohmann's message is "[json.exception.parse_error.101] parse error at
-    // line 3, column 5: ..."; keep the part after the bracketed id.
+    // line 3, column 5: ..."; keep the part after the bracketed id. Not only
+    // parse_error: a number too large for a double is out_of_range.406.
     std::string what = e.what();
     if (auto pos = what.find("] "); pos != std::string::npos)
       what = what.substr(pos + 2);
