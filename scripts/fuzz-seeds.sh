@@ -9,15 +9,15 @@
 # (other names) are kept.
 #
 #   scripts/fuzz-seeds.sh [BUILD_DIR]   # default build/rel; needs its
-#                                       # bin/gist and fuzz/*_fuzz_replay
+#                                       # bin/gist and fuzz/gist_fuzz_replay
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build/rel}
 gist=$build/bin/gist
-replay=$build/fuzz/odometry_csv_fuzz_replay
+replay=$build/fuzz/gist_fuzz_replay
 for f in "$gist" "$replay"; do
   if [ ! -x "$f" ]; then
-    echo "fuzz-seeds: $f is missing: cmake --build $build --target gist odometry_csv_fuzz_replay" >&2
+    echo "fuzz-seeds: $f is missing: cmake --build $build --target gist gist_fuzz_replay" >&2
     exit 1
   fi
 done
