@@ -12,9 +12,11 @@
 # or out-of-memory input (2 GiB) is written to fuzz/crashes/<target>/,
 # which the replay tests (ctest -L unit, fuzz.<target>) run from then on.
 # libFuzzer runs in fork mode with crashes ignored, so a target keeps going
-# for all of SECONDS after its first crash. At the end the working corpus is
-# merged, minimised (-merge=1), into fuzz/corpus/<target>/ when
-# GIST_FUZZ_MERGE=1 (commit the result if it stays small), and a table
+# for all of SECONDS after its first crash. With GIST_FUZZ_MERGE=1 the
+# working corpus is then merged, minimised (-merge=1), into
+# fuzz/corpus/<target>/: the seeds and the merge's smallest inputs up to
+# GIST_FUZZ_CORPUS_KB (32) per target, so the committed corpora stay a few
+# hundred KB (GIST_FUZZ_MERGE=1 scripts/fuzz.sh 0 merges only). A table
 # prints per target the executions per second and the coverage reached
 # (libFuzzer's cov: edges and ft: features). Logs: build/fuzz/logs/.
 set -euo pipefail
@@ -70,6 +72,7 @@ run_one() {
   rm -rf "$tmp" && mkdir -p "$tmp"
   # Each run's scratch folders (fuzz/fuzz_support.h) go under $tmp, so a
   # worker that died leaves nothing in /tmp.
+  [ "$seconds" -gt 0 ] &&
   TMPDIR=$tmp ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ASAN_SYMBOLIZER_PATH=$symbolizer \
     "$root/$build/fuzz/${t}_fuzz" -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
@@ -81,8 +84,23 @@ run_one() {
     rm -rf "$merged" && mkdir -p "$merged"
     TMPDIR=$tmp ASAN_OPTIONS=detect_leaks=0 "$root/$build/fuzz/${t}_fuzz" -merge=1 \
       -max_len="$(max_len "$t")" -timeout=10 -rss_limit_mb=2048 \
-      "$merged" "$root/fuzz/corpus/$t" "$work" >"$root/$build/logs/$t.merge.log" 2>&1 &&
-      rm -rf "$root/fuzz/corpus/$t" && mv "$merged" "$root/fuzz/corpus/$t"
+      "$merged" "$root/fuzz/corpus/$t" "$work" >"$root/$build/logs/$t.merge.log" 2>&1 || true
+    # The committed corpus stays small: the seeds, then the merge's inputs
+    # smallest first up to GIST_FUZZ_CORPUS_KB (default 32) per target.
+    local budget=$((${GIST_FUZZ_CORPUS_KB:-32} * 1024)) used=0 f size
+    find "$root/fuzz/corpus/$t" -type f ! -name 'seed-*' -delete
+    for f in "$root/fuzz/corpus/$t"/seed-*; do
+      [ -e "$f" ] && used=$((used + $(stat -c %s "$f")))
+    done
+    # The merge names its inputs by their SHA-1: the seeds are there already.
+    local seeds
+    seeds=$(sha1sum "$root/fuzz/corpus/$t"/seed-* 2>/dev/null | cut -d' ' -f1 || true)
+    while read -r size f; do
+      grep -qx "$(basename "$f")" <<<"$seeds" && continue
+      [ $((used + size)) -gt "$budget" ] && break
+      cp "$f" "$root/fuzz/corpus/$t/"
+      used=$((used + size))
+    done < <(find "$merged" -type f -printf '%s %p\n' | sort -n)
   fi
   rm -rf "$tmp"
 }
