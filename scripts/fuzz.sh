@@ -15,8 +15,10 @@
 # for all of SECONDS after its first crash. With GIST_FUZZ_MERGE=1 the
 # working corpus is then merged, minimised (-merge=1), into
 # fuzz/corpus/<target>/: the seeds and the merge's smallest inputs up to
-# GIST_FUZZ_CORPUS_KB (32) per target, so the committed corpora stay a few
-# hundred KB (GIST_FUZZ_MERGE=1 scripts/fuzz.sh 0 merges only). A table
+# 16 KB (GIST_FUZZ_CORPUS_KB) and 300 files per target (30 for
+# capture_folder), so
+# the committed corpora stay small and fuzz.replay fast
+# (GIST_FUZZ_MERGE=1 scripts/fuzz.sh 0 merges only). A table
 # prints per target the executions per second and the coverage reached
 # (libFuzzer's cov: edges and ft: features). Logs: build/fuzz/logs/.
 set -euo pipefail
@@ -46,6 +48,17 @@ max_len() {
     capture_folder | map_bundle | posemap | web_app) echo 16384 ;;
     scene_json | store_spec_json) echo 32768 ;;
     *) echo 4096 ;;
+  esac
+}
+
+# KB and files of fuzzer-found inputs (beyond the seeds) the merge keeps per
+# target: fuzz.replay runs them all in the CI, and a capture_folder input (a
+# whole capture opened, its images decoded) costs ~25 ms under ASan.
+corpus_kb() { echo "${GIST_FUZZ_CORPUS_KB:-16}"; }
+corpus_files() {
+  case $1 in
+    capture_folder) echo 30 ;;
+    *) echo 300 ;;
   esac
 }
 
@@ -86,20 +99,18 @@ run_one() {
       -max_len="$(max_len "$t")" -timeout=10 -rss_limit_mb=2048 \
       "$merged" "$root/fuzz/corpus/$t" "$work" >"$root/$build/logs/$t.merge.log" 2>&1 || true
     # The committed corpus stays small: the seeds, then the merge's inputs
-    # smallest first up to GIST_FUZZ_CORPUS_KB (default 32) per target.
-    local budget=$((${GIST_FUZZ_CORPUS_KB:-32} * 1024)) used=0 f size
+    # smallest first up to corpus_kb (above).
+    local budget=$(($(corpus_kb "$t") * 1024)) used=0 files=0 f size
     find "$root/fuzz/corpus/$t" -type f ! -name 'seed-*' -delete
-    for f in "$root/fuzz/corpus/$t"/seed-*; do
-      [ -e "$f" ] && used=$((used + $(stat -c %s "$f")))
-    done
     # The merge names its inputs by their SHA-1: the seeds are there already.
     local seeds
     seeds=$(sha1sum "$root/fuzz/corpus/$t"/seed-* 2>/dev/null | cut -d' ' -f1 || true)
     while read -r size f; do
       grep -qx "$(basename "$f")" <<<"$seeds" && continue
-      [ $((used + size)) -gt "$budget" ] && break
+      [ $((used + size)) -gt "$budget" ] || [ "$files" -ge "$(corpus_files "$t")" ] && break
       cp "$f" "$root/fuzz/corpus/$t/"
       used=$((used + size))
+      files=$((files + 1))
     done < <(find "$merged" -type f -printf '%s %p\n' | sort -n)
   fi
   rm -rf "$tmp"
