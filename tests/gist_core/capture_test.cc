@@ -652,11 +652,17 @@ TEST(Capture, WrongDepthFormatIsReportedOnLoad) {
   ExpectError(capture->LoadDepth(2),
               ErrorCode::kParse,
               {"depth/000002.png: size 100000x1, expected 256x192"});
-  // As the first frame it fixes the depth size, and fails the 4:3 check.
+  // As the first frame it fixes the depth size: no depth sensor's, and
+  // (smaller) not the 4:3 of the RGB.
   cv::imwrite((dir / "depth" / "000000.png").string(), MakeDepth(0, 100000, 1));
   ExpectError(Capture::Open(dir),
               ErrorCode::kParse,
-              {"depth/000000.png: size 100000x1 does not have the aspect ratio "
+              {"depth/000000.png: size 100000x1 is not a depth map's (sides up "
+               "to 4096 pixels)"});
+  cv::imwrite((dir / "depth" / "000000.png").string(), MakeDepth(0, 1000, 1));
+  ExpectError(Capture::Open(dir),
+              ErrorCode::kParse,
+              {"depth/000000.png: size 1000x1 does not have the aspect ratio "
                "of the 1920x1440 RGB image"});
   fs::remove_all(dir);
 }

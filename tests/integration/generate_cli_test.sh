@@ -97,7 +97,7 @@ printf '{"format_version": 1, "store": {"area_m2": 25}}' >"$work/small.json"
 expect_error too-small "too small for its fixtures" --spec "$work/small.json"
 printf '{"format_version": 1, "store": {"area_m2": 300' >"$work/malformed.json"
 expect_error malformed "malformed JSON" --spec "$work/malformed.json"
-expect_error missing-file "cannot open" --spec "$work/nope.json"
+expect_error missing-file "nope.json: no such file" --spec "$work/nope.json"
 expect_error bad-override "shelving.levels" --preset ci-small --set shelving.levels=0
 expect_error unknown-preset "preset 'nope' does not exist" --preset nope
 

@@ -43,8 +43,10 @@ grep -q '"coverage"' "$work/map/metrics.json" || fail "metrics.json topology cov
 grep -q 'edgedefault="undirected"' "$work/map/graph.graphml" || fail "graphml"
 grep -q '"startid"' "$work/map/graph.geojson" || fail "geojson edges"
 
-# Same capture and options: byte-identical bundle.
-"$gist" -q map "$made/cap" --out "$work/map2" || fail "map again"
+# Same capture and options: byte-identical bundle. Written beside the first
+# (map.json records the capture's path relative to the bundle folder).
+"$gist" -q map "$made/cap" --out "$made/map2" || fail "map again"
+[ "$made" = "$work" ] || mv "$made/map2" "$work/map2"
 for f in map.json occupancy.pgm graph.geojson graph.graphml metrics.json \
          mosaics/mosaic_000.jpg; do
   cmp -s "$work/map/$f" "$work/map2/$f" || fail "$f differs between runs"

@@ -473,7 +473,7 @@ TEST_F(TumTrajectoryReader, MalformedLinesAreErrorsNamingFileAndLine) {
   ASSERT_FALSE(missing.has_value());
   EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
   EXPECT_EQ(missing.error().message,
-            (dir_ / "missing.txt").string() + ": cannot open");
+            (dir_ / "missing.txt").string() + ": no such file");
 }
 
 }  // namespace
