@@ -76,7 +76,12 @@ std::optional<fs::path> CaptureDir(const fs::path& map_dir) {
   // Format 3 on: relative to the bundle. Earlier bundles stored the path as
   // given to `gist map` (relative to its working folder): tried after.
   const fs::path from_bundle = map_dir / p;
-  if (fs::is_directory(from_bundle, ec)) return from_bundle.lexically_normal();
+  // Resolved on the file system, not lexically: "MAP/../cap" where MAP is a
+  // symlink names the capture beside the link's target.
+  if (fs::is_directory(from_bundle, ec)) {
+    const fs::path real = fs::canonical(from_bundle, ec);
+    return ec ? from_bundle : real;
+  }
   if (fs::is_directory(p, ec)) return p;
   const fs::path beside = map_dir.parent_path() / p;
   if (fs::is_directory(beside, ec)) return beside;

@@ -70,15 +70,17 @@ expect_error() {  # name, pattern, command...
   local name=$1 pattern=$2
   shift 2
   "$gist" "$@" >/dev/null 2>"$work/err.txt"
-  [ $? -eq 1 ] || fail "$name: exit code not 1"
+  local rc=$?
+  # 1: bad data; 2 (want_exit=2): a usage error, a flag's value refused.
+  [ "$rc" -eq "${want_exit:-1}" ] || fail "$name: exit code $rc, not ${want_exit:-1}"
   [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "$name: not one line: $(cat "$work/err.txt")"
   grep -q -- "$pattern" "$work/err.txt" || fail "$name: no '$pattern' in: $(cat "$work/err.txt")"
 }
 expect_error bad-frame "--frame 999999" localize "$map" --capture "$cap" --frame 999999
-expect_error negative-frame "--frame -1" localize "$map" --capture "$cap" --frame -1
+want_exit=2 expect_error negative-frame "--frame: '-1' must be an integer" localize "$map" --capture "$cap" --frame -1
 expect_error missing-map "nope" localize "$work/nope" --capture "$cap" --frame 0
 expect_error missing-capture "nocap" localize "$map" --capture "$work/nocap" --frame 0
-expect_error bad-k "k" localize "$map" --capture "$cap" --frame 0 --k 0
+want_exit=2 expect_error bad-k "--k: '0' must be an integer in \[1, 1000\]" localize "$map" --capture "$cap" --frame 0 --k 0
 expect_error bad-option "localizer.rayz" localize "$map" --capture "$cap" --frame 0 --set localizer.rayz=3
 echo '{"localizer": {"rays": "many"}}' >"$work/bad.json"
 expect_error bad-config "localizer.rays" localize "$map" --capture "$cap" --frame 0 --config "$work/bad.json"

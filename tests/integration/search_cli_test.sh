@@ -61,14 +61,16 @@ expect_error() {  # name, pattern, command...
   local name=$1 pattern=$2
   shift 2
   "$gist" "$@" >/dev/null 2>"$work/err.txt"
-  [ $? -eq 1 ] || fail "$name: exit code not 1"
+  local rc=$?
+  # 1: bad data; 2 (want_exit=2): a usage error, a flag's value refused.
+  [ "$rc" -eq "${want_exit:-1}" ] || fail "$name: exit code $rc, not ${want_exit:-1}"
   [ "$(wc -l <"$work/err.txt")" -eq 1 ] || fail "$name: not one line: $(cat "$work/err.txt")"
   grep -q -- "$pattern" "$work/err.txt" || fail "$name: no '$pattern' in: $(cat "$work/err.txt")"
 }
 expect_error empty-query "empty query" search "$map" ""
 expect_error no-letters "no letters" search "$map" "?!%"
 expect_error missing-map "nope" search "$work/nope" "dal"
-expect_error bad-top "max_results = 0" search "$map" "dal" --top 0
+want_exit=2 expect_error bad-top "--top: '0' must be an integer in \[1, 1000\]" search "$map" "dal" --top 0
 echo '{"format_version": 1, "zones": []}' >"$work/bad.json"
 expect_error bad-ontology "bad.json" search "$map" "dal" --ontology "$work/bad.json"
 
