@@ -286,6 +286,53 @@ TEST(PoseRefinement, HandlesARelocalisationJump) {
   const double refined = PositionRmse(r->refined);
   EXPECT_LT(refined, 0.5 * raw) << "raw " << raw << " m, refined " << refined;
   EXPECT_LT(refined, 0.15);
+  // The jump is seen as one: a step no walk makes in a quarter second.
+  const std::vector<Eigen::Isometry3d> odometry =
+      Drifted(truth, 4.0, 0.02, jump, 0.8);
+  const double step = (odometry[static_cast<size_t>(jump)].translation() -
+                       odometry[static_cast<size_t>(jump) - 1].translation())
+                          .norm();
+  EXPECT_EQ(r->jumps, 1) << "the jump's step: " << step << " m";
+  EXPECT_NEAR(r->jump_max_m, step, 1e-6);
+}
+
+// Root-mean-square heading error (degrees) against the truth.
+double HeadingRmseDeg(const std::vector<Eigen::Isometry3d>& poses) {
+  const std::vector<Eigen::Isometry3d> truth = TrueWalk();
+  double sum = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const double e =
+        WrapAngle(FloorPose(poses[i]).yaw - FloorPose(truth[i]).yaw);
+    sum += e * e;
+  }
+  return std::sqrt(sum / static_cast<double>(poses.size())) * 180 / kPi;
+}
+
+TEST(PoseRefinement, TheStructureAxisHoldsTheHeading) {
+  // A yaw drift alone and no closures (none is tried): without the axis
+  // only the local matches hold the heading; with it, the room's walls do.
+  PoseRefinementOptions o;
+  o.loop_min_separation_m = 1000;
+  const capture::Capture capture =
+      DriftedCapture(Drifted(TrueWalk(), 6.0, 0.0));
+  auto on = RefinePoses(capture, o, OccupancyOptions{});
+  ASSERT_TRUE(on.has_value()) << on.error().message;
+  o.structure_axis = false;
+  auto off = RefinePoses(capture, o, OccupancyOptions{});
+  ASSERT_TRUE(off.has_value()) << off.error().message;
+  EXPECT_EQ(on->loops_accepted, 0);
+  EXPECT_GT(on->axis_constraints, on->nodes / 2);
+  EXPECT_EQ(off->axis_constraints, 0);
+  const double raw = HeadingRmseDeg(on->raw);
+  const double with = HeadingRmseDeg(on->refined);
+  const double without = HeadingRmseDeg(off->refined);
+  EXPECT_GT(raw, 2.0);
+  EXPECT_LT(with, 0.3) << "raw " << raw << "°, without the axis " << without;
+  EXPECT_LT(with, 0.3 * without);
+  EXPECT_LT(PositionRmse(on->refined), PositionRmse(off->refined));
+  // The room's axis is the map's: its walls run along x and y.
+  EXPECT_NEAR(on->axis_deg, 0.0, 0.3);
+  EXPECT_LT(on->axis_error_mean_deg, 0.5);
 }
 
 TEST(PoseRefinement, NoDriftStaysPut) {

@@ -206,5 +206,54 @@ TEST(PoseGraph2d, InactiveConstraintsAreLeftOut) {
   EXPECT_NEAR(g.pose(1).x, 2.0, 1e-3);  // the two averaged
 }
 
+TEST(PoseGraph2d, AxisConstraintsRemoveAHeadingDrift) {
+  // A straight corridor along a wall at 20° in the map frame; the odometry
+  // turns 0.1° too far at every node. Each node sees the wall at
+  // 20° − its true heading, which the axis constraints turn into an absolute
+  // heading (modulo a quarter turn), whatever the first node's heading.
+  const double wall = 20 * kPi / 180;
+  const int n = 60;
+  PoseGraph2d g;
+  std::vector<Pose2> truth;
+  for (int i = 0; i < n; ++i)
+    truth.push_back({0.3 * i * std::cos(wall),
+                     0.3 * i * std::sin(wall),
+                     wall + 0.1 * std::sin(0.3 * i)});
+  g.AddNode(truth[0]);
+  for (int i = 1; i < n; ++i) {
+    Pose2 rel = truth[i - 1].Inverse() * truth[i];
+    rel.yaw += 0.1 * kPi / 180;
+    g.AddNode(g.pose(i - 1) * rel);
+    g.AddConstraint({i - 1, i, rel, 0.01, 0.002, false});
+  }
+  const double before =
+      std::abs(WrapAngle(g.pose(n - 1).yaw - truth[n - 1].yaw));
+  EXPECT_FALSE(g.axis().has_value());
+  // The local direction is seen modulo a quarter turn: +90° is the same.
+  for (int i = 0; i < n; ++i)
+    g.AddAxisConstraint({i,
+                         WrapAngle(wall - truth[i].yaw + (i % 2) * kPi / 2),
+                         0.3 * kPi / 180});
+  ASSERT_TRUE(g.axis().has_value());
+  g.Optimize({});
+  const double after =
+      std::abs(WrapAngle(g.pose(n - 1).yaw - truth[n - 1].yaw));
+  EXPECT_GT(before, 5 * kPi / 180);
+  EXPECT_LT(after, 0.5 * kPi / 180) << after * 180 / kPi << "°";
+  EXPECT_NEAR(*g.axis(), wall, 0.5 * kPi / 180);
+  for (int k = 0; k < n; ++k) EXPECT_LT(std::abs(g.AxisError(k)), 0.01);
+  EXPECT_NEAR(g.pose(0).yaw, truth[0].yaw, 1e-12);  // node 0 is held
+}
+
+TEST(PoseGraph2d, AGraphOfAxisConstraintsAloneOptimises) {
+  PoseGraph2d g;
+  g.AddNode({0, 0, 0});
+  g.AddNode({1, 0, 0.1});
+  g.AddAxisConstraint({1, 0.0, 0.01});
+  g.Optimize({});
+  EXPECT_NEAR(g.AxisError(0), 0.0, 1e-6);
+  EXPECT_NEAR(g.pose(0).yaw, 0.0, 0.0);
+}
+
 }  // namespace
 }  // namespace gist::map

@@ -37,6 +37,26 @@ struct RelativePoseCost {
   }
 };
 
+// a wrapped to [−π/4, π/4) (floor's derivative is zero, as Wrap's).
+template <typename T>
+T WrapQuarter(const T& a) {
+  using std::floor;
+  constexpr double kQuarter = std::numbers::pi / 2;
+  return a - kQuarter * floor((a + kQuarter / 2) / kQuarter);
+}
+
+// Residual of "the node's structure direction is the axis", whitened:
+// wrap¼(node.yaw + local − axis) / σ.
+struct AxisCost {
+  double local_rad, inv_sigma_rad;
+
+  template <typename T>
+  bool operator()(const T* const node, const T* const axis, T* r) const {
+    r[0] = WrapQuarter(node[2] + local_rad - axis[0]) * inv_sigma_rad;
+    return true;
+  }
+};
+
 }  // namespace
 
 int PoseGraph2d::AddNode(const Pose2& initial) {
@@ -53,6 +73,22 @@ void PoseGraph2d::AddConstraint(const PoseGraphConstraint& c) {
   constraints_.push_back(c);
 }
 
+void PoseGraph2d::AddAxisConstraint(const AxisConstraint& c) {
+  GIST_CHECK(c.node >= 0 && c.node < num_nodes(),
+             "PoseGraph2d: an axis constraint on an existing node");
+  GIST_CHECK(c.sigma_rad > 0,
+             "PoseGraph2d: standard deviations must be positive");
+  if (!axis_)
+    axis_ = WrapQuarter(poses_[static_cast<size_t>(c.node)].yaw + c.local_rad);
+  axis_constraints_.push_back(c);
+}
+
+double PoseGraph2d::AxisError(int k) const {
+  const AxisConstraint& c = axis_constraints_[static_cast<size_t>(k)];
+  return WrapQuarter(poses_[static_cast<size_t>(c.node)].yaw + c.local_rad -
+                     axis_.value_or(0.0));
+}
+
 double PoseGraph2d::Residual(int k) const {
   const PoseGraphConstraint& c = constraints_[static_cast<size_t>(k)];
   const Pose2& a = poses_[static_cast<size_t>(c.a)];
@@ -66,7 +102,7 @@ double PoseGraph2d::Residual(int k) const {
 
 PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
   PoseGraphSummary out;
-  if (poses_.size() < 2 || constraints_.empty()) {
+  if (poses_.size() < 2 || (constraints_.empty() && !axis_)) {
     out.converged = true;
     return out;
   }
@@ -85,7 +121,22 @@ PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
                              x[static_cast<size_t>(c.a)].data(),
                              x[static_cast<size_t>(c.b)].data());
   }
-  problem.SetParameterBlockConstant(x[0].data());
+  double axis = axis_.value_or(0.0);
+  for (const AxisConstraint& c : axis_constraints_) {
+    if (!c.active) continue;
+    auto* cost = new ceres::AutoDiffCostFunction<AxisCost, 1, 3, 1>(
+        new AxisCost{c.local_rad, 1 / c.sigma_rad});
+    problem.AddResidualBlock(cost,
+                             new ceres::CauchyLoss(o.robust_loss_scale),
+                             x[static_cast<size_t>(c.node)].data(),
+                             &axis);
+  }
+  if (problem.NumResidualBlocks() == 0) {
+    out.converged = true;
+    return out;
+  }
+  if (problem.HasParameterBlock(x[0].data()))
+    problem.SetParameterBlockConstant(x[0].data());
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   so.max_num_iterations = o.max_iterations;
@@ -103,6 +154,7 @@ PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
         std::isfinite(x[i][2]))
       poses_[i] = {x[i][0], x[i][1], WrapAngle(x[i][2])};
   }
+  if (axis_ && std::isfinite(axis)) axis_ = WrapQuarter(axis);
   return out;
 }
 

@@ -34,6 +34,9 @@ constexpr int64_t kMinSubmapPoints = 400;
 constexpr double kVisitGapM = 1.0;
 // Rounds of closure outlier rejection after an optimisation.
 constexpr int kOutlierRounds = 3;
+// Nodes that see a structure direction before the axis is set from them
+// (about 3 m of walk, with a drift of hundredths of a degree).
+constexpr int kAxisSettleNodes = 10;
 
 using Clock = std::chrono::steady_clock;
 double SecondsSince(Clock::time_point t0) {
@@ -93,6 +96,17 @@ std::vector<Range> Ranges(const PoseRefinementOptions& o) {
       {"optimize_every_nodes", double(o.optimize_every_nodes), 1, 1e6, false},
       {"optimize_iterations", double(o.optimize_iterations), 1, 1000, false},
       {"final_iterations", double(o.final_iterations), 1, 1000, false},
+      {"axis_sigma_deg", o.axis_sigma_deg, 0, 45, true},
+      {"axis_gate_deg", o.axis_gate_deg, 0, 45, true},
+      {"axis_neighbour_radius_m", o.axis_neighbour_radius_m, 0, 5, true},
+      {"axis_max_thickness", o.axis_max_thickness, 0, 1, true},
+      {"axis_peak_window_deg", o.axis_peak_window_deg, 0, 45, true},
+      {"axis_min_lines", double(o.axis_min_lines), 1, 1e6, false},
+      {"axis_min_support", o.axis_min_support, 0, 1, false},
+      {"jump_min_m", o.jump_min_m, 0, 10, true},
+      {"jump_accel_m_s2", o.jump_accel_m_s2, 0, 100, false},
+      {"jump_sigma_m", o.jump_sigma_m, 0, 10, false},
+      {"jump_sigma_deg", o.jump_sigma_deg, 0, 45, false},
       {"threads", double(o.threads), 1, 64, false},
   };
 }
@@ -124,21 +138,54 @@ struct Node {
   Pose2 raw;                          // odometry floor pose of frame `first`
   double walked_m = 0;                // odometry path length at `first`
   std::vector<Eigen::Vector2f> scan;  // in the node's frame
+  StructureAxis axis;                 // of the scan, in the node's frame
+  // The odometry step into `first` is a relocalisation jump; bridged is
+  // where frame `first` would be without it (constant velocity).
+  bool after_jump = false;
+  Pose2 bridged;
 };
 
-// Frames into nodes by the odometry's motion.
+// Which odometry steps (into frame i) are relocalisation jumps: a step that
+// departs from both its neighbours by more than the walk's acceleration
+// allows, while they agree with each other (a turn changes the step for
+// good, a jump for one frame).
+std::vector<bool> FindJumps(const std::vector<Pose2>& raw,
+                            const std::vector<capture::Frame>& frames,
+                            const PoseRefinementOptions& o) {
+  std::vector<bool> jump(raw.size(), false);
+  const auto step = [&](size_t i) -> Eigen::Vector2d {
+    return raw[i].translation() - raw[i - 1].translation();
+  };
+  const auto allowed = [&](size_t a, size_t b) {
+    double dt = frames[b].timestamp_s - frames[a].timestamp_s;
+    if (!(dt > 0)) dt = 1.0;  // no usable clock: a second's acceleration
+    return o.jump_min_m + o.jump_accel_m_s2 * dt * dt;
+  };
+  for (size_t i = 2; i + 1 < raw.size(); ++i) {
+    jump[i] = (step(i) - step(i - 1)).norm() > allowed(i - 1, i) &&
+              (step(i + 1) - step(i)).norm() > allowed(i, i + 1) &&
+              (step(i + 1) - step(i - 1)).norm() <= allowed(i - 1, i + 1);
+  }
+  return jump;
+}
+
+// Frames into nodes by the odometry's motion; a node also starts at every
+// relocalisation jump, whose step is left out of the walked distance.
 std::vector<Node> MakeNodes(const std::vector<Pose2>& raw,
+                            const std::vector<capture::Frame>& frames,
                             const PoseRefinementOptions& o) {
   std::vector<Node> nodes;
+  const std::vector<bool> jumps = FindJumps(raw, frames, o);
   double walked = 0;
   for (int i = 0; i < static_cast<int>(raw.size()); ++i) {
     const Pose2& p = raw[static_cast<size_t>(i)];
-    if (i > 0) {
+    const bool jump = jumps[static_cast<size_t>(i)];
+    if (i > 0 && !jump) {
       walked +=
           (p.translation() - raw[static_cast<size_t>(i) - 1].translation())
               .norm();
     }
-    bool start = nodes.empty();
+    bool start = nodes.empty() || jump;
     if (!start) {
       const Node& n = nodes.back();
       start =
@@ -149,7 +196,26 @@ std::vector<Node> MakeNodes(const std::vector<Pose2>& raw,
     }
     if (start) {
       if (!nodes.empty()) nodes.back().end = i;
-      nodes.push_back({i, i + 1, p, walked, {}});
+      Node& n = nodes.emplace_back();
+      n.first = i;
+      n.end = i + 1;
+      n.raw = p;
+      n.walked_m = walked;
+      if (jump) {
+        // The position the walk's last step leads to; the heading is the
+        // frame's own (the phone may turn a lot in one frame, the jump's
+        // heading change is a fraction of the drift).
+        const Eigen::Vector2d before =
+            raw[static_cast<size_t>(i) - 1].translation();
+        const Eigen::Vector2d velocity =
+            i >= 2 && !jumps[static_cast<size_t>(i) - 1]
+                ? Eigen::Vector2d(before -
+                                  raw[static_cast<size_t>(i) - 2].translation())
+                : Eigen::Vector2d::Zero();
+        n.after_jump = true;
+        n.bridged = {
+            before.x() + velocity.x(), before.y() + velocity.y(), p.yaw};
+      }
     }
   }
   if (!nodes.empty()) nodes.back().end = static_cast<int>(raw.size());
@@ -230,6 +296,15 @@ Status SliceNode(const capture::Capture& capture,
     }
   }
   node->scan = ThinWeighted(points, o.resolution_m);
+  if (o.structure_axis) {
+    node->axis = DominantAxis(node->scan,
+                              {o.axis_neighbour_radius_m,
+                               6,
+                               o.axis_max_thickness,
+                               o.axis_peak_window_deg,
+                               o.axis_min_lines,
+                               o.axis_min_support});
+  }
   return Ok();
 }
 
@@ -254,7 +329,8 @@ Status PoseRefinementOptions::Validate() const {
 
 nlohmann::json ToJson(const PoseRefinementOptions& o) {
   nlohmann::json j = {{"enabled", o.enabled},
-                      {"local_matching", o.local_matching}};
+                      {"local_matching", o.local_matching},
+                      {"structure_axis", o.structure_axis}};
   for (const Range& r : Ranges(o)) {
     const bool integer = std::string_view(r.name) == "pixel_stride" ||
                          std::string_view(r.name) == "frame_stride" ||
@@ -265,6 +341,7 @@ nlohmann::json ToJson(const PoseRefinementOptions& o) {
                          std::string_view(r.name) == "loop_max_visits" ||
                          std::string_view(r.name) == "optimize_iterations" ||
                          std::string_view(r.name) == "final_iterations" ||
+                         std::string_view(r.name) == "axis_min_lines" ||
                          std::string_view(r.name) == "threads";
     if (integer) {
       j[r.name] = static_cast<int>(r.value);
@@ -281,6 +358,7 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   JsonReader r(j, std::string(source));
   r.Optional("enabled", o.enabled);
   r.Optional("local_matching", o.local_matching);
+  r.Optional("structure_axis", o.structure_axis);
   // Integers are read wide and narrowed after the range check.
   int64_t pixel_stride = o.pixel_stride, frame_stride = o.frame_stride,
           node_max_frames = o.node_max_frames,
@@ -289,7 +367,8 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
           optimize_iterations = o.optimize_iterations,
           final_iterations = o.final_iterations, threads = o.threads,
           consistency_passes = o.consistency_passes,
-          loop_max_visits = o.loop_max_visits;
+          loop_max_visits = o.loop_max_visits,
+          axis_min_lines = o.axis_min_lines;
   r.Optional("pixel_stride", pixel_stride);
   r.Optional("frame_stride", frame_stride);
   r.Optional("resolution_m", o.resolution_m);
@@ -334,6 +413,17 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   r.Optional("optimize_every_nodes", optimize_every_nodes);
   r.Optional("optimize_iterations", optimize_iterations);
   r.Optional("final_iterations", final_iterations);
+  r.Optional("axis_sigma_deg", o.axis_sigma_deg);
+  r.Optional("axis_gate_deg", o.axis_gate_deg);
+  r.Optional("axis_neighbour_radius_m", o.axis_neighbour_radius_m);
+  r.Optional("axis_max_thickness", o.axis_max_thickness);
+  r.Optional("axis_peak_window_deg", o.axis_peak_window_deg);
+  r.Optional("axis_min_lines", axis_min_lines);
+  r.Optional("axis_min_support", o.axis_min_support);
+  r.Optional("jump_min_m", o.jump_min_m);
+  r.Optional("jump_accel_m_s2", o.jump_accel_m_s2);
+  r.Optional("jump_sigma_m", o.jump_sigma_m);
+  r.Optional("jump_sigma_deg", o.jump_sigma_deg);
   r.Optional("threads", threads);
   GIST_RETURN_IF_ERROR(r.Finish());
   for (auto [name, wide, lo, hi, out] :
@@ -362,7 +452,12 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
                    consistency_passes,
                    0,
                    5,
-                   &o.consistency_passes}}) {
+                   &o.consistency_passes},
+        std::tuple{"axis_min_lines",
+                   axis_min_lines,
+                   1,
+                   1'000'000,
+                   &o.axis_min_lines}}) {
     GIST_RETURN_IF_ERROR(CheckOptionRange(
         source, name, static_cast<double>(wide), lo, hi, false));
     *out = static_cast<int>(wide);
@@ -391,6 +486,13 @@ nlohmann::json ToJson(const PoseRefinement& r) {
         {"residual_mean_sigma", r.loop_residual_mean},
         {"residual_max_sigma", r.loop_residual_max},
         {"discounted_by_robust_loss", r.loops_discounted}}},
+      {"structure_axis",
+       {{"constraints", r.axis_constraints},
+        {"rejected_gate", r.axis_rejected_gate},
+        {"not_found", r.axis_not_found},
+        {"axis_deg", r.axis_deg},
+        {"error_mean_deg", r.axis_error_mean_deg}}},
+      {"jumps", {{"count", r.jumps}, {"max_m", r.jump_max_m}}},
       {"odometry_residual_mean_sigma", r.odometry_residual_mean},
       {"optimizations", r.optimizations},
       {"correction",
@@ -430,7 +532,16 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   std::vector<Pose2> raw2;
   raw2.reserve(out.raw.size());
   for (const auto& p : out.raw) raw2.push_back(FloorPose(p));
-  std::vector<Node> nodes = MakeNodes(raw2, o);
+  std::vector<Node> nodes = MakeNodes(raw2, capture.frames(), o);
+  for (const Node& n : nodes) {
+    if (!n.after_jump) continue;
+    ++out.jumps;
+    out.jump_max_m =
+        std::max(out.jump_max_m,
+                 (n.raw.translation() -
+                  raw2[static_cast<size_t>(n.first) - 1].translation())
+                     .norm());
+  }
   const int n_nodes = static_cast<int>(nodes.size());
   out.nodes = n_nodes;
   progress.Begin("pose refinement scans", n_nodes);
@@ -463,7 +574,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   // the attempts' order.
   std::vector<int> loop_constraints, odometry_constraints;
   bool in_consistency_pass = false;
-  int pending_loops = 0, last_optimized = 0;
+  int pending_loops = 0, pending_axes = 0, last_optimized = 0;
   double local_score_sum = 0;
   std::vector<Eigen::Vector2f> buffer;
   auto collect = [&](int from, int to, const Pose2& frame, auto&& keep) {
@@ -603,29 +714,96 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     return added;
   };
 
+  // The structure axis: a node's constraint when its direction lies within
+  // the gate of the axis at its estimate.
+  std::vector<int> axis_waiting;
+  auto direction = [&](int k) {
+    return WrapQuarterTurn(graph.pose(k).yaw +
+                           nodes[static_cast<size_t>(k)].axis.angle_rad);
+  };
+  auto add_axis = [&](int k) {
+    if (graph.axis() &&
+        std::abs(WrapQuarterTurn(direction(k) - *graph.axis())) >
+            o.axis_gate_deg * kDegToRad) {
+      ++out.axis_rejected_gate;
+      return;
+    }
+    graph.AddAxisConstraint({k,
+                             nodes[static_cast<size_t>(k)].axis.angle_rad,
+                             o.axis_sigma_deg * kDegToRad});
+    ++out.axis_constraints;
+    ++pending_axes;
+  };
+  // The axis is first set by the waiting node whose direction most others
+  // share (within the gate), so that one odd first view (a diagonal
+  // display) cannot set it; then the others are added through the gate.
+  auto settle_axis = [&] {
+    if (axis_waiting.empty()) return;
+    int best = axis_waiting.front(), best_votes = -1;
+    for (int i : axis_waiting) {
+      int votes = 0;
+      for (int j : axis_waiting)
+        votes += std::abs(WrapQuarterTurn(direction(i) - direction(j))) <=
+                 o.axis_gate_deg * kDegToRad;
+      if (votes > best_votes) {
+        best_votes = votes;
+        best = i;
+      }
+    }
+    add_axis(best);
+    for (int k : axis_waiting)
+      if (k != best) add_axis(k);
+    axis_waiting.clear();
+  };
+
   progress.Begin("pose refinement", n_nodes);
   for (int n = 0; n < n_nodes; ++n) {
     const Node& node = nodes[static_cast<size_t>(n)];
     if (n == 0) {
       graph.AddNode(node.raw);
+      if (o.structure_axis) {
+        if (node.axis.found) {
+          axis_waiting.push_back(0);
+        } else {
+          ++out.axis_not_found;
+        }
+      }
       progress.Advance();
       continue;
     }
     const Node& prev = nodes[static_cast<size_t>(n) - 1];
-    const Pose2 odometry = prev.raw.Inverse() * node.raw;
+    // Across a relocalisation jump, the step the walk would have taken.
+    const Pose2 odometry =
+        prev.raw.Inverse() * (node.after_jump ? node.bridged : node.raw);
     const Pose2 predicted = graph.pose(n - 1) * odometry;
     graph.AddNode(predicted);
     const double step = odometry.translation().norm();
+    const double widen_m = node.after_jump ? o.jump_sigma_m : 0.0;
+    const double widen_deg = node.after_jump ? o.jump_sigma_deg : 0.0;
     odometry_constraints.push_back(
         static_cast<int>(graph.constraints().size()));
     graph.AddConstraint(
         {n - 1,
          n,
          odometry,
-         o.odometry_sigma_fraction * step + o.odometry_sigma_min_m,
-         (o.odometry_sigma_deg_per_m * step + o.odometry_sigma_min_deg) *
+         o.odometry_sigma_fraction * step + o.odometry_sigma_min_m + widen_m,
+         (o.odometry_sigma_deg_per_m * step + o.odometry_sigma_min_deg +
+          widen_deg) *
              kDegToRad,
          false});
+
+    // The structure axis, gated at the estimate (once the first nodes that
+    // see one have settled it).
+    if (o.structure_axis) {
+      if (!node.axis.found) {
+        ++out.axis_not_found;
+      } else if (graph.axis()) {
+        add_axis(n);
+      } else {
+        axis_waiting.push_back(n);
+        if (std::ssize(axis_waiting) >= kAxisSettleNodes) settle_axis();
+      }
+    }
 
     // Local: against the last submap_length_m of walk.
     if (o.local_matching) {
@@ -702,15 +880,19 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
       }
       out.loop_seconds += SecondsSince(t);
     }
-    if (pending_loops > 0 && n - last_optimized >= o.optimize_every_nodes) {
+    if ((pending_loops > 0 || pending_axes > 0) &&
+        n - last_optimized >= o.optimize_every_nodes) {
       optimize(o.optimize_iterations);
       pending_loops = 0;
+      pending_axes = 0;
       last_optimized = n;
     }
     progress.Advance();
   }
   progress.End();
-  if (out.local_matches > 0 || !loop_constraints.empty())
+  settle_axis();  // a walk with fewer views of the axis than it waits for
+  if (out.local_matches > 0 || !loop_constraints.empty() ||
+      out.axis_constraints > 0)
     optimize(o.final_iterations);
   // Consistency passes: with the drift mostly gone, every node is matched
   // again, in a small window, against all the walk at least
@@ -754,6 +936,16 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     a.active = graph.constraints()[static_cast<size_t>(k)].active;
     a.residual_sigma = graph.Residual(k);
   }
+  if (graph.axis()) {
+    out.axis_deg = *graph.axis() * kRadToDeg;
+    int active = 0;
+    for (int k = 0; k < std::ssize(graph.axis_constraints()); ++k) {
+      if (!graph.axis_constraints()[static_cast<size_t>(k)].active) continue;
+      out.axis_error_mean_deg += std::abs(graph.AxisError(k)) * kRadToDeg;
+      ++active;
+    }
+    if (active > 0) out.axis_error_mean_deg /= active;
+  }
   for (int k : odometry_constraints)
     out.odometry_residual_mean += graph.Residual(k);
   if (!odometry_constraints.empty())
@@ -769,7 +961,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     const Node& node = nodes[static_cast<size_t>(n)];
     for (int f = node.first; f < node.end; ++f) {
       Pose2 c = correction[static_cast<size_t>(n)];
-      if (n + 1 < n_nodes) {
+      if (n + 1 < n_nodes && !nodes[static_cast<size_t>(n) + 1].after_jump) {
         const double u =
             static_cast<double>(f - node.first) / (node.end - node.first);
         c = Interpolate(c, correction[static_cast<size_t>(n) + 1], u);

@@ -12,8 +12,17 @@
 // and radians. Robust constraints (loop closures) go through a Cauchy loss
 // of scale `robust_loss_scale` (in units of their standard deviation), so
 // that one false closure bends the graph a little instead of folding it.
+//
+// Axis constraints are absolute heading observations of a rectilinear
+// floor plan: node n's scan has its dominant structure at `local_rad` in
+// the node's frame, so n.yaw + local_rad is the map's structure axis modulo
+// a quarter turn. The axis is one free angle of the graph (initialised by
+// the first axis constraint), so the constraints agree among themselves
+// without fixing where the axis lies; node 0 still anchors the map frame.
+// They are robust (Cauchy, robust_loss_scale).
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "gist/map/scan_matching.h"
@@ -28,6 +37,13 @@ struct PoseGraphConstraint {
   bool robust = false;
   // Inactive constraints stay in the graph but are left out of Optimize
   // (outlier rejection).
+  bool active = true;
+};
+
+struct AxisConstraint {
+  int node = 0;
+  double local_rad = 0;  // the structure's direction in the node's frame
+  double sigma_rad = 0.01;
   bool active = true;
 };
 
@@ -51,6 +67,7 @@ class PoseGraph2d {
   // Returns the node's index. Node 0 is held fixed (the map frame's anchor).
   int AddNode(const Pose2& initial);
   void AddConstraint(const PoseGraphConstraint& c);
+  void AddAxisConstraint(const AxisConstraint& c);
 
   PoseGraphSummary Optimize(const PoseGraphOptions& options);
 
@@ -63,13 +80,27 @@ class PoseGraph2d {
   void set_active(int k, bool active) {
     constraints_[static_cast<size_t>(k)].active = active;
   }
+  const std::vector<AxisConstraint>& axis_constraints() const {
+    return axis_constraints_;
+  }
+  void set_axis_active(int k, bool active) {
+    axis_constraints_[static_cast<size_t>(k)].active = active;
+  }
+  // The structure axis in the map frame, in [−π/4, π/4); none before the
+  // first axis constraint.
+  std::optional<double> axis() const { return axis_; }
   // The whitened residual norm of constraint k (in standard deviations) at
   // the current poses.
   double Residual(int k) const;
+  // Axis constraint k's residual: the node's structure direction in the map
+  // frame minus the axis, wrapped to a quarter turn (radians, signed).
+  double AxisError(int k) const;
 
  private:
   std::vector<Pose2> poses_;
   std::vector<PoseGraphConstraint> constraints_;
+  std::vector<AxisConstraint> axis_constraints_;
+  std::optional<double> axis_;
 };
 
 }  // namespace gist::map

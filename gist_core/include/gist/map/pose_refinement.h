@@ -67,6 +67,7 @@
 #include "gist/map/occupancy_builder.h"
 #include "gist/map/pose_graph_2d.h"
 #include "gist/map/scan_matching.h"
+#include "gist/map/structure_axis.h"
 
 namespace gist::map {
 
@@ -207,6 +208,49 @@ struct PoseRefinementOptions {
   int optimize_iterations = 10;
   int final_iterations = 100;
 
+  // Structure axis: every node whose scan shows a dominant straight
+  // direction (DominantAxis, structure_axis.h) gets an absolute heading
+  // constraint — its direction in the map frame is the store's axis modulo
+  // a right angle, the axis one free angle of the graph. A prior on the
+  // world (a rectilinear floor plan: shelf rows, walls and gondola ends at
+  // right angles, true of the stores this is built for), not on the
+  // method's output; off, only the odometry, the matches and the closures
+  // hold the heading, and the heading error of the walk's first passes
+  // stays in the whole map (measured on paper-grocery: the map turned by
+  // 0.3–1.5° against the truth). A node whose direction differs from the
+  // axis by more than axis_gate_deg at its estimate (a diagonal fixture, a
+  // part of the store at another angle) gives no constraint. Ranges:
+  // (0, 45]°, (0, 45]°.
+  bool structure_axis = true;
+  double axis_sigma_deg = 0.5;
+  double axis_gate_deg = 5.0;
+  // The direction estimate (StructureAxisOptions): the line-fit
+  // neighbourhood, the thickness below which it is a line, the peak's
+  // half-width, and the line points and fraction of them the peak needs.
+  // Ranges (0, 5] m, (0, 1], (0, 45]°, [1, 10⁶], [0, 1].
+  double axis_neighbour_radius_m = 0.25;
+  double axis_max_thickness = 0.15;
+  double axis_peak_window_deg = 3.0;
+  int axis_min_lines = 20;
+  double axis_min_support = 0.6;
+
+  // Relocalisation jumps: a frame-to-frame odometry step that departs from
+  // the last step before it (constant velocity) by more than jump_min_m +
+  // jump_accel_m_s2·dt² is a jump, not motion. The simulated walk's
+  // floor-plane acceleration stays below 0.35 m/s² (paper-grocery seed 11,
+  // at 60, 15 and 10 poses/s); a hand-held phone sways more, hence 1 m/s².
+  // ARKit's relocalisation moves the pose by up to its drift in one frame.
+  // A node starts at the jump; its step is replaced by the one before it,
+  // the standard deviation widened by jump_sigma_m and jump_sigma_deg, so
+  // that the local match, not the jump, ties the walk across it; the jump's
+  // own offset is dropped (the closures and the axis correct the drift it
+  // removed). At 1 frame/s only jumps of more than about 1 m are seen.
+  // Ranges (0, 10] m, [0, 100] m/s², [0, 10] m, [0, 45]°.
+  double jump_min_m = 0.05;
+  double jump_accel_m_s2 = 1.0;
+  double jump_sigma_m = 0.05;
+  double jump_sigma_deg = 1.0;
+
   // Worker threads for loading and slicing frames. Does not change the
   // result. Range [1, 64].
   int threads = 2;
@@ -267,6 +311,18 @@ struct PoseRefinement {
   int loops_rejected_ambiguous = 0;   // margin too small
   int consistency_closures = 0;       // of loops_accepted, from those passes
   int loops_dropped_as_outliers = 0;  // of loops_accepted
+  // Structure axis: constraints added, nodes whose direction was outside
+  // the gate, nodes with no dominant direction; the axis in the map frame
+  // (deg, in [−45, 45)); after the final optimisation, the mean absolute
+  // direction error of the active constraints (deg).
+  int axis_constraints = 0;
+  int axis_rejected_gate = 0;
+  int axis_not_found = 0;
+  double axis_deg = 0;
+  double axis_error_mean_deg = 0;
+  // Odometry steps taken as relocalisation jumps, and the largest (m).
+  int jumps = 0;
+  double jump_max_m = 0;
   int optimizations = 0;
   // Whitened residuals (standard deviations) of the closures after the
   // final optimisation: mean, max, and how many exceed the loss scale
