@@ -313,6 +313,7 @@ TEST(PoseRefinement, TheStructureAxisHoldsTheHeading) {
   // only the local matches hold the heading; with it, the room's walls do.
   PoseRefinementOptions o;
   o.loop_min_separation_m = 1000;
+  o.structure_axis = true;
   const capture::Capture capture =
       DriftedCapture(Drifted(TrueWalk(), 6.0, 0.0));
   auto on = RefinePoses(capture, o, OccupancyOptions{});

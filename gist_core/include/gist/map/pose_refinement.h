@@ -211,17 +211,23 @@ struct PoseRefinementOptions {
   // Structure axis: every node whose scan shows a dominant straight
   // direction (DominantAxis, structure_axis.h) gets an absolute heading
   // constraint — its direction in the map frame is the store's axis modulo
-  // a right angle, the axis one free angle of the graph. A prior on the
-  // world (a rectilinear floor plan: shelf rows, walls and gondola ends at
-  // right angles, true of the stores this is built for), not on the
-  // method's output; off, only the odometry, the matches and the closures
-  // hold the heading, and the heading error of the walk's first passes
-  // stays in the whole map (measured on paper-grocery: the map turned by
-  // 0.3–1.5° against the truth). A node whose direction differs from the
-  // axis by more than axis_gate_deg at its estimate (a diagonal fixture, a
-  // part of the store at another angle) gives no constraint. Ranges:
-  // (0, 45]°, (0, 45]°.
-  bool structure_axis = true;
+  // a right angle, the axis one free angle of the graph, set by the
+  // consensus of the first kAxisSettleNodes views. A prior on the world (a
+  // rectilinear floor plan: shelf rows, walls and gondola ends at right
+  // angles), not on the method's output. A node whose direction differs
+  // from the axis by more than axis_gate_deg at its estimate (a diagonal
+  // fixture, a part of the store at another angle) gives no constraint.
+  // Off by default: it removes the map's turn (paper-grocery seed 11,
+  // default drift: 0.29° → −0.01°; ci-small seed 1: −0.99° → +0.03°), but on
+  // the tuning captures the occupied IoU in the map's frame moved both ways
+  // (ci-small seed 1 0.507 → 0.584, seed 3 0.501 → 0.440, paper-grocery
+  // seed 11 0.643 → 0.627; drift-free seed 11 0.692 raw → 0.659): what is
+  // left is a translation of the whole map (0.1–0.15 m on seed 11), which
+  // the axis does not observe, and the per-node axis noise (0.35° mean)
+  // jitters headings that the odometry holds better. σ 2° and a 5× tighter
+  // odometry heading model were tried on the same captures and were no
+  // better. Ranges: (0, 45]°, (0, 45]°.
+  bool structure_axis = false;
   double axis_sigma_deg = 0.5;
   double axis_gate_deg = 5.0;
   // The direction estimate (StructureAxisOptions): the line-fit
