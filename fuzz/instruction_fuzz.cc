@@ -1,6 +1,6 @@
 // The rubric judge's instruction parser (metrics::ParseInstruction) with the
-// shipped judge config and ontology: the input up to its first NUL byte is
-// the instruction text, the rest (if any) the target product's name.
+// shipped judge config (its own vocabulary): the input up to its first NUL byte
+// is the instruction text, the rest (if any) the target product's name.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -15,20 +15,17 @@ namespace {
 
 struct Shipped {
   gist::metrics::JudgeConfig config;
-  gist::semantic::Ontology ontology;
 };
 
 const Shipped& Load() {
   static const Shipped* shipped = [] {
     auto config = gist::metrics::JudgeConfig::Load(
         gist::metrics::JudgeConfig::DefaultPath());
-    auto ontology =
-        gist::semantic::Ontology::Load(gist::semantic::Ontology::DefaultPath());
-    if (!config || !ontology) {
-      std::fprintf(stderr, "cannot load the judge config or the ontology\n");
+    if (!config) {
+      std::fprintf(stderr, "cannot load the judge config\n");
       std::abort();
     }
-    return new Shipped{std::move(*config), std::move(*ontology)};
+    return new Shipped{std::move(*config)};
   }();
   return *shipped;
 }
@@ -44,7 +41,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                                  ? std::string("Swad Basmati Rice")
                                  : std::string(input.substr(nul + 1));
   const gist::metrics::ParsedInstruction ir =
-      gist::metrics::ParseInstruction(text, s.config, s.ontology, target);
+      gist::metrics::ParseInstruction(text, s.config, target);
   (void)ir.steps.size();
   return 0;
 }

@@ -55,8 +55,7 @@ void BM_ParseAndJudge(benchmark::State& state) {
   size_t i = 0;
   for (auto _ : state) {
     const auto& c = w.cases[i++ % w.cases.size()];
-    const ParsedInstruction ir =
-        ParseInstruction(c.text, w.config, w.ontology, c.target);
+    const ParsedInstruction ir = ParseInstruction(c.text, w.config, c.target);
     benchmark::DoNotOptimize(Judge(ir, c.route, w.truth, w.config));
   }
 }
@@ -69,7 +68,7 @@ void BM_Follow100(benchmark::State& state) {
   size_t i = 0;
   for (auto _ : state) {
     const auto& c = w.cases[i++ % w.cases.size()];
-    FollowTask task{ParseInstruction(c.text, w.config, w.ontology, c.target),
+    FollowTask task{ParseInstruction(c.text, w.config, c.target),
                     w.store.scene.entrance,
                     c.route,
                     SeedOf(c.target)};
@@ -89,7 +88,6 @@ void BM_AllScenarios(benchmark::State& state) {
                                                    w.store.scene.entrance,
                                                    c.route,
                                                    w.truth,
-                                                   w.ontology,
                                                    w.config,
                                                    p,
                                                    SeedOf(c.target)));

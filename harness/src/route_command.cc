@@ -220,7 +220,8 @@ int RunRoute(const RouteArgs& args, CliContext& ctx) {
     auto vlm = generators::SimulatedFrameDescriber::Create(
         *scene, *catalogue, generators::SimulatedDescriberOptions{});
     if (!vlm) return fail(vlm.error());
-    const auto frames = instructions::ActionFrames(prep->route, *nav);
+    const auto frames = instructions::ActionFrames(
+        prep->route, *nav, prep->prompt.start_heading_deg);
     auto seen = (*vlm)->Describe(frames, target->name);
     if (!seen) return fail(seen.error());
     text = instructions::ComposeNavComposer(frames, *seen, target->name, *nav);

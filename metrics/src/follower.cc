@@ -10,6 +10,7 @@
 #include "gist/common/random.h"
 #include "gist/common/strings.h"
 #include "gist/instructions/landmarks.h"
+#include "gist/metrics/instruction_metrics.h"
 
 namespace gist::metrics {
 namespace {
@@ -181,7 +182,10 @@ void Forward(const Graph& g, Walker& w, double d, double p_straight, Rng& rng) {
 struct Opening {
   double along_m = 0.0;  // from the walker's position
   Walker at;             // the walker arrived at the junction
-  int branch = -1;       // the neighbour to turn into
+  int branch = -1;       // the neighbour nearest a 90° turn
+  int hops = 0;          // straight edges entered from the walker to it
+  // Every branch on the side with its signed angle (turn magnitude).
+  std::vector<std::pair<int, double>> side_branches;
 };
 
 std::vector<Opening> ScanOpenings(const Graph& g,
@@ -191,6 +195,7 @@ std::vector<Opening> ScanOpenings(const Graph& g,
   std::vector<Opening> out;
   Walker w = w0;
   double along = 0.0;
+  int hops = 0;
   if (!AtNode(g, w)) {
     along = Len(g, w) - w.s;
     w.walked += along;
@@ -200,16 +205,20 @@ std::vector<Opening> ScanOpenings(const Graph& g,
   for (int guard = 0; guard < 200 && along <= max_m; ++guard) {
     int best = -1;
     double best_dev = 1e9;
+    std::vector<std::pair<int, double>> side_branches;
     for (auto [n, ang] : Branches(g, w)) {
       const bool ok = side == "left"    ? (ang > 35.0)
                       : side == "right" ? (ang < -35.0)
                                         : false;
-      if (ok && std::abs(std::abs(ang) - 90.0) < best_dev) {
+      if (!ok) continue;
+      side_branches.emplace_back(n, ang);
+      if (std::abs(std::abs(ang) - 90.0) < best_dev) {
         best_dev = std::abs(std::abs(ang) - 90.0);
         best = n;
       }
     }
-    if (best >= 0) out.push_back({along, w, best});
+    if (best >= 0)
+      out.push_back({along, w, best, hops, std::move(side_branches)});
     const int st = Straight(g, w);
     if (st < 0) break;
     const double len = (g.p[st] - g.p[w.b]).norm();
@@ -217,6 +226,7 @@ std::vector<Opening> ScanOpenings(const Graph& g,
     w.s = len;
     w.walked += len;
     along += len;
+    ++hops;
     w.path.push_back(g.p[w.b]);
   }
   return out;
@@ -235,6 +245,7 @@ void SearchAlongRun(const Graph& g,
                     const Vector2d& target,
                     const TruthStore& truth,
                     const FollowerParams& prm,
+                    double p_straight,
                     Rng& rng,
                     std::optional<double> budget_m = std::nullopt) {
   bool tried = false;
@@ -244,7 +255,8 @@ void SearchAlongRun(const Graph& g,
     const double d = (q - target).norm();
     if (d <= prm.recognition_radius_m && !tried &&
         (!truth.grid ||
-         instructions::LineOfSight(*truth.grid, q, target, 0.35))) {
+         instructions::LineOfSight(
+             *truth.grid, q, target, prm.sight_end_tolerance_m))) {
       tried = true;
       if (rng.Bernoulli(prm.recognition)) {
         // Walk on to the closest approach along this edge.
@@ -274,11 +286,17 @@ void SearchAlongRun(const Graph& g,
       continue;
     }
     w.path.push_back(g.p[w.b]);
+    const auto br = Branches(g, w);
     int next = Straight(g, w);
-    if (next < 0 && budget_m) {
-      const auto br = Branches(g, w);
-      if (br.size() == 1) next = br[0].first;
+    if (next >= 0 && br.size() > 1 && !rng.Bernoulli(p_straight)) {
+      // A junction the text says nothing about: another branch.
+      std::vector<int> others;
+      for (auto [n, ang] : br)
+        if (n != next) others.push_back(n);
+      next = others[static_cast<size_t>(
+          rng.UniformInt(0, static_cast<int64_t>(others.size()) - 1))];
     }
+    if (next < 0 && budget_m && br.size() == 1) next = br[0].first;
     if (next < 0) return;
     Enter(g, w, next);
   }
@@ -303,12 +321,14 @@ Result<FollowerParams> ApplyPersona(FollowerParams p,
   }
   if (persona == "low_vision") {
     p.recognition_radius_m = 1.0;
+    p.visual_landmark_usable = 0.5;
     return p;
   }
   if (persona == "blind_cane") {
     p.recognition = 0.3;
     p.recognition_radius_m = 1.0;
     p.opening_detection = 0.92;
+    p.visual_landmark_usable = 0.0;
     return p;
   }
   std::string known;
@@ -326,25 +346,48 @@ Status FollowerParams::Validate() const {
     return InvalidArgument(
         StrFormat("follower.%s = %g: must be in [0, 1]", n, v));
   };
+  auto range = [](const char* n, double v, double lo, double hi) -> Status {
+    if (v >= lo && v <= hi) return Ok();
+    return InvalidArgument(
+        StrFormat("follower.%s = %g: must be in [%g, %g]", n, v, lo, hi));
+  };
   GIST_RETURN_IF_ERROR(prob("opening_detection", opening_detection));
   GIST_RETURN_IF_ERROR(prob("count_error", count_error));
   GIST_RETURN_IF_ERROR(prob("left_right_slip", left_right_slip));
   GIST_RETURN_IF_ERROR(prob("heading_known", heading_known));
   GIST_RETURN_IF_ERROR(prob("recognition", recognition));
   GIST_RETURN_IF_ERROR(prob("transient_present", transient_present));
+  GIST_RETURN_IF_ERROR(prob("visual_landmark_usable", visual_landmark_usable));
+  GIST_RETURN_IF_ERROR(prob("close_turn_miss", close_turn_miss));
   GIST_RETURN_IF_ERROR(
       prob("straight_at_silent_junction", straight_at_silent_junction));
   GIST_RETURN_IF_ERROR(prob("forget_base", forget_base));
   GIST_RETURN_IF_ERROR(prob("forget_slope", forget_slope));
-  if (!(distance_sigma >= 0 && distance_sigma <= 2))
-    return InvalidArgument("follower.distance_sigma: must be in [0, 2]");
-  if (!(person_scale_sigma >= 0 && person_scale_sigma <= 2))
-    return InvalidArgument("follower.person_scale_sigma: must be in [0, 2]");
+  GIST_RETURN_IF_ERROR(range("distance_sigma", distance_sigma, 0, 2));
+  GIST_RETURN_IF_ERROR(range("person_scale_sigma", person_scale_sigma, 0, 2));
+  GIST_RETURN_IF_ERROR(
+      range("imperial_extra_sigma", imperial_extra_sigma, 0, 2));
+  GIST_RETURN_IF_ERROR(
+      range("step_length_mean_m", step_length_mean_m, 0.3, 1.2));
+  GIST_RETURN_IF_ERROR(
+      range("step_length_sigma_m", step_length_sigma_m, 0, 0.5));
+  GIST_RETURN_IF_ERROR(range("step_count_cv", step_count_cv, 0, 1));
+  GIST_RETURN_IF_ERROR(range("heading_sigma_deg", heading_sigma_deg, 0, 180));
+  GIST_RETURN_IF_ERROR(
+      range("turn_overshoot_mean_deg", turn_overshoot_mean_deg, -90, 90));
+  GIST_RETURN_IF_ERROR(
+      range("turn_overshoot_sigma_deg", turn_overshoot_sigma_deg, 0, 90));
+  GIST_RETURN_IF_ERROR(
+      range("close_turn_distance_m", close_turn_distance_m, 0, 50));
+  GIST_RETURN_IF_ERROR(
+      range("sight_end_tolerance_m", sight_end_tolerance_m, 0, 5));
   if (!(success_radius_m > 0) || !(r2r_radius_m > 0) ||
       !(ndtw_threshold_m > 0) || !(resample_m > 0) ||
       !(recognition_radius_m > 0))
     return InvalidArgument(
         "follower: radii, thresholds and resample_m must be > 0");
+  if (forget_free_steps < 0)
+    return InvalidArgument("follower.forget_free_steps: must be >= 0");
   if (trials < 1 || trials > 100000)
     return InvalidArgument(
         StrFormat("follower.trials = %d: must be in [1, 100000]", trials));
@@ -354,14 +397,24 @@ Status FollowerParams::Validate() const {
 nlohmann::json ToJson(const FollowerParams& p) {
   return {{"distance_sigma", p.distance_sigma},
           {"person_scale_sigma", p.person_scale_sigma},
+          {"imperial_extra_sigma", p.imperial_extra_sigma},
+          {"step_length_mean_m", p.step_length_mean_m},
+          {"step_length_sigma_m", p.step_length_sigma_m},
+          {"step_count_cv", p.step_count_cv},
           {"opening_detection", p.opening_detection},
           {"count_error", p.count_error},
           {"left_right_slip", p.left_right_slip},
           {"heading_known", p.heading_known},
           {"heading_sigma_deg", p.heading_sigma_deg},
+          {"turn_overshoot_mean_deg", p.turn_overshoot_mean_deg},
+          {"turn_overshoot_sigma_deg", p.turn_overshoot_sigma_deg},
+          {"close_turn_distance_m", p.close_turn_distance_m},
+          {"close_turn_miss", p.close_turn_miss},
           {"recognition", p.recognition},
           {"recognition_radius_m", p.recognition_radius_m},
+          {"sight_end_tolerance_m", p.sight_end_tolerance_m},
           {"transient_present", p.transient_present},
+          {"visual_landmark_usable", p.visual_landmark_usable},
           {"straight_at_silent_junction", p.straight_at_silent_junction},
           {"forget_base", p.forget_base},
           {"forget_slope", p.forget_slope},
@@ -380,14 +433,24 @@ Result<FollowerParams> FollowerParamsFromJson(const nlohmann::json& j,
   JsonReader r(j, std::string(source));
   r.Optional("distance_sigma", p.distance_sigma);
   r.Optional("person_scale_sigma", p.person_scale_sigma);
+  r.Optional("imperial_extra_sigma", p.imperial_extra_sigma);
+  r.Optional("step_length_mean_m", p.step_length_mean_m);
+  r.Optional("step_length_sigma_m", p.step_length_sigma_m);
+  r.Optional("step_count_cv", p.step_count_cv);
   r.Optional("opening_detection", p.opening_detection);
   r.Optional("count_error", p.count_error);
   r.Optional("left_right_slip", p.left_right_slip);
   r.Optional("heading_known", p.heading_known);
   r.Optional("heading_sigma_deg", p.heading_sigma_deg);
+  r.Optional("turn_overshoot_mean_deg", p.turn_overshoot_mean_deg);
+  r.Optional("turn_overshoot_sigma_deg", p.turn_overshoot_sigma_deg);
+  r.Optional("close_turn_distance_m", p.close_turn_distance_m);
+  r.Optional("close_turn_miss", p.close_turn_miss);
   r.Optional("recognition", p.recognition);
   r.Optional("recognition_radius_m", p.recognition_radius_m);
+  r.Optional("sight_end_tolerance_m", p.sight_end_tolerance_m);
   r.Optional("transient_present", p.transient_present);
+  r.Optional("visual_landmark_usable", p.visual_landmark_usable);
   r.Optional("straight_at_silent_junction", p.straight_at_silent_junction);
   r.Optional("forget_base", p.forget_base);
   r.Optional("forget_slope", p.forget_slope);
@@ -402,6 +465,16 @@ Result<FollowerParams> FollowerParamsFromJson(const nlohmann::json& j,
   if (auto s = p.Validate(); !s)
     return InvalidArgument(std::string(source) + ": " + s.error().message);
   return p;
+}
+
+std::string FollowerConfigHash() {
+  nlohmann::json all = {{"defaults", ToJson(FollowerParams{})}};
+  for (const std::string& name : FollowerPersonas()) {
+    auto p = ApplyPersona(FollowerParams{}, name);
+    all["personas"][name] = p ? ToJson(*p) : nlohmann::json(nullptr);
+  }
+  return StrFormat("%016llx",
+                   static_cast<unsigned long long>(SeedOf(all.dump())));
 }
 
 std::vector<Vector2d> Resample(const std::vector<Vector2d>& p,
@@ -448,6 +521,30 @@ double Ndtw(const std::vector<Vector2d>& p,
   return std::exp(-Dtw(p, r) / (static_cast<double>(r.size()) * threshold_m));
 }
 
+double Cls(const std::vector<Vector2d>& p,
+           const std::vector<Vector2d>& r,
+           double threshold_m) {
+  // (prediction, reference), as r4r's cls.py __call__; its doctest passes
+  // them swapped (research note §1.2).
+  if (p.empty() || r.empty()) return 0.0;
+  auto length = [](const std::vector<Vector2d>& v) {
+    double l = 0.0;
+    for (size_t i = 1; i < v.size(); ++i) l += (v[i] - v[i - 1]).norm();
+    return l;
+  };
+  double pc = 0.0;
+  for (const Vector2d& q : r) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Vector2d& x : p) best = std::min(best, (q - x).norm());
+    pc += std::exp(-best / threshold_m);
+  }
+  pc /= static_cast<double>(r.size());
+  const double epl = pc * length(r);
+  const double den = epl + std::abs(epl - length(p));
+  const double ls = den > 0 ? epl / den : 0.0;
+  return pc * ls;
+}
+
 double Spl(bool success, double shortest_m, double walked_m) {
   if (!success) return 0.0;
   const double den = std::max(walked_m, shortest_m);
@@ -485,8 +582,8 @@ FollowOutcome Follow(const FollowTask& task,
       prm.forget_base +
           prm.forget_slope * std::max(0, n_steps - prm.forget_free_steps));
   const Rng root = Rng(prm.seed).Fork(task.task_seed);
-  double sum_s = 0, sum_s3 = 0, sum_spl = 0, sum_ndtw = 0, sum_ne = 0,
-         sum_nostop = 0;
+  double sum_s3 = 0, sum_osr = 0, sum_spl = 0, sum_ndtw = 0, sum_sdtw = 0,
+         sum_cls = 0, sum_ne = 0, sum_nostop = 0;
   // "Then stop. The X is on your left, in the Y section": a stop and the
   // stop sentences right after it (with what they mention besides the X)
   // are one stop, which names the target when any of them does. A turn or a
@@ -505,11 +602,42 @@ FollowOutcome Follow(const FollowTask& task,
     }
     stop_names_target[i] = names;
   }
+  // Decision points of the truth route: where the text meant its turns
+  // (where a transient landmark it names stood when the text was written).
+  std::vector<Vector2d> decision_points;
+  for (const auto& seg : task.route.segments)
+    if (!seg.turn.empty()) decision_points.push_back(seg.start_m);
+  // A stated walk not yet executed.
+  struct Walk {
+    double m = 0.0;
+    DistanceUnit unit = DistanceUnit::kNone;
+    double count = 0.0;
+    bool says_direction = false;  // "straight", "forward", "ahead"
+  };
+  auto walk_of = [](const Step& s) {
+    Walk k;
+    k.m = s.distance_m.value_or(0.0);
+    k.unit = s.distance_unit;
+    k.count = s.distance_count;
+    k.says_direction = s.frame == DirFrame::kEgo && s.dir == "straight";
+    return k;
+  };
+  auto p_silent = [&](bool says_direction) {
+    return says_direction ? 1.0 : prm.straight_at_silent_junction;
+  };
   for (int trial = 0; trial < prm.trials; ++trial) {
     Rng rng = root.Fork(static_cast<uint64_t>(trial));
     const double person = std::exp(rng.Normal(0.0, prm.person_scale_sigma));
-    auto perceive = [&](double d) {
-      return d * person * std::exp(rng.Normal(0.0, prm.distance_sigma));
+    const double step_m = std::clamp(
+        rng.Normal(prm.step_length_mean_m, prm.step_length_sigma_m), 0.3, 1.2);
+    auto perceive = [&](const Walk& k) {
+      if (k.unit == DistanceUnit::kSteps && k.count > 0)
+        return k.count * step_m *
+               std::max(0.0, 1.0 + rng.Normal(0.0, prm.step_count_cv));
+      const double sigma =
+          prm.distance_sigma +
+          (k.unit == DistanceUnit::kImperial ? prm.imperial_extra_sigma : 0.0);
+      return k.m * person * std::exp(rng.Normal(0.0, sigma));
     };
     Walker w;
     w.a = w.b = start;
@@ -517,10 +645,13 @@ FollowOutcome Follow(const FollowTask& task,
     w.u = Vector2d(std::cos(task.start.yaw_rad), std::sin(task.start.yaw_rad));
     w.path.push_back(g.p[start]);
     bool stopped = false;
-    std::optional<double> pending;  // a stated walk not yet executed
+    std::optional<Walk> pending;
     std::vector<Mention> pending_marks;
+    std::optional<double> last_turn_walked;  // odometer at the last turn
     auto flush_pending = [&] {
-      if (pending) Forward(g, w, perceive(*pending), 1.0, rng);
+      if (pending)
+        Forward(
+            g, w, perceive(*pending), p_silent(pending->says_direction), rng);
       pending.reset();
       pending_marks.clear();
     };
@@ -561,7 +692,7 @@ FollowOutcome Follow(const FollowTask& task,
           }
         }
         if (pending) flush_pending();
-        if (s.distance_m) pending = *s.distance_m;
+        if (s.distance_m) pending = walk_of(s);
         pending_marks = s.landmarks;
         // A walk without a distance or a following turn ends at the next
         // junction (MARCO's "travel until"), unless a turn or a stop with
@@ -605,6 +736,7 @@ FollowOutcome Follow(const FollowTask& task,
           std::swap(w.a, w.b);
           w.s = Len(g, w) - w.s;
           w.u = -w.u;
+          last_turn_walked = w.walked;
           continue;
         }
         if (side != "left" && side != "right") continue;
@@ -668,13 +800,70 @@ FollowOutcome Follow(const FollowTask& task,
               if (found) break;
             }
           }
-        } else if (transient) {
-          // Where the text says with p, else at a random opening.
-          if (!rng.Bernoulli(prm.transient_present))
+        } else if (transient && rng.Bernoulli(prm.visual_landmark_usable)) {
+          // The object is where the text says (at the opening nearest the
+          // route's decision point) with p, else at a random opening. An
+          // unusable one (a colour for a blind person) leaves the turn at
+          // the first opening, as with no locator.
+          if (rng.Bernoulli(prm.transient_present)) {
+            double best = 2.0;
+            for (size_t k = 0; k < seen.size(); ++k)
+              for (const Vector2d& dp : decision_points) {
+                const double d = (g.p[seen[k].at.b] - dp).norm();
+                if (d < best) {
+                  best = d;
+                  pick = static_cast<int>(k);
+                }
+              }
+          } else {
             pick = static_cast<int>(
                 rng.UniformInt(0, static_cast<int64_t>(seen.size()) - 1));
+          }
         }
         const Opening& o = seen[static_cast<size_t>(pick)];
+        // On the way to the opening: the junctions before it are silent
+        // unless the text counts them or names the walk's direction.
+        const double p_way =
+            ordinal > 0 ? 1.0
+                        : p_silent(pending ? pending->says_direction : false);
+        if (p_way < 1.0 && o.hops > 0) {
+          Walker probe = w;
+          if (!AtNode(g, probe)) {
+            probe.walked += Len(g, probe) - probe.s;
+            probe.s = Len(g, probe);
+            probe.path.push_back(g.p[probe.b]);
+          }
+          bool strayed = false;
+          for (int h = 0; h < o.hops && !strayed; ++h) {
+            const auto br = Branches(g, probe);
+            const int st = Straight(g, probe);
+            if (st < 0) break;
+            if (br.size() > 1 && !rng.Bernoulli(p_way)) {
+              std::vector<int> others;
+              for (auto [n, ang] : br)
+                if (n != st) others.push_back(n);
+              Enter(g,
+                    probe,
+                    others[static_cast<size_t>(rng.UniformInt(
+                        0, static_cast<int64_t>(others.size()) - 1))]);
+              strayed = true;
+              break;
+            }
+            const double len = (g.p[st] - g.p[probe.b]).norm();
+            Enter(g, probe, st);
+            probe.s = len;
+            probe.walked += len;
+            probe.path.push_back(g.p[probe.b]);
+          }
+          if (strayed) {
+            // Off the route at a junction the text said nothing about: the
+            // turn is not made; the next steps start from here.
+            w = probe;
+            pending.reset();
+            pending_marks.clear();
+            continue;
+          }
+        }
         w.path.insert(
             w.path.end(), o.at.path.begin() + w.path.size(), o.at.path.end());
         w.walked = o.at.walked;
@@ -682,24 +871,61 @@ FollowOutcome Follow(const FollowTask& task,
         w.b = o.at.b;
         w.s = o.at.s;
         w.u = o.at.u;
-        Enter(g, w, o.branch);
         pending.reset();
         pending_marks.clear();
-        if (s.distance_m) pending = *s.distance_m;
+        // The second of two close turns is missed: the person walks on.
+        if (last_turn_walked &&
+            w.walked - *last_turn_walked < prm.close_turn_distance_m &&
+            rng.Bernoulli(prm.close_turn_miss)) {
+          if (s.distance_m) pending = walk_of(s);
+          continue;
+        }
+        // Turn magnitude: the prototype angle plus the over-rotation; the
+        // branch on the side nearest it.
+        int branch = o.branch;
+        if (o.side_branches.size() > 1) {
+          const double turned = (s.magnitude_deg > 0 ? s.magnitude_deg : 90.0) +
+                                rng.Normal(prm.turn_overshoot_mean_deg,
+                                           prm.turn_overshoot_sigma_deg);
+          double best = 1e9;
+          for (auto [n, ang] : o.side_branches)
+            if (std::abs(std::abs(ang) - turned) < best) {
+              best = std::abs(std::abs(ang) - turned);
+              branch = n;
+            }
+        }
+        Enter(g, w, branch);
+        last_turn_walked = w.walked;
+        if (s.distance_m) pending = walk_of(s);
         continue;
       }
       // Stop.
+      const bool stop_straight =
+          s.frame == DirFrame::kEgo && s.dir == "straight";
       if (pending && stop_names_target[i]) {
         // "Walk about 12 m … the X is on your left": the walk ends where
         // the X is seen, or where the perceived distance runs out.
-        SearchAlongRun(
-            g, w, task.route.target_m, truth, prm, rng, perceive(*pending));
+        const Walk k = *pending;
+        SearchAlongRun(g,
+                       w,
+                       task.route.target_m,
+                       truth,
+                       prm,
+                       p_silent(k.says_direction),
+                       rng,
+                       perceive(k));
         pending.reset();
         pending_marks.clear();
       } else if (pending) {
         flush_pending();
       } else if (stop_names_target[i]) {
-        SearchAlongRun(g, w, task.route.target_m, truth, prm, rng);
+        SearchAlongRun(g,
+                       w,
+                       task.route.target_m,
+                       truth,
+                       prm,
+                       p_silent(stop_straight),
+                       rng);
       }
       stopped = true;
     }
@@ -711,21 +937,32 @@ FollowOutcome Follow(const FollowTask& task,
     const bool on_edge =
         goal_edge < 0 || EdgeDistance(g, goal_edge, end) <= 0.5;
     const bool success = stopped && ne <= prm.success_radius_m && on_edge;
-    sum_s += success;
-    sum_s3 += stopped && ne <= prm.r2r_radius_m;
+    const bool success_3m = stopped && ne <= prm.r2r_radius_m;
+    const std::vector<Vector2d> walked = Resample(w.path, prm.resample_m);
+    double closest = std::numeric_limits<double>::infinity();
+    for (const Vector2d& q : walked)
+      closest = std::min(closest, (q - goal).norm());
+    const double ndtw = Ndtw(walked, ref, prm.ndtw_threshold_m);
+    out.successes += success;
+    sum_s3 += success_3m;
+    sum_osr += closest <= prm.r2r_radius_m;
     sum_spl += Spl(success, task.route.length_m, w.walked);
-    sum_ndtw +=
-        Ndtw(Resample(w.path, prm.resample_m), ref, prm.ndtw_threshold_m);
+    sum_ndtw += ndtw;
+    sum_sdtw += success_3m ? ndtw : 0.0;
+    sum_cls += Cls(walked, ref, prm.ndtw_threshold_m);
     sum_ne += ne;
     sum_nostop += !stopped;
     if (trial == 0) out.example_path_m = w.path;
   }
   const double n = prm.trials;
   out.trials = prm.trials;
-  out.success = sum_s / n;
+  out.success = out.successes / n;
   out.success_3m = sum_s3 / n;
+  out.oracle_success = sum_osr / n;
   out.spl = sum_spl / n;
   out.ndtw = sum_ndtw / n;
+  out.sdtw = sum_sdtw / n;
+  out.cls = sum_cls / n;
   out.navigation_error_m = sum_ne / n;
   out.no_stop = sum_nostop / n;
   return out;
@@ -735,8 +972,11 @@ nlohmann::json ToJson(const FollowOutcome& o) {
   return {{"trials", o.trials},
           {"success", o.success},
           {"success_3m", o.success_3m},
+          {"oracle_success", o.oracle_success},
           {"spl", o.spl},
           {"ndtw", o.ndtw},
+          {"sdtw", o.sdtw},
+          {"cls", o.cls},
           {"navigation_error_m", o.navigation_error_m},
           {"no_stop", o.no_stop}};
 }

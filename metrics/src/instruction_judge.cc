@@ -1,6 +1,7 @@
 #include "gist/metrics/instruction_judge.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -34,8 +35,49 @@ std::string Lower(std::string_view s) {
 
 // Words and boundary tokens ("." for clause ends, "," kept). "&" → "and",
 // "you'll" → "you will", curly quotes → '.
+// List markers at the start of a line ("1.", "2)", "-", "*", "Step 3:")
+// are clause boundaries, not words (research note §5.2).
+std::string StripListMarkers(std::string_view text) {
+  std::string out;
+  size_t at = 0;
+  while (at <= text.size()) {
+    size_t end = text.find('\n', at);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(at, end - at);
+    size_t i = 0;
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    size_t j = i;
+    if (line.compare(j, 5, "Step ") == 0 || line.compare(j, 5, "step ") == 0)
+      j += 5;
+    size_t k = j;
+    while (k < line.size() && std::isdigit(static_cast<unsigned char>(line[k])))
+      ++k;
+    bool marker = false;
+    if (k > j && k < line.size() &&
+        (line[k] == '.' || line[k] == ')' || line[k] == ':') &&
+        (k + 1 == line.size() || line[k + 1] == ' ')) {
+      marker = true;
+      ++k;
+    } else if (j == i && i < line.size() &&
+               (line[i] == '-' || line[i] == '*') && i + 1 < line.size() &&
+               line[i + 1] == ' ') {
+      marker = true;
+      k = i + 1;
+    }
+    if (marker) {
+      out += ". ";
+      out += line.substr(k);
+    } else {
+      out += line;
+    }
+    if (end < text.size()) out += '\n';
+    at = end + 1;
+  }
+  return out;
+}
+
 std::vector<std::string> Tokenise(std::string_view text) {
-  std::string s = Lower(text);
+  std::string s = Lower(StripListMarkers(text));
   std::string t;
   for (size_t i = 0; i < s.size(); ++i) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
@@ -143,7 +185,6 @@ const std::vector<std::string>& Lex(const JudgeConfig& c, const char* name) {
 }
 
 std::vector<Phrase> BuildPhrases(const JudgeConfig& c,
-                                 const semantic::Ontology& onto,
                                  const std::string& target) {
   std::vector<Phrase> v;
   auto add = [&](std::string_view text,
@@ -154,15 +195,10 @@ std::vector<Phrase> BuildPhrases(const JudgeConfig& c,
     if (!w.empty()) v.push_back({std::move(w), t, std::move(payload), number});
   };
   if (!target.empty()) add(target, PhraseType::kTarget);
-  for (const auto& cat : onto.categories()) {
-    add(cat.name, PhraseType::kCategory, cat.id);
-    add(cat.id, PhraseType::kCategory, cat.id);
-    for (const auto& s : cat.synonyms) add(s, PhraseType::kCategory, cat.id);
-  }
-  for (const auto& z : onto.zones()) {
-    add(z.name, PhraseType::kZone, z.id);
-    for (const auto& s : z.synonyms) add(s, PhraseType::kZone, z.id);
-  }
+  for (const auto& [id, list] : c.category_phrases)
+    for (const auto& s : list) add(s, PhraseType::kCategory, id);
+  for (const auto& [id, list] : c.zone_phrases)
+    for (const auto& s : list) add(s, PhraseType::kZone, id);
   for (const auto& s : Lex(c, "struct_distinctive"))
     add(s, PhraseType::kStructD);
   for (const auto& s : Lex(c, "struct_generic")) add(s, PhraseType::kStructG);
@@ -215,7 +251,10 @@ Result<JudgeConfig> JudgeConfig::FromJson(const nlohmann::json& j,
     r.Required("step_length_m", c.step_length_m);
     r.Required("score_thresholds", c.thresholds);
     r.CheckRange("ground_radius_m", c.ground_radius_m, 0.1, 20.0);
-    const char* maps[] = {"weights",
+    r.CheckRange("step_length_m", c.step_length_m, 0.2, 2.0);
+    const char* maps[] = {"route",
+                          "vocabulary",
+                          "weights",
                           "landmark_weights",
                           "penalties",
                           "cognitive_limits",
@@ -232,6 +271,56 @@ Result<JudgeConfig> JudgeConfig::FromJson(const nlohmann::json& j,
                         ": only 1 is known");
     if (c.thresholds.size() != 4)
       return ParseError(source + ".score_thresholds: must have 4 values");
+    {
+      JsonReader route(j.at("route"), source + ".route");
+      route.Required("turn_threshold_deg", c.turn_threshold_deg);
+      route.Required("around_threshold_deg", c.around_threshold_deg);
+      route.Required("min_segment_length_m", c.min_segment_length_m);
+      route.Required("sight_end_tolerance_m", c.sight_end_tolerance_m);
+      route.CheckRange("turn_threshold_deg", c.turn_threshold_deg, 1.0, 90.0);
+      route.CheckRange("around_threshold_deg",
+                       c.around_threshold_deg,
+                       c.turn_threshold_deg,
+                       180.0);
+      route.CheckRange(
+          "min_segment_length_m", c.min_segment_length_m, 0.0, 10.0);
+      route.CheckRange(
+          "sight_end_tolerance_m", c.sight_end_tolerance_m, 0.0, 5.0);
+      GIST_RETURN_IF_ERROR(route.Finish());
+    }
+    {
+      const nlohmann::json& v = j.at("vocabulary");
+      JsonReader vr(v, source + ".vocabulary");
+      std::string vocabulary_about;
+      vr.Optional("about", vocabulary_about);
+      vr.Object("categories");
+      vr.Object("zones");
+      GIST_RETURN_IF_ERROR(vr.Finish());
+      for (const char* k : {"categories", "zones"})
+        if (!v.contains(k) || !v.at(k).is_object())
+          return ParseError(source + ".vocabulary." + k +
+                            ": required object is missing");
+      std::map<std::string, std::string> owner;  // phrase → id
+      for (const char* k : {"categories", "zones"}) {
+        auto& out =
+            std::string(k) == "zones" ? c.zone_phrases : c.category_phrases;
+        for (auto& [id, list] : v.at(k).items()) {
+          out[id] = list.get<std::vector<std::string>>();
+          for (const std::string& ph : out[id]) {
+            std::string words;
+            for (const std::string& pw : PhraseWords(ph))
+              words += (words.empty() ? "" : " ") + pw;
+            if (words.empty())
+              return ParseError(source + ".vocabulary." + k + "." + id +
+                                ": an empty phrase");
+            auto [it, fresh] = owner.emplace(words, id);
+            if (!fresh)
+              return ParseError(source + ".vocabulary." + k + "." + id +
+                                ": \"" + ph + "\" also names " + it->second);
+          }
+        }
+      }
+    }
     for (auto& [crit, feats] : j.at("weights").items())
       for (auto& [f, w] : feats.items()) c.weights[crit][f] = w.get<double>();
     for (const char* crit :
@@ -262,6 +351,8 @@ Result<JudgeConfig> JudgeConfig::FromJson(const nlohmann::json& j,
         for (auto& [w, n] : v.items()) c.numbers[w] = n.get<double>();
       } else if (k == "units_m") {
         for (auto& [w, n] : v.items()) c.units_m[w] = n.get<double>();
+      } else if (k == "turn_magnitudes") {
+        for (auto& [w, n] : v.items()) c.turn_magnitudes[w] = n.get<double>();
       } else {
         c.lexicons[k] = v.get<std::vector<std::string>>();
       }
@@ -296,7 +387,7 @@ Result<JudgeConfig> JudgeConfig::Load(const std::filesystem::path& path) {
 }
 
 std::filesystem::path JudgeConfig::DefaultPath() {
-  return std::filesystem::path(GIST_METRICS_DATA_DIR) / "judge_v1.json";
+  return std::filesystem::path(GIST_METRICS_DATA_DIR) / "judge_v2.json";
 }
 
 std::string_view MentionClassName(MentionClass c) {
@@ -324,10 +415,9 @@ std::string_view MentionClassName(MentionClass c) {
 
 ParsedInstruction ParseInstruction(const std::string& text,
                                    const JudgeConfig& cfg,
-                                   const semantic::Ontology& onto,
                                    const std::string& target) {
   ParsedInstruction ir;
-  const std::vector<Phrase> phrases = BuildPhrases(cfg, onto, target);
+  const std::vector<Phrase> phrases = BuildPhrases(cfg, target);
   const auto& move_verbs = Lex(cfg, "move_verbs");
   const auto& turn_verbs = Lex(cfg, "turn_verbs");
   const auto& straight = Lex(cfg, "ego_straight");
@@ -549,17 +639,25 @@ ParsedInstruction ParseInstruction(const std::string& text,
         if (!size && i + 1 < w.size()) {
           auto u = cfg.units_m.find(w[i + 1]);
           if (u != cfg.units_m.end()) {
-            const double factor = (w[i + 1].rfind("step", 0) == 0 ||
-                                   w[i + 1].rfind("pace", 0) == 0)
-                                      ? cfg.step_length_m
-                                      : u->second;
-            Step& s = cur();
-            if (s.kind == StepKind::kTurn) {
-              // "turn left and walk 2 meters": the distance is a new walk.
-              new_step(StepKind::kMove).distance_m = num * factor;
+            const bool steps = w[i + 1].rfind("step", 0) == 0 ||
+                               w[i + 1].rfind("pace", 0) == 0;
+            const bool imperial = !steps && u->second != 1.0;
+            const double factor = steps ? cfg.step_length_m : u->second;
+            Step* s = &cur();
+            // "turn left and walk 2 meters": the distance is a new walk.
+            if (s->kind == StepKind::kTurn) s = &new_step(StepKind::kMove);
+            const DistanceUnit unit = steps      ? DistanceUnit::kSteps
+                                      : imperial ? DistanceUnit::kImperial
+                                                 : DistanceUnit::kMetric;
+            if (s->distance_unit != DistanceUnit::kNone &&
+                s->distance_unit != unit) {
+              // Mixed units in one walk: walked as metres.
+              s->distance_unit = DistanceUnit::kMetric;
             } else {
-              s.distance_m = s.distance_m.value_or(0.0) + num * factor;
+              s->distance_unit = unit;
+              s->distance_count += num;
             }
+            s->distance_m = s->distance_m.value_or(0.0) + num * factor;
             ++i;
           }
         }
@@ -602,7 +700,14 @@ ParsedInstruction ParseInstruction(const std::string& text,
         size_t k = i + 1;
         std::string dir;
         int ordinal = 0;
+        double magnitude = 0.0;
+        if (auto m = cfg.turn_magnitudes.find(t);
+            m != cfg.turn_magnitudes.end())
+          magnitude = m->second;  // "bear left", "veer right"
         for (; k < w.size() && k <= i + 4; ++k) {
+          if (auto m = cfg.turn_magnitudes.find(w[k]);
+              m != cfg.turn_magnitudes.end())
+            magnitude = m->second;
           if (w[k] == "left" || w[k] == "right" || w[k] == "around") {
             dir = w[k];
             break;
@@ -619,6 +724,7 @@ ParsedInstruction ParseInstruction(const std::string& text,
           Step& s = new_step(StepKind::kTurn);
           s.dir = dir;
           s.ordinal = ordinal;
+          if (dir != "around") s.magnitude_deg = magnitude;
           ir.max_ordinal = std::max(ir.max_ordinal, ordinal);
           if (In(allo, dir)) {
             s.frame = DirFrame::kAllo;
@@ -794,14 +900,19 @@ TruthRoute MakeTruthRoute(const TruthStore& truth,
                           const std::vector<Vector2d>& polyline_m,
                           const Vector2d& goal_m,
                           const std::string& target_sku,
-                          const scenes::Catalogue& catalogue) {
+                          const scenes::Catalogue& catalogue,
+                          const JudgeConfig& config) {
   TruthRoute r;
   r.polyline_m = polyline_m;
   r.goal_m = goal_m;
   for (size_t i = 1; i < polyline_m.size(); ++i)
     r.length_m += (polyline_m[i] - polyline_m[i - 1]).norm();
+  // The shared chunking primitive with the judge's own parameters (never
+  // the method's route options).
   routing::RouteOptions ro;
-  ro.min_segment_length_m = 0.5;
+  ro.turn_threshold_deg = config.turn_threshold_deg;
+  ro.around_threshold_deg = config.around_threshold_deg;
+  ro.min_segment_length_m = config.min_segment_length_m;
   const std::vector<routing::RouteSegment> segs =
       routing::ChunkSegments(polyline_m, ro);
   const Vector2d entrance_dir(std::cos(start.yaw_rad), std::sin(start.yaw_rad));
@@ -817,11 +928,11 @@ TruthRoute MakeTruthRoute(const TruthStore& truth,
       const double ang =
           std::atan2(Cross(entrance_dir, dir), entrance_dir.dot(dir)) * 180.0 /
           M_PI;
-      if (std::abs(ang) >= 150.0)
+      if (std::abs(ang) >= config.around_threshold_deg)
         s.turn = "around";
-      else if (ang > 30.0)
+      else if (ang > config.turn_threshold_deg)
         s.turn = "left";
-      else if (ang < -30.0)
+      else if (ang < -config.turn_threshold_deg)
         s.turn = "right";
     } else {
       s.turn = std::string(routing::TurnName(segs[k].turn));
@@ -911,7 +1022,8 @@ struct Grounding {
 Grounding Ground(const Mention& m,
                  const TruthRoute::Segment& seg,
                  const TruthStore& truth,
-                 double radius_m) {
+                 double radius_m,
+                 double sight_end_tolerance_m) {
   Grounding g;
   const Vector2d d = seg.end_m - seg.start_m;
   const double len = d.norm();
@@ -926,7 +1038,8 @@ Grounding Ground(const Mention& m,
       const Vector2d q = seg.start_m + u * (len * s / samples);
       if ((p.position_m - q).squaredNorm() > r2) continue;
       if (truth.grid &&
-          !instructions::LineOfSight(*truth.grid, q, p.position_m, 0.35))
+          !instructions::LineOfSight(
+              *truth.grid, q, p.position_m, sight_end_tolerance_m))
         continue;
       g.found = true;
       const std::string side = SideName(Cross(u, p.position_m - q));
@@ -1169,12 +1282,16 @@ JudgeScores Judge(const ParsedInstruction& ir,
                                route.segments.empty() ? TruthRoute::Segment{}
                                                       : route.segments[k],
                                truth,
-                               cfg.ground_radius_m);
+                               cfg.ground_radius_m,
+                               cfg.sight_end_tolerance_m);
           if (!g.side_ok && k + 1 < K) {
             // A landmark said before a turn may lie at the next segment's
             // start: one segment of slack.
-            Grounding g2 =
-                Ground(m, route.segments[k + 1], truth, cfg.ground_radius_m);
+            Grounding g2 = Ground(m,
+                                  route.segments[k + 1],
+                                  truth,
+                                  cfg.ground_radius_m,
+                                  cfg.sight_end_tolerance_m);
             if (g2.side_ok) g = g2;
           }
           if (g.found && g.side_ok) {

@@ -55,12 +55,11 @@ InstructionEvaluation EvaluateInstruction(const std::string& text,
                                           const scenes::Pose2& start,
                                           const TruthRoute& route,
                                           const TruthStore& truth,
-                                          const semantic::Ontology& ontology,
                                           const JudgeConfig& judge,
                                           const FollowerParams& params,
                                           uint64_t task_seed) {
   InstructionEvaluation e;
-  e.parsed = ParseInstruction(text, judge, ontology, target);
+  e.parsed = ParseInstruction(text, judge, target);
   e.judge = Judge(e.parsed, route, truth, judge);
   FollowTask task;
   task.instruction = e.parsed;
@@ -153,6 +152,100 @@ nlohmann::json JudgeRobustness(
           {"perturbation",
            "weights ~ Dirichlet(20 · default share) per criterion, "
            "thresholds ± U(0.05), r_g in {2.5, 3.0, 3.5} m"}};
+}
+
+nlohmann::json ToJson(const Interval& i) { return {i.lo, i.hi}; }
+
+namespace {
+
+Interval Percentiles(std::vector<double> means) {
+  if (means.empty()) return {};
+  std::sort(means.begin(), means.end());
+  auto at = [&](double q) {
+    const double x = q * static_cast<double>(means.size() - 1);
+    const size_t i = static_cast<size_t>(std::floor(x));
+    const size_t j = std::min(i + 1, means.size() - 1);
+    return means[i] + (x - static_cast<double>(i)) * (means[j] - means[i]);
+  };
+  return {at(0.025), at(0.975)};
+}
+
+}  // namespace
+
+Interval BootstrapSuccess(const std::vector<FollowOutcome>& per_route,
+                          int draws,
+                          uint64_t seed) {
+  if (per_route.empty() || draws < 1) return {};
+  const Rng root(seed);
+  const int64_t n = static_cast<int64_t>(per_route.size());
+  std::vector<double> means;
+  means.reserve(static_cast<size_t>(draws));
+  for (int d = 0; d < draws; ++d) {
+    Rng rng = root.Fork(static_cast<uint64_t>(d));
+    double sum = 0.0;
+    for (int64_t k = 0; k < n; ++k) {
+      const FollowOutcome& o =
+          per_route[static_cast<size_t>(rng.UniformInt(0, n - 1))];
+      if (o.trials < 1) continue;
+      const double p = static_cast<double>(o.successes) / o.trials;
+      int hits = 0;
+      for (int t = 0; t < o.trials; ++t) hits += rng.Bernoulli(p);
+      sum += static_cast<double>(hits) / o.trials;
+    }
+    means.push_back(sum / static_cast<double>(n));
+  }
+  return Percentiles(std::move(means));
+}
+
+Interval BootstrapMean(const std::vector<double>& values,
+                       int draws,
+                       uint64_t seed) {
+  if (values.empty() || draws < 1) return {};
+  const Rng root(seed);
+  const int64_t n = static_cast<int64_t>(values.size());
+  std::vector<double> means;
+  means.reserve(static_cast<size_t>(draws));
+  for (int d = 0; d < draws; ++d) {
+    Rng rng = root.Fork(static_cast<uint64_t>(d));
+    double sum = 0.0;
+    for (int64_t k = 0; k < n; ++k)
+      sum += values[static_cast<size_t>(rng.UniformInt(0, n - 1))];
+    means.push_back(sum / static_cast<double>(n));
+  }
+  return Percentiles(std::move(means));
+}
+
+std::optional<double> Spearman(const std::vector<double>& a,
+                               const std::vector<double>& b) {
+  const size_t n = std::min(a.size(), b.size());
+  if (n < 3) return std::nullopt;
+  auto ranks = [n](const std::vector<double>& v) {
+    std::vector<size_t> idx(n);
+    std::iota(idx.begin(), idx.end(), 0);
+    std::stable_sort(idx.begin(), idx.end(), [&](size_t x, size_t y) {
+      return v[x] < v[y];
+    });
+    std::vector<double> r(n);
+    for (size_t i = 0; i < n;) {
+      size_t j = i;
+      while (j + 1 < n && v[idx[j + 1]] == v[idx[i]]) ++j;
+      const double avg = 0.5 * static_cast<double>(i + j) + 1.0;
+      for (size_t k = i; k <= j; ++k) r[idx[k]] = avg;
+      i = j + 1;
+    }
+    return r;
+  };
+  const std::vector<double> ra = ranks(a), rb = ranks(b);
+  const double ma = std::accumulate(ra.begin(), ra.end(), 0.0) / n;
+  const double mb = std::accumulate(rb.begin(), rb.end(), 0.0) / n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < n; ++i) {
+    sab += (ra[i] - ma) * (rb[i] - mb);
+    saa += (ra[i] - ma) * (ra[i] - ma);
+    sbb += (rb[i] - mb) * (rb[i] - mb);
+  }
+  if (saa <= 0.0 || sbb <= 0.0) return std::nullopt;
+  return sab / std::sqrt(saa * sbb);
 }
 
 nlohmann::json PaperInstructionReference() {

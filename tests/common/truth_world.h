@@ -1,6 +1,7 @@
 // The ground truth the route-instruction tests and benchmark share: a
 // generated paper-grocery store (tests/common/cached_store.h), the shipped
-// ontology and judge config, the judge's truth store, and a scenario's
+// judge config (with the judge's own vocabulary: no ontology here, the
+// judge never reads GIST's), the judge's truth store, and a scenario's
 // ground-truth route.
 //
 //   const test_support::TruthWorld w(1);
@@ -17,15 +18,12 @@ namespace gist::test_support {
 struct TruthWorld {
   explicit TruthWorld(uint64_t seed = 1)
       : store(CachedStore("paper-grocery", seed)),
-        ontology(Loaded(
-            semantic::Ontology::Load(semantic::Ontology::DefaultPath()))),
         config(Loaded(
             metrics::JudgeConfig::Load(metrics::JudgeConfig::DefaultPath()))),
         truth(metrics::MakeTruthStore(
             store.scene, store.catalogue, store.occupancy)) {}
 
   const generators::GeneratedStore& store;
-  semantic::Ontology ontology;
   metrics::JudgeConfig config;
   metrics::TruthStore truth;
 
@@ -35,7 +33,8 @@ struct TruthWorld {
                                    s.route_m,
                                    s.goal_m,
                                    s.sku_id,
-                                   store.catalogue);
+                                   store.catalogue,
+                                   config);
   }
 
  private:

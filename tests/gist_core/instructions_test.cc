@@ -184,5 +184,23 @@ TEST(NavComposer, ActionFramesOnePerRunAndNoDistancesInTheText) {
       NavComposerOptionsFromJson({{"seed", -1}, {"x", 1}}, "navcomposer"));
 }
 
+TEST(NavComposer, StatesTheTurnFromTheStartHeadingAsGistDoes) {
+  // The first segment leaves east (0°): facing north (90°) the trace begins
+  // with a right turn, as GIST's template says "Turn right and walk"; within
+  // the threshold (10°) there is none; facing west, a turn around.
+  Fixture f;
+  NavComposerOptions o;
+  const auto none = ActionFrames(f.route, o);
+  const auto north = ActionFrames(f.route, o, 90.0);
+  ASSERT_EQ(north.size(), none.size() + 1);
+  EXPECT_EQ(north[0].action, NavAction::kTurnRight);
+  EXPECT_EQ(ActionFrames(f.route, o, 10.0).size(), none.size());
+  EXPECT_EQ(ActionFrames(f.route, o, 180.0)[0].action, NavAction::kTurnAround);
+  const std::string text = ComposeNavComposer(north, {}, "X", o);
+  EXPECT_EQ(text.rfind("Turn right.", 0), 0u) << text;
+  o.start_turn_threshold_deg = 0.0;
+  EXPECT_FALSE(o.Validate());
+}
+
 }  // namespace
 }  // namespace gist::instructions

@@ -29,6 +29,22 @@ TEST(PathMetrics, DtwAndNdtwGolden) {
   EXPECT_NEAR((s.back() - Vector2d(1, 1.2)).norm(), 0.0, 1e-12);
 }
 
+TEST(PathMetrics, ClsGolden) {
+  // r4r cls.py's doctest cases (research note §1.2), in the (prediction,
+  // reference) order of its __call__; the doctest itself passes them
+  // swapped and asserts 0.441971961 for the last. The nearest points are
+  // axis neighbours, so Euclidean and Manhattan distances agree. Values
+  // from the formula by hand, to 1e-9.
+  const std::vector<Vector2d> r = {
+      {0, 0}, {1, 0}, {1, 1}, {2, 1}, {2, 2}, {3, 2}};
+  EXPECT_NEAR(Cls(r, r, 3.0), 1.0, 1e-12);
+  EXPECT_NEAR(Cls({{0, 0}, {0, 1}, {1, 1}, {2, 1}, {3, 1}, {3, 2}}, r, 3.0),
+              0.819949151,
+              1e-9);
+  EXPECT_NEAR(Cls({{0, 1}, {1, 1}, {2, 1}, {3, 1}}, r, 3.0), 0.643569462, 1e-9);
+  EXPECT_DOUBLE_EQ(Cls({}, r, 3.0), 0.0);
+}
+
 using World = test_support::TruthWorld;
 World& W() {
   static World* w = new World();
@@ -61,6 +77,11 @@ FollowerParams Noiseless() {
   p.count_error = p.left_right_slip = 0;
   p.recognition = 1;
   p.forget_base = p.forget_slope = 0;
+  p.straight_at_silent_junction = 1;
+  p.close_turn_miss = 0;
+  p.turn_overshoot_mean_deg = p.turn_overshoot_sigma_deg = 0;
+  p.step_length_mean_m = 0.75;  // the judge's assumed step
+  p.step_length_sigma_m = p.step_count_cv = 0;
   p.trials = 5;
   return p;
 }
@@ -77,7 +98,8 @@ Case TurnCase() {
                                   s.route_m,
                                   s.goal_m,
                                   s.sku_id,
-                                  W().store.catalogue);
+                                  W().store.catalogue,
+                                  W().config);
     bool side_turn = false;
     for (const auto& seg : r.segments)
       side_turn = side_turn || seg.turn == "left" || seg.turn == "right";
@@ -92,8 +114,7 @@ FollowOutcome FollowText(const Case& c,
                          const FollowerParams& p,
                          uint64_t seed = 7) {
   FollowTask task;
-  task.instruction =
-      ParseInstruction(text, W().config, W().ontology, c.scenario->target);
+  task.instruction = ParseInstruction(text, W().config, c.scenario->target);
   task.start = W().store.scene.entrance;
   task.route = c.route;
   task.task_seed = seed;
@@ -108,6 +129,94 @@ TEST(Follower, ExactDirectionsWithoutNoiseAlwaysArrive) {
   EXPECT_GT(o.spl, 0.9);
   EXPECT_GT(o.ndtw, 0.9);
   EXPECT_DOUBLE_EQ(o.no_stop, 0.0);
+  EXPECT_DOUBLE_EQ(o.success_3m, 1.0);
+  EXPECT_DOUBLE_EQ(o.oracle_success, 1.0);
+  EXPECT_DOUBLE_EQ(o.sdtw, o.ndtw);
+  EXPECT_GT(o.cls, 0.9);
+}
+
+// Exact directions whose walks name no direction ("Walk 5.0 meters.") or
+// name it ("Walk straight 5.0 meters."), every turn given.
+std::string Walks(const TruthRoute& r, const std::string& target, bool said) {
+  std::string t;
+  for (const auto& s : r.segments) {
+    if (!s.turn.empty()) t += "Turn " + s.turn + ". ";
+    t += StrFormat(said ? "Walk straight %.1f meters. " : "Walk %.1f meters. ",
+                   s.length_m);
+  }
+  return t + "Stop, the " + target + " is on your " + r.goal_side + ".";
+}
+
+TEST(Follower, ASilentJunctionIsCrossedStraightOnlyWithItsProbability) {
+  // The documented straight_at_silent_junction is used: at a junction a walk
+  // passes without naming its direction, the person goes straight with p.
+  const Case c = TurnCase();
+  FollowerParams p = Noiseless();
+  p.trials = 100;
+  EXPECT_DOUBLE_EQ(
+      FollowText(c, Walks(c.route, c.scenario->target, false), p).success, 1.0);
+  p.straight_at_silent_junction = 0.3;
+  const FollowOutcome silent =
+      FollowText(c, Walks(c.route, c.scenario->target, false), p);
+  const FollowOutcome said =
+      FollowText(c, Walks(c.route, c.scenario->target, true), p);
+  EXPECT_LT(silent.success, 0.9);
+  EXPECT_DOUBLE_EQ(said.success, 1.0);
+  EXPECT_GE(silent.oracle_success, silent.success);
+  EXPECT_LE(silent.sdtw, silent.ndtw);
+}
+
+TEST(Follower, StepsAreWalkedWithThePersonsOwnStepLength) {
+  const Case c = TurnCase();
+  std::string t;
+  for (const auto& s : c.route.segments) {
+    if (!s.turn.empty()) t += "Turn " + s.turn + ". ";
+    t += StrFormat("Walk %d steps. ",
+                   static_cast<int>(std::lround(s.length_m / 0.75)));
+  }
+  t += "Stop, the " + c.scenario->target + " is on your " + c.route.goal_side +
+       ".";
+  FollowerParams p = Noiseless();
+  EXPECT_DOUBLE_EQ(FollowText(c, t, p).success, 1.0) << t;
+  // Short steps (0.45 m against the assumed 0.75 m): the person stops well
+  // short and turns at the wrong opening or none.
+  p.step_length_mean_m = 0.45;
+  EXPECT_LT(FollowText(c, t, p).success, 0.5) << t;
+}
+
+TEST(Follower, TheSecondOfTwoCloseTurnsIsMissedWithItsProbability) {
+  const Case c = TurnCase();  // two decision points
+  const std::string text = Exact(c.route, c.scenario->target, -1, true);
+  FollowerParams p = Noiseless();
+  p.close_turn_distance_m = 1000.0;  // every turn after the first is close
+  p.close_turn_miss = 1.0;
+  EXPECT_DOUBLE_EQ(FollowText(c, text, p).success, 0.0);
+  p.close_turn_miss = 0.0;
+  EXPECT_DOUBLE_EQ(FollowText(c, text, p).success, 1.0);
+}
+
+TEST(Follower, ABlindFollowerCannotUseAColourLandmark) {
+  // Turns anchored only by "the red crates": usable and present, the person
+  // turns where the text meant; unusable (blind), at the first opening.
+  const Case c = TurnCase();
+  std::string t;
+  for (const auto& s : c.route.segments) {
+    if (!s.turn.empty()) t += "Turn " + s.turn + " at the red crates. ";
+  }
+  t += "Stop, the " + c.scenario->target + " is on your " + c.route.goal_side +
+       ".";
+  FollowerParams p = Noiseless();
+  p.transient_present = 1.0;
+  p.trials = 20;
+  const FollowOutcome sighted = FollowText(c, t, p);
+  p.visual_landmark_usable = 0.0;
+  const FollowOutcome blind = FollowText(c, t, p);
+  EXPECT_GE(sighted.ndtw, blind.ndtw) << t;
+  auto low = ApplyPersona({}, "low_vision");
+  auto cane = ApplyPersona({}, "blind_cane");
+  ASSERT_TRUE(low && cane);
+  EXPECT_DOUBLE_EQ(low->visual_landmark_usable, 0.5);
+  EXPECT_DOUBLE_EQ(cane->visual_landmark_usable, 0.0);
 }
 
 TEST(Follower, NoStopNoSuccessAndAFlippedTurnFails) {
@@ -134,7 +243,8 @@ TEST(Follower, NoiseLowersSuccessAndTrialsAreReproducible) {
   const FollowOutcome b = FollowText(c, text, p);
   EXPECT_EQ(ToJson(a).dump(), ToJson(b).dump());
   EXPECT_EQ(a.example_path_m.size(), b.example_path_m.size());
-  EXPECT_GT(a.success, 0.15);  // strict 1.5 m rule, σ_d = 0.2 per walk
+  // Strict 1.5 m rule, σ_d = 0.2 per walk, silent junctions: low, not nil.
+  EXPECT_GT(a.success, 0.0);
   EXPECT_LT(a.success, 1.0);
   p.distance_sigma = 0.6;
   const FollowOutcome worse = FollowText(c, text, p);
@@ -217,8 +327,14 @@ TEST(Follower, PersonasApplyTheirOverridesAndABlindFollowerDoesWorse) {
   p.trials = 200;
   auto blind = ApplyPersona(p, "blind_cane");
   ASSERT_TRUE(blind);
-  EXPECT_LT(FollowText(c, text, *blind).success,
-            FollowText(c, text, p).success);
+  // Not recognising the target, the blind person stops where the stated
+  // distance runs out: farther from it on average, and never more often
+  // right. (Strict success alone can tie: both 57/200 on this route.)
+  const FollowOutcome b = FollowText(c, text, *blind);
+  const FollowOutcome s = FollowText(c, text, p);
+  EXPECT_LE(b.success, s.success);
+  EXPECT_LT(b.success_3m, s.success_3m);
+  EXPECT_GT(b.navigation_error_m, s.navigation_error_m);
 }
 
 TEST(FollowerParams, JsonRoundTripUnknownKeysAndDefaults) {

@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <fstream>
 
 #include "common/truth_world.h"
 #include "gist/common/strings.h"
@@ -30,11 +32,12 @@ struct World : test_support::TruthWorld {
     const Eigen::Vector2d u = (seg.end_m - seg.start_m).normalized();
     for (const auto& p : truth.placements) {
       if ((p.position_m - mid).norm() > 2.0) continue;
-      const int c = ontology.FindCategory(p.category);
-      if (c < 0) continue;
+      // The judge's own first phrase for it (the catalogue's name).
+      auto c = config.category_phrases.find(p.category);
+      if (c == config.category_phrases.end() || c->second.empty()) continue;
       const Eigen::Vector2d d = p.position_m - mid;
       const double cross = u.x() * d.y() - u.y() * d.x();
-      return {ontology.categories()[c].name, cross > 0 ? "left" : "right"};
+      return {c->second.front(), cross > 0 ? "left" : "right"};
     }
     return {"", ""};
   }
@@ -68,8 +71,7 @@ struct World : test_support::TruthWorld {
   JudgeScores Score(const std::string& text,
                     const TruthRoute& r,
                     const std::string& target) const {
-    return Judge(
-        ParseInstruction(text, config, ontology, target), r, truth, config);
+    return Judge(ParseInstruction(text, config, target), r, truth, config);
   }
 };
 
@@ -145,7 +147,9 @@ const scenes::Scenario& TurnScenario() {
 }
 
 TEST(JudgeConfig, LoadsTheVersionedFileAndRejectsBrokenOnes) {
-  EXPECT_EQ(W().config.version, "judge_v1");
+  EXPECT_EQ(W().config.version, "judge_v2");
+  EXPECT_DOUBLE_EQ(W().config.turn_threshold_deg, 30.0);
+  EXPECT_DOUBLE_EQ(W().config.min_segment_length_m, 0.5);
   EXPECT_EQ(W().config.sha.size(), 16u);
   auto j = nlohmann::json::object({{"format_version", 1}});
   auto bad = JudgeConfig::FromJson(j, "cfg.json");
@@ -160,7 +164,6 @@ TEST(ParseInstruction, StepsDirectionsDistancesLandmarksAndTheEnd) {
       "right, then turn left into the first aisle. Walk 4 steps. Then stop. "
       "The Swad Blackeye Peas is on your left.",
       W().config,
-      W().ontology,
       "Swad Blackeye Peas");
   ASSERT_GE(ir.steps.size(), 4u);
   EXPECT_EQ(ir.steps[0].kind, StepKind::kMove);
@@ -176,6 +179,9 @@ TEST(ParseInstruction, StepsDirectionsDistancesLandmarksAndTheEnd) {
   EXPECT_EQ(ir.steps[1].ordinal, 1);
   ASSERT_TRUE(ir.steps[2].distance_m);
   EXPECT_DOUBLE_EQ(*ir.steps[2].distance_m, 4 * 0.75);
+  EXPECT_EQ(ir.steps[2].distance_unit, DistanceUnit::kSteps);
+  EXPECT_DOUBLE_EQ(ir.steps[2].distance_count, 4.0);
+  EXPECT_EQ(ir.steps[0].distance_unit, DistanceUnit::kMetric);
   EXPECT_EQ(ir.steps.back().kind, StepKind::kStop);
   EXPECT_TRUE(ir.steps.back().names_target);
   EXPECT_EQ(ir.steps.back().target_side, "left");
@@ -183,7 +189,6 @@ TEST(ParseInstruction, StepsDirectionsDistancesLandmarksAndTheEnd) {
   const ParsedInstruction n = ParseInstruction(
       "Head northeast for about five meters past the red crates over there.",
       W().config,
-      W().ontology,
       "X");
   EXPECT_EQ(n.n_allo, 1);
   EXPECT_EQ(n.steps[0].frame, DirFrame::kAllo);
@@ -296,7 +301,8 @@ TEST(Judge, AWordSaladOfCategoriesScoresLow) {
   const auto& s = TurnScenario();
   const TruthRoute r = W().RouteOf(s);
   std::string salad;
-  for (const auto& c : W().ontology.categories()) salad += c.name + ", ";
+  for (const auto& [id, phrases] : W().config.category_phrases)
+    salad += phrases.front() + ", ";
   const JudgeScores j = W().Score(salad + s.target, r, s.target);
   EXPECT_LE(j.avg, 2.0) << j.rationale;
 }
@@ -383,12 +389,10 @@ TEST(JudgeRobustness, AClearlyBetterMethodKeepsItsRankUnderEveryDraw) {
     for (size_t k = 0; k < r.segments.size() && dp < 0; ++k)
       if (r.segments[k].turn == "left" || r.segments[k].turn == "right")
         dp = static_cast<int>(k);
-    parsed[0].push_back(ParseInstruction(
-        W().Reference(r, s.target), W().config, W().ontology, s.target));
-    parsed[1].push_back(ParseInstruction(W().Reference(r, s.target, dp, false),
-                                         W().config,
-                                         W().ontology,
-                                         s.target));
+    parsed[0].push_back(
+        ParseInstruction(W().Reference(r, s.target), W().config, s.target));
+    parsed[1].push_back(ParseInstruction(
+        W().Reference(r, s.target, dp, false), W().config, s.target));
     routes.push_back(r);
   }
   const nlohmann::json a = JudgeRobustness({"bad", "good"},
@@ -410,6 +414,57 @@ TEST(JudgeRobustness, AClearlyBetterMethodKeepsItsRankUnderEveryDraw) {
                             40,
                             3)
                 .dump());
+}
+
+TEST(JudgeConfig, TheVocabularyNamesEveryCategoryAndZoneOfTheWorld) {
+  // The judge's own vocabulary covers the catalogue's categories and the
+  // scene's zones (a world category it cannot name would be an unknown
+  // word).
+  for (const auto& sku : W().store.catalogue.skus) {
+    EXPECT_TRUE(W().config.category_phrases.count(sku.category))
+        << sku.category;
+    EXPECT_TRUE(W().config.zone_phrases.count(sku.zone)) << sku.zone;
+  }
+  for (const auto& p : W().truth.placements) {
+    if (!p.zone.empty()) {
+      EXPECT_TRUE(W().config.zone_phrases.count(p.zone)) << p.zone;
+    }
+  }
+}
+
+TEST(JudgeConfig, APhraseNamesOneThingAndUnknownRouteKeysAreErrors) {
+  std::ifstream in(JudgeConfig::DefaultPath());
+  nlohmann::json j = nlohmann::json::parse(in);
+  nlohmann::json dup = j;
+  dup["vocabulary"]["categories"]["rice"].push_back("pickles");
+  auto bad = JudgeConfig::FromJson(dup, "cfg.json");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("\"pickles\" also names"),
+            std::string::npos)
+      << bad.error().message;
+  nlohmann::json unknown = j;
+  unknown["route"]["turn_treshold_deg"] = 30;
+  bad = JudgeConfig::FromJson(unknown, "cfg.json");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("turn_treshold_deg"), std::string::npos)
+      << bad.error().message;
+  ASSERT_TRUE(JudgeConfig::FromJson(j, "cfg.json"));
+}
+
+TEST(MakeTruthRoute, ChunksWithTheJudgesOwnThreshold) {
+  // A 45° bend is a decision point at the judge's 30° and none at 60°,
+  // whatever the method's route options say.
+  const std::vector<Eigen::Vector2d> poly = {{0, 0}, {5, 0}, {9, 4}};
+  JudgeConfig cfg = W().config;
+  const scenes::Pose2 start{Eigen::Vector2d(0, 0), 0.0};
+  TruthStore none;
+  const TruthRoute a = MakeTruthRoute(
+      none, start, poly, poly.back(), "", W().store.catalogue, cfg);
+  EXPECT_EQ(a.decision_points, 1);
+  cfg.turn_threshold_deg = 60.0;
+  const TruthRoute b = MakeTruthRoute(
+      none, start, poly, poly.back(), "", W().store.catalogue, cfg);
+  EXPECT_EQ(b.decision_points, 0);
 }
 
 TEST(Judge, Deterministic) {

@@ -34,13 +34,19 @@ Status NavComposerOptions::Validate() const {
     return InvalidArgument(
         StrFormat("navcomposer.objects_per_frame = %d: must be in [1, 5]",
                   objects_per_frame));
+  if (!(start_turn_threshold_deg > 0.0 && start_turn_threshold_deg < 150.0))
+    return InvalidArgument(
+        StrFormat("navcomposer.start_turn_threshold_deg = %g: must be in (0, "
+                  "150)",
+                  start_turn_threshold_deg));
   return Ok();
 }
 
 nlohmann::json ToJson(const NavComposerOptions& o) {
   return {{"long_run_m", o.long_run_m},
           {"objects_per_frame", o.objects_per_frame},
-          {"seed", o.seed}};
+          {"seed", o.seed},
+          {"start_turn_threshold_deg", o.start_turn_threshold_deg}};
 }
 
 Result<NavComposerOptions> NavComposerOptionsFromJson(const nlohmann::json& j,
@@ -50,6 +56,7 @@ Result<NavComposerOptions> NavComposerOptionsFromJson(const nlohmann::json& j,
   r.Optional("long_run_m", o.long_run_m);
   r.Optional("objects_per_frame", o.objects_per_frame);
   r.Optional("seed", o.seed);
+  r.Optional("start_turn_threshold_deg", o.start_turn_threshold_deg);
   GIST_RETURN_IF_ERROR(r.Finish());
   if (auto s = o.Validate(); !s)
     return InvalidArgument(std::string(source) + ": " + s.error().message);
@@ -57,7 +64,8 @@ Result<NavComposerOptions> NavComposerOptionsFromJson(const nlohmann::json& j,
 }
 
 std::vector<ActionFrame> ActionFrames(const routing::RouteResult& route,
-                                      const NavComposerOptions& options) {
+                                      const NavComposerOptions& options,
+                                      std::optional<double> start_heading_deg) {
   std::vector<ActionFrame> frames;
   if (!route.ok() || route.segments.empty()) return frames;
   constexpr double kDeg = M_PI / 180.0;
@@ -69,6 +77,16 @@ std::vector<ActionFrame> ActionFrames(const routing::RouteResult& route,
                     : s.turn == routing::Turn::kRight ? NavAction::kTurnRight
                                                       : NavAction::kTurnAround;
       frames.push_back({a, s.start_m, h});
+    } else if (start_heading_deg) {
+      double a = s.heading_deg - *start_heading_deg;
+      while (a > 180.0) a -= 360.0;
+      while (a <= -180.0) a += 360.0;
+      if (std::abs(a) >= 150.0)
+        frames.push_back({NavAction::kTurnAround, s.start_m, h});
+      else if (a > options.start_turn_threshold_deg)
+        frames.push_back({NavAction::kTurnLeft, s.start_m, h});
+      else if (a < -options.start_turn_threshold_deg)
+        frames.push_back({NavAction::kTurnRight, s.start_m, h});
     }
     frames.push_back({NavAction::kForward, s.start_m, h});
     if (s.length_m > options.long_run_m)

@@ -7,8 +7,14 @@
 // two example scenarios; timing.
 //
 // Follower trials: 100 per instruction (the issue), 20 on the ci-* presets
-// so the CI map test stays fast.
+// so the CI map test stays fast. Every figure carries the judge's and the
+// follower's versions (judge_version, follower_version); success comes with
+// a two-level bootstrap 95 % interval (routes, then trials), the overall
+// score with one over routes. "judge_validity" holds the research note's V6
+// (Spearman ρ between each criterion and follower success, per
+// instruction) and V7 (1,000 perturbed judge configs).
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -22,6 +28,7 @@
 #include "gist/metrics/follower.h"
 #include "gist/metrics/instruction_judge.h"
 #include "gist/metrics/instruction_metrics.h"
+#include "gist/metrics/judge_validity.h"
 #include "gist/models/llm_instructions.h"
 #include "gist/models/llm_judge.h"
 #include "scoring/evaluators.h"
@@ -34,10 +41,18 @@ using nlohmann::json;
 constexpr const char* kCriteria[] = {
     "ego", "landmark", "cognitive", "safety", "universal"};
 
+// Bootstrap draws of the 95 % intervals.
+constexpr int kBootstrapDraws = 1000;
+// The research note's V7 asks for 1,000 draws.
+constexpr int kRobustnessDraws = 1000;
+
 struct Sums {
   double c[5] = {0, 0, 0, 0, 0};
-  double avg = 0, success = 0, success_3m = 0, spl = 0, ndtw = 0;
+  double avg = 0, success = 0, success_3m = 0, oracle = 0, spl = 0, ndtw = 0,
+         sdtw = 0, cls = 0, ne = 0;
   int n = 0;
+  std::vector<metrics::FollowOutcome> outcomes;  // per scenario
+  std::vector<double> avgs;
   void Add(const metrics::InstructionEvaluation& e) {
     const metrics::CriterionScore* s[5] = {&e.judge.ego,
                                            &e.judge.landmark,
@@ -48,28 +63,51 @@ struct Sums {
     avg += e.judge.avg;
     success += e.follow.success;
     success_3m += e.follow.success_3m;
+    oracle += e.follow.oracle_success;
     spl += e.follow.spl;
     ndtw += e.follow.ndtw;
+    sdtw += e.follow.sdtw;
+    cls += e.follow.cls;
+    ne += e.follow.navigation_error_m;
+    outcomes.push_back(e.follow);
+    avgs.push_back(e.judge.avg);
     ++n;
   }
-  // Means over the scenarios; null (not 0) when there were none.
-  json ToJson() const {
+  static constexpr const char* kFollowerKeys[] = {"follower_success",
+                                                  "follower_success_ci95",
+                                                  "follower_success_3m",
+                                                  "oracle_success",
+                                                  "spl",
+                                                  "ndtw",
+                                                  "sdtw",
+                                                  "cls",
+                                                  "navigation_error_m"};
+  // Means over the scenarios; null (not 0) when there were none. `seed`
+  // names the bootstrap streams ("gist", "blind_cane/gist").
+  json ToJson(const std::string& seed) const {
     json j;
     if (n == 0) {
       for (const char* k : kCriteria) j[k] = nullptr;
-      for (const char* k :
-           {"avg", "follower_success", "follower_success_3m", "spl", "ndtw"})
-        j[k] = nullptr;
+      j["avg"] = j["avg_ci95"] = nullptr;
+      for (const char* k : kFollowerKeys) j[k] = nullptr;
       j["scenarios"] = 0;
       return j;
     }
     const double d = n;
     for (int k = 0; k < 5; ++k) j[kCriteria[k]] = c[k] / d;
     j["avg"] = avg / d;
+    j["avg_ci95"] = metrics::ToJson(metrics::BootstrapMean(
+        avgs, kBootstrapDraws, metrics::SeedOf("avg/" + seed)));
     j["follower_success"] = success / d;
+    j["follower_success_ci95"] = metrics::ToJson(metrics::BootstrapSuccess(
+        outcomes, kBootstrapDraws, metrics::SeedOf("success/" + seed)));
     j["follower_success_3m"] = success_3m / d;
+    j["oracle_success"] = oracle / d;
     j["spl"] = spl / d;
     j["ndtw"] = ndtw / d;
+    j["sdtw"] = sdtw / d;
+    j["cls"] = cls / d;
+    j["navigation_error_m"] = ne / d;
     j["scenarios"] = n;
     return j;
   }
@@ -128,6 +166,9 @@ constexpr models::VisualInput kVisualInputs[] = {
 }  // namespace
 
 Result<json> ScoreInstructions(const ScoringContext& ctx) {
+  // ctx.ontology is GIST's (the method's) knowledge: its generators read
+  // it, the judge and the follower never do (they have their own
+  // vocabulary, metrics/data/judge_v2.json).
   if (ctx.semantic == nullptr || ctx.store == nullptr ||
       ctx.ontology == nullptr || ctx.built == nullptr ||
       ctx.topology == nullptr || ctx.params == nullptr)
@@ -169,11 +210,16 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     const char* key;
     instructions::InstructionOptions options;
   };
-  instructions::InstructionOptions text_only, no_dist, no_chunk;
-  text_only.landmarks = false;
+  // Template ablations. no_landmarks drops the landmarks; it is not the
+  // paper's Text-Only (text inputs with product names, no map image): the
+  // template reads only the text prompt, so the paper's Text-Only of the
+  // template is GIST's own text, and the real one is the LLM writer's
+  // (llm_instructions.visual_ablation.text_only, with --llm).
+  instructions::InstructionOptions no_landmarks, no_dist, no_chunk;
+  no_landmarks.landmarks = false;
   no_dist.distances = false;
   no_chunk.chunking = false;
-  const Method ablations[] = {{"text_only", text_only},
+  const Method ablations[] = {{"no_landmarks", no_landmarks},
                               {"no_distances", no_dist},
                               {"no_chunking", no_chunk}};
 
@@ -203,7 +249,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     for (const char* m : {"gist",
                           "naive",
                           "navcomposer",
-                          "text_only",
+                          "no_landmarks",
                           "no_distances",
                           "no_chunking"})
       texts[m] = "";
@@ -235,7 +281,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
           instructions::TemplateLanguageModel(a.options).Write(prep.prompt));
     }
     texts["naive"] = instructions::NaiveInstruction(prep.naive, {});
-    const auto frames = instructions::ActionFrames(prep.route, nav_options);
+    const auto frames = instructions::ActionFrames(
+        prep.route, nav_options, prep.prompt.start_heading_deg);
     GIST_ASSIGN_OR_RETURN(auto seen, describer->Describe(frames, target->name));
     texts["navcomposer"] = instructions::ComposeNavComposer(
         frames, seen, target->name, nav_options);
@@ -271,6 +318,17 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   std::vector<std::vector<metrics::ParsedInstruction>> ranked_parsed(
       ranked.size());
   std::vector<metrics::TruthRoute> ranked_routes;
+  // For V6: per instruction of the ranked methods, the five criteria and
+  // the overall score, and follower success (sighted, blind).
+  std::vector<std::array<double, 6>> v6_scores;
+  std::vector<double> v6_sighted, v6_blind;
+  // For V5: per style, the sum of (rewrite − GIST) and |rewrite − GIST| per
+  // criterion and overall, over the scenarios GIST could route.
+  struct V5Sums {
+    double delta[6] = {0, 0, 0, 0, 0, 0}, abs_delta[6] = {0, 0, 0, 0, 0, 0};
+    int routes = 0, sentences = 0, rewritten = 0;
+  };
+  std::map<std::string, V5Sums> v5;
 
   std::map<std::string, Sums> by_method;
   std::map<std::string, LlmSums> llm_by_method;
@@ -282,8 +340,13 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     const auto s0 = std::chrono::steady_clock::now();
     std::string why;
     GIST_ASSIGN_OR_RETURN(auto texts, make_texts(sc.target, &why, true));
-    const metrics::TruthRoute route = metrics::MakeTruthRoute(
-        truth, scene.entrance, sc.route_m, sc.goal_m, sc.sku_id, catalogue);
+    const metrics::TruthRoute route = metrics::MakeTruthRoute(truth,
+                                                              scene.entrance,
+                                                              sc.route_m,
+                                                              sc.goal_m,
+                                                              sc.sku_id,
+                                                              catalogue,
+                                                              judge);
     const std::string difficulty(
         metrics::DifficultyName(metrics::DifficultyOf(sc.distance_m)));
     json row = {{"id", sc.id},
@@ -299,7 +362,6 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                                        scene.entrance,
                                        route,
                                        truth,
-                                       *ctx.ontology,
                                        judge,
                                        follower,
                                        metrics::SeedOf(sc.id + "/" + method));
@@ -315,6 +377,40 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
       const auto r = std::find(ranked.begin(), ranked.end(), method);
       if (r == ranked.end()) continue;
       ranked_parsed[r - ranked.begin()].push_back(e.parsed);
+      v6_scores.push_back({static_cast<double>(e.judge.ego.score),
+                           static_cast<double>(e.judge.landmark.score),
+                           static_cast<double>(e.judge.cognitive.score),
+                           static_cast<double>(e.judge.safety.score),
+                           static_cast<double>(e.judge.universal.score),
+                           e.judge.avg});
+      v6_sighted.push_back(e.follow.success);
+      if (method == "gist" && !text.empty()) {
+        for (const metrics::StyleRewrite& rw :
+             metrics::RewriteGistStyles(text)) {
+          const metrics::JudgeScores js = metrics::Judge(
+              metrics::ParseInstruction(rw.text, judge, sc.target),
+              route,
+              truth,
+              judge);
+          const double a[6] = {static_cast<double>(js.ego.score),
+                               static_cast<double>(js.landmark.score),
+                               static_cast<double>(js.cognitive.score),
+                               static_cast<double>(js.safety.score),
+                               static_cast<double>(js.universal.score),
+                               js.avg};
+          const auto& g = v6_scores.back();
+          V5Sums& v = v5[rw.style];
+          for (int k = 0; k < 6; ++k) {
+            v.delta[k] += a[k] - g[k];
+            v.abs_delta[k] += std::abs(a[k] - g[k]);
+          }
+          ++v.routes;
+          v.sentences += rw.sentences;
+          v.rewritten += rw.rewritten;
+          row["gist"]["v5_" + rw.style] = {{"text", rw.text},
+                                           {"judge", metrics::ToJson(js)}};
+        }
+      }
       for (const auto& [name, pp] : personas) {
         metrics::FollowTask task{e.parsed,
                                  scene.entrance,
@@ -323,6 +419,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
         metrics::InstructionEvaluation pe = e;
         pe.follow = metrics::Follow(task, truth, pp);
         by_persona[name][method].Add(pe);
+        if (name == "blind_cane") v6_blind.push_back(pe.follow.success);
       }
     }
     ranked_routes.push_back(route);
@@ -365,14 +462,14 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                                 gt.polyline_m,
                                 gt.polyline_m.back(),
                                 p.sku_id,
-                                catalogue);
+                                catalogue,
+                                judge);
     const metrics::InstructionEvaluation e =
         metrics::EvaluateInstruction(texts["gist"],
                                      p.target,
                                      scene.entrance,
                                      route,
                                      truth,
-                                     *ctx.ontology,
                                      judge,
                                      follower,
                                      metrics::SeedOf("probe/" + p.target));
@@ -394,10 +491,12 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
           : std::chrono::duration<double>(std::chrono::steady_clock::now() - p0)
                 .count();
   json out;
+  out["judge_version"] = judge.version;
+  out["follower_version"] = metrics::kFollowerVersion;
   for (const char* m : {"gist", "navcomposer", "naive"})
-    out[m] = by_method[m].ToJson();
+    out[m] = by_method[m].ToJson(m);
   json abl;
-  for (const Method& a : ablations) abl[a.key] = by_method[a.key].ToJson();
+  for (const Method& a : ablations) abl[a.key] = by_method[a.key].ToJson(a.key);
   out["ablations"] = abl;
   if (!llm_writers.empty()) {
     // The paper's visual ablation (§6.4), judged like every method.
@@ -405,7 +504,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     int cardinal = 0;
     for (const auto& w : llm_writers) {
       const std::string k = llm_key(*w);
-      llm[k.substr(4)] = by_method[k].ToJson();
+      llm[k.substr(4)] = by_method[k].ToJson(k);
       cardinal += w->cardinal_replies();
     }
     out["llm_instructions"] = {{"writer", llm_writers.front()->name()},
@@ -421,7 +520,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   json diff;
   for (const auto& [d, methods] : by_difficulty) {
     json dj;
-    for (const auto& [m, s] : methods) dj[m] = s.ToJson();
+    for (const auto& [m, s] : methods) dj[m] = s.ToJson(d + "/" + m);
     diff[d] = dj;
   }
   out["by_difficulty"] = diff;
@@ -430,24 +529,99 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   for (const auto& [name, methods] : by_persona) {
     json pj;
     for (const auto& [m, sums] : methods) {
-      const json all = sums.ToJson();
-      pj[m] = {{"follower_success", all["follower_success"]},
-               {"follower_success_3m", all["follower_success_3m"]},
-               {"spl", all["spl"]},
-               {"ndtw", all["ndtw"]}};
+      const json all = sums.ToJson(name + "/" + m);
+      json f;
+      for (const char* k : Sums::kFollowerKeys) f[k] = all[k];
+      pj[m] = std::move(f);
     }
     pers[name] = pj;
   }
   out["personas"] = pers;
   const auto r0 = std::chrono::steady_clock::now();
-  if (!ranked_routes.empty())
+  if (!ranked_routes.empty()) {
     out["judge_robustness"] = metrics::JudgeRobustness(ranked,
                                                        ranked_parsed,
                                                        ranked_routes,
                                                        truth,
                                                        judge,
-                                                       /*draws=*/200,
+                                                       kRobustnessDraws,
                                                        /*seed=*/1);
+    // V6: convergent validity with the follower, per instruction of the
+    // three methods (research note §6; its target ρ(SC, SR) ≥ 0.4 is an
+    // assumption, GROKE found |r| = 0.31).
+    json rho = json::object();
+    const char* names[] = {
+        "ego", "landmark", "cognitive", "safety", "universal", "avg"};
+    for (int k = 0; k < 6; ++k) {
+      std::vector<double> col;
+      for (const auto& row : v6_scores) col.push_back(row[k]);
+      auto r = metrics::Spearman(col, v6_sighted);
+      rho[names[k]] = r ? json(*r) : json(nullptr);
+    }
+    std::vector<double> ud;
+    for (const auto& row : v6_scores) ud.push_back(row[4]);
+    const auto rho_ud_blind = metrics::Spearman(ud, v6_blind);
+    // System ranking by the judge's overall mean and by follower success.
+    std::vector<std::string> by_judge = ranked, by_follower = ranked;
+    std::stable_sort(
+        by_judge.begin(), by_judge.end(), [&](const auto& a, const auto& b) {
+          return by_method[a].avg > by_method[b].avg;
+        });
+    std::stable_sort(by_follower.begin(),
+                     by_follower.end(),
+                     [&](const auto& a, const auto& b) {
+                       return by_method[a].success > by_method[b].success;
+                     });
+    const json& v7 = out["judge_robustness"];
+    json pairs = v7["pairs"];
+    json v7_safety = nullptr;
+    if (pairs.contains("gist>navcomposer"))
+      v7_safety = pairs["gist>navcomposer"]["safety"];
+    json v5j = json::object();
+    for (const auto& [style, v] : v5) {
+      json d, ad;
+      for (int k = 0; k < 6; ++k) {
+        d[names[k]] = v.delta[k] / v.routes;
+        ad[names[k]] = v.abs_delta[k] / v.routes;
+      }
+      double worst = 0.0;
+      for (int k = 0; k < 5; ++k)
+        worst = std::max(worst, std::abs(v.delta[k] / v.routes));
+      v5j[style] = {
+          {"routes", v.routes},
+          {"sentences_rewritten",
+           v.sentences ? json(static_cast<double>(v.rewritten) / v.sentences)
+                       : json(nullptr)},
+          {"mean_delta", d},
+          {"mean_abs_delta", ad},
+          {"within_0_5", worst <= 0.5}};
+    }
+    out["judge_validity"] = {
+        {"judge_version", judge.version},
+        {"follower_version", metrics::kFollowerVersion},
+        {"v5",
+         {{"styles", v5j},
+          {"rule",
+           "GIST's instruction rewritten by fixed rules into other styles "
+           "with the same content (metrics/judge_validity.h); mean_delta = "
+           "rewrite - GIST per criterion"},
+          {"target", "|mean delta| <= 0.5 per criterion"}}},
+        {"v6",
+         {{"instructions", static_cast<int>(v6_sighted.size())},
+          {"methods", ranked},
+          {"spearman_vs_sighted_success", rho},
+          {"spearman_universal_vs_blind_success",
+           rho_ud_blind ? json(*rho_ud_blind) : json(nullptr)},
+          {"target", "rho(safety, success) >= 0.4 [assumption]"},
+          {"ranking_by_judge", by_judge},
+          {"ranking_by_follower", by_follower},
+          {"rankings_agree", by_judge == by_follower}}},
+        {"v7",
+         {{"draws", v7["draws"]},
+          {"ranking_kept", v7["ranking_kept"]},
+          {"gist_above_navcomposer_on_safety", v7_safety},
+          {"target", ">= 0.95 of draws"}}}};
+  }
   const double robustness_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - r0)
           .count();
@@ -461,10 +635,17 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   out["examples"] = examples;
   out["scenarios"] = rows;
   out["paper"] = metrics::PaperInstructionReference();
-  out["config"] = {{"judge", judge.version},
-                   {"judge_sha", judge.sha},
-                   {"follower", metrics::ToJson(follower)},
-                   {"describer", "simulated-vlm"}};
+  out["config"] = {
+      {"judge", judge.version},
+      {"judge_sha", judge.sha},
+      {"follower_version", metrics::kFollowerVersion},
+      {"follower_sha", metrics::FollowerConfigHash()},
+      {"follower", metrics::ToJson(follower)},
+      {"navcomposer", instructions::ToJson(nav_options)},
+      {"describer", "simulated-vlm"},
+      {"describer_options",
+       generators::ToJson(generators::SimulatedDescriberOptions{})},
+      {"bootstrap_draws", kBootstrapDraws}};
   // Wall time of the scenario loop (every method's instruction, judge and
   // follower trials) and of the probes: timings.json, so that metrics.json
   // stays byte-identical between runs.

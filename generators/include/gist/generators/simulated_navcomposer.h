@@ -44,6 +44,16 @@ struct SimulatedDescriberOptions {
   // Instances covering less of the image than this are not named.
   double min_area_fraction = 0.005;
   // Salience weights by kind (area × weight × (1 − 0.5 |image x|)).
+  // [assumption], not measured: no source gives how often a VLM captioning a
+  // store frame names clutter, walls, products or shelving. The order
+  // (clutter > coloured wall > products > plain fixtures) follows the visual
+  // salience literature the research note cites (Raubal & Winter 2002;
+  // Sorrows & Hirtle 1999: colour contrast and unusual objects are the most
+  // visually salient) and the brief's observation that NavComposer names
+  // "shopping cart / red crates / yellow wall"; the magnitudes are ours.
+  // They decide how often the NavComposer baseline names transient and
+  // coloured things, so its scores depend on them: treat its Landmark
+  // Utility and Universal Design as conditional on these values.
   double clutter_weight = 4.0;
   double wall_section_weight = 3.0;
   double product_weight = 1.5;

@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -49,6 +50,13 @@ struct NavComposerOptions {
   // NavComposer relabels "move forward" at random as "enter", "pass" or
   // "leave"; the draws come from this seed.
   uint64_t seed = 1;
+  // The rotation from the start heading onto the first segment is an action
+  // of the trace when it exceeds this (NavComposer's actions come from
+  // odometry or ground-truth action labels, which record every rotation,
+  // the first one included; 30° is the route's turn threshold, paper §4.4,
+  // so both generators state the same turns). ≥ 150° is "turn around", as
+  // in GIST's template. Degrees, range (0, 150).
+  double start_turn_threshold_deg = 30.0;
 
   Status Validate() const;  // names "navcomposer.<field>"
 };
@@ -58,9 +66,13 @@ Result<NavComposerOptions> NavComposerOptionsFromJson(const nlohmann::json& j,
 
 // The key frames of an ok route: a forward frame at the start of each
 // segment (and the middle of long ones), a turn frame at each turn facing
-// the new heading, and a stop frame at the end.
-std::vector<ActionFrame> ActionFrames(const routing::RouteResult& route,
-                                      const NavComposerOptions& options);
+// the new heading, and a stop frame at the end. With the start heading
+// (degrees counter-clockwise from +x), a rotation from it onto the first
+// segment is a turn frame first.
+std::vector<ActionFrame> ActionFrames(
+    const routing::RouteResult& route,
+    const NavComposerOptions& options,
+    std::optional<double> start_heading_deg = std::nullopt);
 
 // What the vision model reports about one object in a key frame.
 struct SeenObject {

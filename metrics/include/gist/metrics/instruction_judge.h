@@ -5,12 +5,21 @@
 //                             JudgeConfig::DefaultPath()));
 //   TruthStore truth = MakeTruthStore(scene, catalogue, store.occupancy);
 //   TruthRoute route = MakeTruthRoute(truth, scene.entrance, scenario.route_m,
-//                                     scenario.goal_m, target_sku, cfg);
-//   ParsedInstruction ir = ParseInstruction(text, cfg, ontology, "Swad ...");
+//                                     scenario.goal_m, target_sku, catalogue,
+//                                     cfg);
+//   ParsedInstruction ir = ParseInstruction(text, cfg, "Swad ...");
 //   JudgeScores s = Judge(ir, route, truth, cfg);  // s.ego ... s.avg
 //
+// The judge has its own vocabulary: the config's lexicons and its frozen
+// list of phrases for the world's categories and zones (keyed by the
+// catalogue's category ids and the scene's zone ids). It never reads the
+// method's ontology, so a user's --ontology changes what GIST writes, not
+// what the judge understands. Route chunking (turn threshold, shortest
+// segment) and line of sight use parameters the config fixes.
+//
 // The parser turns text into steps (move, turn, stop) with their direction
-// and its frame (egocentric, allocentric, store-relative), distance, ordinal
+// and its frame (egocentric, allocentric, store-relative), distance (and its
+// unit), turn magnitude, ordinal
 // and landmark mentions (classed as mapped category, structure, transient,
 // visual or target), with lexicons from the config. The judge checks that
 // content against the ground-truth route and store: turn sides against the
@@ -35,17 +44,31 @@
 #include "gist/map/occupancy_grid.h"
 #include "gist/scenes/catalogue.h"
 #include "gist/scenes/scene.h"
-#include "gist/semantic/ontology.h"
 
 namespace gist::metrics {
 
 // ---------------------------------------------------------------------------
-// Config (metrics/data/judge_v1.json)
+// Config (metrics/data/judge_v2.json)
 
 struct JudgeConfig {
+  // "judge_v2": recorded in every result as judge_version. Any change to the
+  // file bumps it (tests/metrics/versions_test.cc holds the hash of each
+  // version's file and fails on a change without a bump).
   std::string version;
   double ground_radius_m = 3.0;
   double step_length_m = 0.75;
+  // The judge's own route chunking (research note §5.1: decision points are
+  // heading changes > 30°) and line of sight: "route" in the file.
+  double turn_threshold_deg = 30.0;
+  double around_threshold_deg = 150.0;
+  double min_segment_length_m = 0.5;
+  double sight_end_tolerance_m = 0.35;
+  // The judge's vocabulary: phrases naming each catalogue category and each
+  // zone of the world ("vocabulary" in the file), matched longest first.
+  std::map<std::string, std::vector<std::string>> category_phrases,
+      zone_phrases;
+  // Turn magnitude words ("slight", "sharp") → prototype angle, degrees.
+  std::map<std::string, double> turn_magnitudes;
   std::vector<double> thresholds;  // raw ≥ t[0] → 5, ≥ t[1] → 4, ...
   // weights["ego"]["turn_ego_correct"], ...
   std::map<std::string, std::map<std::string, double>> weights;
@@ -61,7 +84,7 @@ struct JudgeConfig {
   static Result<JudgeConfig> FromJson(const nlohmann::json& j,
                                       const std::string& source);
   static Result<JudgeConfig> Load(const std::filesystem::path& path);
-  // GIST_METRICS_DATA_DIR/judge_v1.json.
+  // GIST_METRICS_DATA_DIR/judge_v2.json.
   static std::filesystem::path DefaultPath();
 };
 
@@ -82,20 +105,28 @@ std::string_view MentionClassName(MentionClass c);
 struct Mention {
   std::string phrase;
   MentionClass cls = MentionClass::kUnknown;
-  std::string category;  // ontology category id (kMapCategory), "" else
-  std::string zone;      // ontology zone id when the phrase names a zone
+  std::string category;  // catalogue category id (kMapCategory), "" else
+  std::string zone;      // scene zone id when the phrase names a zone
   std::string side;      // "left", "right", "ahead" or ""
 };
 
 enum class StepKind { kMove, kTurn, kStop };
 enum class DirFrame { kNone, kEgo, kAllo, kStoreRel };
+// The unit a distance was stated in (the follower walks steps and feet
+// differently from metres).
+enum class DistanceUnit { kNone, kMetric, kSteps, kImperial };
 
 struct Step {
   StepKind kind = StepKind::kMove;
   DirFrame frame = DirFrame::kNone;
   // "left", "right", "around", "straight", or a cardinal ("northeast").
   std::string dir;
-  std::optional<double> distance_m;
+  std::optional<double> distance_m;  // in metres (steps at step_length_m)
+  DistanceUnit distance_unit = DistanceUnit::kNone;
+  double distance_count = 0.0;  // the stated number of units ("14" steps)
+  // Turn magnitude: the prototype angle of "slight" (45°) or "sharp" (135°)
+  // turns; 0 for a plain turn (90°).
+  double magnitude_deg = 0.0;
   int ordinal = 0;  // "the first aisle" = 1; 0 none
   std::vector<Mention> landmarks;
   bool names_target = false;
@@ -122,11 +153,10 @@ struct ParsedInstruction {
 
 // Lower-cases, splits clauses at . ! ? ; newlines, "then" and list markers,
 // and reads steps in order (see the file comment). Never fails: unknown words
-// are skipped. `target` is the product's name (its words, and the ontology's
-// category of it, become kTarget mentions).
+// are skipped. `target` is the product's name (its words become kTarget
+// mentions); categories and zones are the config's vocabulary.
 ParsedInstruction ParseInstruction(const std::string& text,
                                    const JudgeConfig& config,
-                                   const semantic::Ontology& ontology,
                                    const std::string& target);
 
 // ---------------------------------------------------------------------------
@@ -173,13 +203,15 @@ struct TruthRoute {
   std::string goal_zone;
   Eigen::Vector2d target_m = Eigen::Vector2d::Zero();
 };
-// `target_sku` may be empty (no product: goal side from goal_m only).
+// `target_sku` may be empty (no product: goal side from goal_m only). The
+// polyline is chunked with the config's turn threshold and shortest segment.
 TruthRoute MakeTruthRoute(const TruthStore& truth,
                           const scenes::Pose2& start,
                           const std::vector<Eigen::Vector2d>& polyline_m,
                           const Eigen::Vector2d& goal_m,
                           const std::string& target_sku,
-                          const scenes::Catalogue& catalogue);
+                          const scenes::Catalogue& catalogue,
+                          const JudgeConfig& config);
 
 // ---------------------------------------------------------------------------
 // Scores

@@ -2,13 +2,14 @@
 // paper's reference numbers (paper §6.2–6.4) to print beside ours.
 //
 //   InstructionEvaluation e = EvaluateInstruction(text, "Swad Blackeye Peas",
-//                                                 route, truth, ontology,
+//                                                 start, route, truth,
 //                                                 judge_cfg, follower, seed);
 //   e.judge.avg; e.follow.success;
 #pragma once
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -37,7 +38,6 @@ InstructionEvaluation EvaluateInstruction(const std::string& text,
                                           const scenes::Pose2& start,
                                           const TruthRoute& route,
                                           const TruthStore& truth,
-                                          const semantic::Ontology& ontology,
                                           const JudgeConfig& judge,
                                           const FollowerParams& params,
                                           uint64_t task_seed);
@@ -60,6 +60,31 @@ nlohmann::json JudgeRobustness(
     const JudgeConfig& base,
     int draws,
     uint64_t seed);
+
+// A 95 % interval: the 2.5th and 97.5th percentiles of bootstrap means.
+struct Interval {
+  double lo = 0.0, hi = 0.0;
+};
+nlohmann::json ToJson(const Interval& i);  // [lo, hi]
+
+// A method's mean follower success over routes with a two-level bootstrap
+// (research note §6: "over routes, and over trials for the follower"): each
+// of `draws` resamples the routes with replacement and, within each drawn
+// route, its trials (a Binomial(trials, successes / trials) draw).
+// Deterministic in `seed`. Empty input: {0, 0}.
+Interval BootstrapSuccess(const std::vector<FollowOutcome>& per_route,
+                          int draws,
+                          uint64_t seed);
+
+// Percentile bootstrap of the mean of `values` (one per route).
+Interval BootstrapMean(const std::vector<double>& values,
+                       int draws,
+                       uint64_t seed);
+
+// Spearman's rank correlation (average ranks for ties); nullopt when fewer
+// than 3 pairs or either side is constant.
+std::optional<double> Spearman(const std::vector<double>& a,
+                               const std::vector<double>& b);
 
 // The paper's numbers: the multi-criteria figure's values quoted in its text
 // (GIST Visual 4.43 overall, 5/5 ego; NavComposer 1.80 safety), the visual
