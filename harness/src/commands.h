@@ -13,6 +13,7 @@ void AddGenerateCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddRenderCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddMapCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddRouteCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddJudgeCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddLocalizeCommand(CLI::App& app, CliContext& ctx, int* exit_code);

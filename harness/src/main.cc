@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   gist::harness::AddRenderCommand(app, ctx, &exit_code);
   gist::harness::AddMapCommand(app, ctx, &exit_code);
   gist::harness::AddRouteCommand(app, ctx, &exit_code);
+  gist::harness::AddJudgeCommand(app, ctx, &exit_code);
   gist::harness::AddSearchCommand(app, ctx, &exit_code);
   gist::harness::AddLocalizeCommand(app, ctx, &exit_code);
   gist::harness::AddServeCommand(app, ctx, &exit_code);

@@ -20,6 +20,24 @@
 
 namespace gist::harness {
 
+Result<generators::GeneratedStore> RegenerateStore(
+    const std::filesystem::path& scene_json) {
+  GIST_ASSIGN_OR_RETURN(scenes::Scene scene, scenes::ReadScene(scene_json));
+  GIST_ASSIGN_OR_RETURN(generators::StoreSpec spec,
+                        generators::StoreSpecFromJson(
+                            scene.spec, scene_json.string() + ": spec"));
+  GIST_ASSIGN_OR_RETURN(generators::GeneratedStore store,
+                        generators::GenerateStore(spec, scene.seed));
+  if (scenes::SceneToText(store.scene) != scenes::SceneToText(scene)) {
+    return FailedPrecondition(
+        scene_json.string() +
+        ": the store generated from its spec and seed differs from it (made "
+        "by another version of the generator?); no ground-truth raster to "
+        "score against");
+  }
+  return store;
+}
+
 Result<std::string> ScoreMapAgainstTruth(
     const std::filesystem::path& dir,
     const std::filesystem::path& scene_json,
@@ -44,19 +62,9 @@ Result<std::string> ScoreMapAgainstTruth(
     parts_s[part] = std::chrono::duration<double>(now - t).count();
     t = now;
   };
-  GIST_ASSIGN_OR_RETURN(scenes::Scene scene, scenes::ReadScene(scene_json));
-  GIST_ASSIGN_OR_RETURN(generators::StoreSpec spec,
-                        generators::StoreSpecFromJson(
-                            scene.spec, scene_json.string() + ": spec"));
   GIST_ASSIGN_OR_RETURN(generators::GeneratedStore store,
-                        generators::GenerateStore(spec, scene.seed));
-  if (scenes::SceneToText(store.scene) != scenes::SceneToText(scene)) {
-    return FailedPrecondition(
-        scene_json.string() +
-        ": the store generated from its spec and seed differs from it (made "
-        "by another version of the generator?); no ground-truth raster to "
-        "score against");
-  }
+                        RegenerateStore(scene_json));
+  const scenes::Scene& scene = store.scene;
   const metrics::OccupancyScore occupancy =
       metrics::ScoreOccupancy(built, store.occupancy);
   const metrics::TopologyScore topo = metrics::ScoreTopology(

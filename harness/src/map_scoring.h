@@ -9,6 +9,7 @@
 
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/status.h"
+#include "gist/generators/store_generator.h"
 #include "gist/map/occupancy_grid.h"
 #include "gist/map/pose_refinement.h"
 #include "gist/semantic/ontology.h"
@@ -17,6 +18,12 @@
 #include "scoring/scoring_context.h"
 
 namespace gist::harness {
+
+// The simulated store behind `scene_json`, regenerated from the scene's own
+// spec and seed; FailedPrecondition when it does not reproduce scene.json
+// (made by another version of the generator).
+Result<generators::GeneratedStore> RegenerateStore(
+    const std::filesystem::path& scene_json);
 
 // Regenerates the store from the scene's own spec and seed (checking that it
 // reproduces scene.json), scores occupancy, topology and the scenarios, and

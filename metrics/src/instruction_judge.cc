@@ -1605,4 +1605,79 @@ nlohmann::json ToJson(const JudgeScores& s) {
           {"rationale", s.rationale}};
 }
 
+nlohmann::json ToJson(const ParsedInstruction& ir) {
+  auto kind = [](StepKind k) {
+    return k == StepKind::kTurn   ? "turn"
+           : k == StepKind::kStop ? "stop"
+                                  : "move";
+  };
+  auto frame = [](DirFrame f) {
+    switch (f) {
+      case DirFrame::kEgo:
+        return "ego";
+      case DirFrame::kAllo:
+        return "allo";
+      case DirFrame::kStoreRel:
+        return "store";
+      case DirFrame::kNone:
+        break;
+    }
+    return "";
+  };
+  auto unit = [](DistanceUnit u) {
+    switch (u) {
+      case DistanceUnit::kMetric:
+        return "m";
+      case DistanceUnit::kSteps:
+        return "steps";
+      case DistanceUnit::kImperial:
+        return "imperial";
+      case DistanceUnit::kNone:
+        break;
+    }
+    return "";
+  };
+  nlohmann::json steps = nlohmann::json::array();
+  for (const Step& s : ir.steps) {
+    nlohmann::json j = {{"kind", kind(s.kind)}};
+    if (!s.dir.empty()) {
+      j["dir"] = s.dir;
+      j["frame"] = frame(s.frame);
+    }
+    if (s.distance_m) {
+      j["distance_m"] = *s.distance_m;
+      j["unit"] = unit(s.distance_unit);
+      j["count"] = s.distance_count;
+    }
+    if (s.magnitude_deg > 0) j["magnitude_deg"] = s.magnitude_deg;
+    if (s.ordinal > 0) j["ordinal"] = s.ordinal;
+    nlohmann::json marks = nlohmann::json::array();
+    for (const Mention& m : s.landmarks) {
+      nlohmann::json mj = {{"phrase", m.phrase},
+                           {"class", std::string(MentionClassName(m.cls))}};
+      if (!m.category.empty()) mj["category"] = m.category;
+      if (!m.zone.empty()) mj["zone"] = m.zone;
+      if (!m.side.empty()) mj["side"] = m.side;
+      marks.push_back(std::move(mj));
+    }
+    if (!marks.empty()) j["landmarks"] = std::move(marks);
+    if (s.names_target) j["names_target"] = true;
+    if (!s.target_side.empty()) j["target_side"] = s.target_side;
+    steps.push_back(std::move(j));
+  }
+  return {{"steps", std::move(steps)},
+          {"words", ir.words},
+          {"sentences", ir.sentences},
+          {"directions",
+           {{"ego", ir.n_ego}, {"allo", ir.n_allo}, {"store", ir.n_store_rel}}},
+          {"visual",
+           {{"colour", ir.n_colour},
+            {"appearance", ir.n_appearance},
+            {"deixis", ir.n_deixis},
+            {"vision_verb", ir.n_vision_verb},
+            {"screen", ir.n_screen},
+            {"signage", ir.n_signage}}},
+          {"nonvisual", ir.n_nonvisual}};
+}
+
 }  // namespace gist::metrics

@@ -148,6 +148,17 @@ std::optional<End> ParseEnd(std::string s) {
   if (!StartsWith(s, "The ") || s.back() != '.') return std::nullopt;
   s = s.substr(4, s.size() - 5);
   End e;
+  // The zone estimate: "The X should be in the Y section, on your left."
+  const size_t should = s.find(" should be in the ");
+  if (should != std::string::npos) {
+    const std::string rest = s.substr(should + 18);
+    const size_t comma = rest.find(" section, ");
+    if (comma == std::string::npos) return std::nullopt;
+    e.target = s.substr(0, should);
+    e.section = rest.substr(0, comma) + " section";
+    e.where = rest.substr(comma + 10);
+    return e;
+  }
   const size_t section = s.find(", in the ");
   if (section != std::string::npos) {
     e.section = s.substr(section + 9);

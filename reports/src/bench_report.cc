@@ -544,9 +544,12 @@ std::optional<ReportTable> Criteria(const json& r) {
                 "Instruction quality by method (paper: multi-criteria figure)",
                 "Rubric judge, 1-5 per criterion, mean over the scenarios; "
                 "the simulated follower's success (stopped within 1.5 m in "
-                "the right aisle), SPL and nDTW over its Monte-Carlo trials. "
-                "Paper rows: the values the paper prints (— where it prints "
-                "none).",
+                "the right aisle) with its bootstrap 95 % interval over "
+                "routes and trials, SPL and nDTW over its Monte-Carlo "
+                "trials. Paper rows: the values the paper prints (— where it "
+                "prints none); the paper's ablations vary the VLM's visual "
+                "input, ours the template's content (not the same "
+                "ablations).",
                 {"Method",
                  "Ego",
                  "Landmark",
@@ -561,7 +564,12 @@ std::optional<ReportTable> Criteria(const json& r) {
   auto add = [&](const std::string& name, const json& m, bool follower) {
     std::vector<std::string> row = {name};
     for (const char* k : kCriteriaKeys) row.push_back(Num(At(m, k), 2));
-    row.push_back(follower ? Pct(At(m, "follower_success")) : kNone);
+    std::string success = follower ? Pct(At(m, "follower_success")) : kNone;
+    const json ci = At(m, "follower_success_ci95");
+    if (follower && ci.is_array() && ci.size() == 2 && ci[0].is_number() &&
+        ci[1].is_number())
+      success += " [" + Pct(ci[0], 0) + ", " + Pct(ci[1], 0) + "]";
+    row.push_back(success);
     row.push_back(follower ? Num(At(m, "spl"), 2) : kNone);
     row.push_back(follower ? Num(At(m, "ndtw"), 2) : kNone);
     t.rows.push_back(std::move(row));
@@ -576,7 +584,7 @@ std::optional<ReportTable> Criteria(const json& r) {
   const json pabl = At(in, "paper.ablations");
   if (pabl.is_object())
     for (const auto& [k, v] : pabl.items())
-      add("paper ablation: " + k, v, false);
+      add("paper visual ablation: " + k, v, false);
   return t;
 }
 

@@ -5,7 +5,7 @@
 namespace gist::metrics {
 namespace {
 
-FollowOutcome Outcome(int successes, int trials) {
+FollowOutcome SuccessOutcome(int successes, int trials) {
   FollowOutcome o;
   o.trials = trials;
   o.successes = successes;
@@ -14,8 +14,9 @@ FollowOutcome Outcome(int successes, int trials) {
 }
 
 TEST(BootstrapSuccess, BracketsTheMeanAndNarrowsWithMoreRoutes) {
-  std::vector<FollowOutcome> few = {
-      Outcome(90, 100), Outcome(20, 100), Outcome(60, 100)};
+  std::vector<FollowOutcome> few = {SuccessOutcome(90, 100),
+                                    SuccessOutcome(20, 100),
+                                    SuccessOutcome(60, 100)};
   const Interval a = BootstrapSuccess(few, 1000, 1);
   const double mean = (0.9 + 0.2 + 0.6) / 3;
   EXPECT_LT(a.lo, mean);
@@ -31,12 +32,12 @@ TEST(BootstrapSuccess, BracketsTheMeanAndNarrowsWithMoreRoutes) {
   EXPECT_DOUBLE_EQ(a.lo, c.lo);
   EXPECT_DOUBLE_EQ(a.hi, c.hi);
   // All-or-nothing routes that always agree have no spread.
-  const Interval d =
-      BootstrapSuccess({Outcome(10, 10), Outcome(10, 10)}, 200, 1);
+  const Interval d = BootstrapSuccess(
+      {SuccessOutcome(10, 10), SuccessOutcome(10, 10)}, 200, 1);
   EXPECT_DOUBLE_EQ(d.lo, 1.0);
   EXPECT_DOUBLE_EQ(d.hi, 1.0);
   // Trials add spread on their own: one route at 50 %.
-  const Interval e = BootstrapSuccess({Outcome(50, 100)}, 1000, 2);
+  const Interval e = BootstrapSuccess({SuccessOutcome(50, 100)}, 1000, 2);
   EXPECT_LT(e.lo, 0.45);
   EXPECT_GT(e.hi, 0.55);
   EXPECT_DOUBLE_EQ(BootstrapSuccess({}, 100, 1).hi, 0.0);

@@ -235,4 +235,10 @@ JudgeScores Judge(const ParsedInstruction& ir,
 
 nlohmann::json ToJson(const JudgeScores& s);
 
+// The parse as `gist judge` prints it: steps with kind, direction and frame,
+// distance (metres, unit, count), magnitude, ordinal, landmarks (phrase,
+// class, category or zone, side), target and its side; and the counts the
+// criteria use.
+nlohmann::json ToJson(const ParsedInstruction& ir);
+
 }  // namespace gist::metrics

@@ -1,0 +1,86 @@
+#include "gist/metrics/judge_validity.h"
+
+#include <gtest/gtest.h>
+
+#include "common/truth_world.h"
+
+namespace gist::metrics {
+namespace {
+
+// What an instruction says, as the judge's parser reads it: the turns in
+// order, the stated distances, the landmarks with their sides, the end.
+struct RewriteContent {
+  std::vector<std::string> turns;
+  std::vector<double> distances;
+  std::vector<std::string> marks;
+  std::string target_side;
+  bool stop = false;
+};
+
+RewriteContent ReadContent(const std::string& text, const JudgeConfig& cfg) {
+  const ParsedInstruction ir =
+      ParseInstruction(text, cfg, "Aachi Biryani Masala");
+  RewriteContent c;
+  for (const Step& s : ir.steps) {
+    if (s.kind == StepKind::kTurn) c.turns.push_back(s.dir);
+    if (s.distance_m) c.distances.push_back(*s.distance_m);
+    for (const Mention& m : s.landmarks)
+      if (m.cls != MentionClass::kTarget)
+        c.marks.push_back(m.category + m.zone + "/" + m.side);
+    if (s.kind == StepKind::kStop) {
+      c.stop = true;
+      if (!s.target_side.empty()) c.target_side = s.target_side;
+    }
+  }
+  return c;
+}
+
+const JudgeConfig& ShippedConfig() {
+  static const JudgeConfig* c = [] {
+    auto r = JudgeConfig::Load(JudgeConfig::DefaultPath());
+    GIST_CHECK(r.has_value(), "judge config");
+    return new JudgeConfig(*r);
+  }();
+  return *c;
+}
+
+TEST(RewriteGistStyles, KeepsEveryTurnDistanceLandmarkAndTheEnd) {
+  // GIST's template forms (gist_core/src/instructions/instructions.cc),
+  // both endings.
+  for (const std::string gist :
+       {std::string("Turn left and walk for about 3 meters, passing the "
+                    "Beans & whole pulses on your left, then turn right. "
+                    "Walk for about 12 meters, passing the Pickles on your "
+                    "left and the Tea on your right, then turn left. Walk a "
+                    "few steps. Then stop. The Aachi Biryani Masala is on "
+                    "your right, in the Spices & masalas section."),
+        std::string("Walk straight ahead for about 2.5 meters, passing the "
+                    "Masala mixes on your right, then turn right. Walk for "
+                    "about 1 meter. Then stop. The Aachi Biryani Masala "
+                    "should be in the Spices & masalas section, on your "
+                    "left.")}) {
+    const RewriteContent want = ReadContent(gist, ShippedConfig());
+    const std::vector<StyleRewrite> rw = RewriteGistStyles(gist);
+    ASSERT_EQ(rw.size(), 2u);
+    for (const StyleRewrite& r : rw) {
+      EXPECT_EQ(r.rewritten, r.sentences) << r.style << ": " << r.text;
+      EXPECT_NE(r.text, gist);
+      const RewriteContent got = ReadContent(r.text, ShippedConfig());
+      EXPECT_EQ(got.turns, want.turns) << r.style << ": " << r.text;
+      EXPECT_EQ(got.distances, want.distances) << r.style << ": " << r.text;
+      EXPECT_EQ(got.marks, want.marks) << r.style << ": " << r.text;
+      EXPECT_EQ(got.target_side, want.target_side) << r.style << ": " << r.text;
+      EXPECT_TRUE(got.stop) << r.style << ": " << r.text;
+    }
+  }
+}
+
+TEST(RewriteGistStyles, LeavesOtherSentencesAsTheyAre) {
+  const auto rw = RewriteGistStyles("Head north for 9 meters. Then stop.");
+  ASSERT_EQ(rw.size(), 2u);
+  EXPECT_EQ(rw[0].rewritten, 0);
+  EXPECT_EQ(rw[0].text, "Head north for 9 meters. Then stop.");
+}
+
+}  // namespace
+}  // namespace gist::metrics
