@@ -29,6 +29,8 @@ add_test(NAME cli.localize COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/localize_cli
 set_tests_properties(cli.localize PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_map)
 add_test(NAME cli.route COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/route_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL}/map)
 set_tests_properties(cli.route PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_map)
+add_test(NAME cli.judge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/judge_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL}/map ${GIST_CI_SMALL}/store)
+set_tests_properties(cli.judge PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_map)
 add_test(NAME cli.llm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/llm_cli_test.sh $<TARGET_FILE:gist>)
 set_tests_properties(cli.llm PROPERTIES LABELS integration TIMEOUT 900)
 

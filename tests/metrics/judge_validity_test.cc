@@ -47,7 +47,7 @@ const JudgeConfig& ShippedConfig() {
 TEST(RewriteGistStyles, KeepsEveryTurnDistanceLandmarkAndTheEnd) {
   // GIST's template forms (gist_core/src/instructions/instructions.cc),
   // both endings.
-  for (const std::string gist :
+  for (const std::string& gist :
        {std::string("Turn left and walk for about 3 meters, passing the "
                     "Beans & whole pulses on your left, then turn right. "
                     "Walk for about 12 meters, passing the Pickles on your "
