@@ -25,7 +25,7 @@ RewriteContent ReadContent(const std::string& text, const JudgeConfig& cfg) {
     if (s.kind == StepKind::kTurn) c.turns.push_back(s.dir);
     if (s.distance_m) c.distances.push_back(*s.distance_m);
     for (const Mention& m : s.landmarks)
-      if (m.cls != MentionClass::kTarget)
+      if (m.cls == MentionClass::kMapCategory)  // the grounded landmarks
         c.marks.push_back(m.category + m.zone + "/" + m.side);
     if (s.kind == StepKind::kStop) {
       c.stop = true;
