@@ -171,18 +171,6 @@ Result<Entry> ReadEntry(const std::string& source,
   return e;
 }
 
-json FollowerJson(const metrics::FollowOutcome& o) {
-  return {{"success", o.success},
-          {"success_3m", o.success_3m},
-          {"oracle_success", o.oracle_success},
-          {"spl", o.spl},
-          {"ndtw", o.ndtw},
-          {"sdtw", o.sdtw},
-          {"cls", o.cls},
-          {"navigation_error_m", o.navigation_error_m},
-          {"trials", o.trials}};
-}
-
 int RunJudge(const JudgeArgs& args, CliContext& ctx) {
   auto fail = [&](const Error& e) { return ctx.Fail("judge", e); };
   auto text = io::ReadFileBounded(args.instructions, 16 << 20, "instructions");
@@ -257,7 +245,7 @@ int RunJudge(const JudgeArgs& args, CliContext& ctx) {
           name == "sighted_typical"
               ? ev.follow
               : metrics::Follow({ev.parsed, e.start, e.route, seed}, truth, p);
-      per[name] = FollowerJson(o);
+      per[name] = metrics::ToJson(o);
       table += first ? StrFormat("%-16s %2d %2d %2d %2d %2d %5.2f | ",
                                  e.id.substr(0, 16).c_str(),
                                  ev.judge.ego.score,
