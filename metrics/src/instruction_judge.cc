@@ -1491,6 +1491,21 @@ JudgeScores Judge(const ParsedInstruction& ir,
     else
       term = 0.5;
   }
+  // The end must come at the end (research note R2, R8): a turn or a stated
+  // walk after the first stop means the text goes on past its own
+  // destination (steps given in reverse, a text repeated).
+  bool steps_after_stop = false;
+  {
+    bool stopped = false;
+    for (const Step& s : ir.steps) {
+      if (s.kind == StepKind::kStop) stopped = true;
+      if (stopped && (s.kind == StepKind::kTurn ||
+                      (s.kind == StepKind::kMove &&
+                       (s.distance_m || s.frame != DirFrame::kNone))))
+        steps_after_stop = true;
+    }
+  }
+  if (steps_after_stop) term = std::min(term, 0.25);
   int seg_with_extent = 0;
   {
     std::vector<bool> has(K, false);
@@ -1529,6 +1544,7 @@ JudgeScores Judge(const ParsedInstruction& ir,
     Cap(sc, 3, StrFormat("%d decision point(s) without a turn", unmatched));
   if (opposite > 0) Cap(sc, 2, "a turn to the wrong side");
   if (term == 0.0) Cap(sc, 2, "no termination");
+  if (steps_after_stop) Cap(sc, 2, "the route goes on after the stop");
 
   // ---- Universal Design
   CriterionScore& ud = out.universal;

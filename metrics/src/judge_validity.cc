@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <optional>
 
+#include "gist/common/strings.h"
+
 namespace gist::metrics {
 namespace {
 
@@ -262,6 +264,198 @@ std::vector<StyleRewrite> RewriteGistStyles(const std::string& gist_text) {
     list.text +=
         (i ? "\n" : "") + std::to_string(i + 1) + ". " + Cap(list_items[i]);
   return {hand, list};
+}
+
+namespace {
+
+std::string Flip(const std::string& side) {
+  return side == "left" ? "right" : side == "right" ? "left" : side;
+}
+
+// The category placed within 2 m of the segment's middle (the first in the
+// store's order with a vocabulary phrase), its phrase and side.
+std::pair<std::string, std::string> NearbyCategory(
+    const TruthRoute::Segment& seg,
+    const TruthStore& truth,
+    const JudgeConfig& cfg) {
+  const Eigen::Vector2d mid = 0.5 * (seg.start_m + seg.end_m);
+  const Eigen::Vector2d d = seg.end_m - seg.start_m;
+  if (d.norm() < 1e-9) return {"", ""};
+  const Eigen::Vector2d u = d.normalized();
+  for (const TruthPlacement& p : truth.placements) {
+    if ((p.position_m - mid).norm() > 2.0) continue;
+    auto it = cfg.category_phrases.find(p.category);
+    if (it == cfg.category_phrases.end() || it->second.empty()) continue;
+    const Eigen::Vector2d q = p.position_m - mid;
+    return {it->second.front(),
+            u.x() * q.y() - u.y() * q.x() > 0 ? "left" : "right"};
+  }
+  return {"", ""};
+}
+
+// A category of the vocabulary with no placement within 6 m of the route.
+std::string FarCategory(const TruthRoute& route,
+                        const TruthStore& truth,
+                        const JudgeConfig& cfg) {
+  for (const auto& [id, phrases] : cfg.category_phrases) {
+    if (phrases.empty()) continue;
+    bool near = false;
+    for (const TruthPlacement& p : truth.placements) {
+      if (p.category != id) continue;
+      for (const Eigen::Vector2d& q : route.polyline_m)
+        near = near || (p.position_m - q).norm() < 6.0;
+      if (near) break;
+    }
+    if (!near) return phrases.front();
+  }
+  return "";
+}
+
+std::string Cardinal(const Eigen::Vector2d& d) {
+  if (std::abs(d.x()) >= std::abs(d.y())) return d.x() >= 0 ? "east" : "west";
+  return d.y() >= 0 ? "north" : "south";
+}
+
+struct RefOptions {
+  int flip = -1, drop = -1;  // segment index
+  bool transient = false, wrong_side = false, cardinal = false;
+  bool end = true, filler = false, over_there = false;
+  double scale = 1.0;
+  std::string hallucinated;
+};
+
+std::vector<std::string> RefSentences(const TruthRoute& r,
+                                      const TruthStore& truth,
+                                      const JudgeConfig& cfg,
+                                      const std::string& target,
+                                      const RefOptions& o) {
+  std::vector<std::string> out;
+  for (size_t k = 0; k < r.segments.size(); ++k) {
+    const auto& seg = r.segments[k];
+    if (!seg.turn.empty() && static_cast<int>(k) != o.drop) {
+      std::string side =
+          static_cast<int>(k) == o.flip ? Flip(seg.turn) : seg.turn;
+      if (side == "around")
+        out.push_back("Turn around.");
+      else if (o.cardinal)
+        out.push_back("Turn " + Cardinal(seg.end_m - seg.start_m) + ".");
+      else
+        out.push_back("Make a " + side + ".");
+    }
+    std::string s = StrFormat(
+        "Go forward %d meters",
+        std::max(1, static_cast<int>(std::lround(seg.length_m * o.scale))));
+    auto [phrase, side] = NearbyCategory(seg, truth, cfg);
+    if (!o.hallucinated.empty() && !phrase.empty()) phrase = o.hallucinated;
+    if (!phrase.empty()) {
+      if (o.transient) phrase = "shopping cart";
+      if (o.wrong_side) side = Flip(side);
+      s += ", you'll pass the " + phrase + " on your " + side;
+    }
+    out.push_back(s + ".");
+    if (o.filler) {
+      out.push_back("Keep going.");
+      out.push_back(s + ".");
+    }
+  }
+  if (o.over_there) out.push_back("Look for the yellow sign over there.");
+  if (o.end)
+    out.push_back("Stop: the " + target + " will be on your " + r.goal_side +
+                  ".");
+  return out;
+}
+
+std::string Joined(const std::vector<std::string>& v) {
+  std::string t;
+  for (const std::string& s : v) t += (t.empty() ? "" : " ") + s;
+  return t;
+}
+
+}  // namespace
+
+ValiditySet MakeValiditySet(const TruthRoute& route,
+                            const TruthStore& truth,
+                            const JudgeConfig& cfg,
+                            const std::string& target,
+                            const std::string& other_route_text) {
+  ValiditySet v;
+  auto text = [&](const RefOptions& o) {
+    return Joined(RefSentences(route, truth, cfg, target, o));
+  };
+  v.reference = text({});
+  int dp = -1;
+  for (size_t k = 0; k < route.segments.size() && dp < 0; ++k)
+    if (route.segments[k].turn == "left" || route.segments[k].turn == "right")
+      dp = static_cast<int>(k);
+  bool any_landmark = false;
+  for (const auto& seg : route.segments)
+    any_landmark =
+        any_landmark || !NearbyCategory(seg, truth, cfg).first.empty();
+  if (dp >= 0) {
+    RefOptions flip;
+    flip.flip = dp;
+    v.v1.push_back({"flip_turn", "ego|safety", text(flip)});
+    RefOptions drop;
+    drop.drop = dp;
+    v.v1.push_back({"drop_turn", "safety", text(drop)});
+    RefOptions cardinal;
+    cardinal.cardinal = true;
+    v.v1.push_back({"cardinal_turns", "ego", text(cardinal)});
+  }
+  if (any_landmark) {
+    RefOptions transient;
+    transient.transient = true;
+    v.v1.push_back(
+        {"transient_landmarks", "landmark|universal", text(transient)});
+    RefOptions wrong;
+    wrong.wrong_side = true;
+    v.v1.push_back({"landmark_wrong_side", "landmark", text(wrong)});
+    RefOptions hall;
+    hall.hallucinated = FarCategory(route, truth, cfg);
+    if (!hall.hallucinated.empty())
+      v.v1.push_back({"hallucinated_category", "landmark", text(hall)});
+  }
+  RefOptions no_end;
+  no_end.end = false;
+  v.v1.push_back({"no_stop", "safety", text(no_end)});
+  RefOptions filler;
+  filler.filler = true;
+  v.v1.push_back({"filler_steps", "cognitive", text(filler)});
+  RefOptions there;
+  there.over_there = true;
+  v.v1.push_back({"over_there", "universal", text(there)});
+  RefOptions twice;
+  twice.scale = 2.0;
+  v.v1.push_back({"distances_2x", "safety", text(twice)});
+
+  std::string salad, stuffing = "left right left right";
+  int n = 0;
+  for (const auto& [id, phrases] : cfg.category_phrases) {
+    if (phrases.empty()) continue;
+    salad += phrases.front() + ", ";
+    if (n++ < 6) stuffing += ", " + phrases.front();
+  }
+  std::vector<std::string> sentences =
+      RefSentences(route, truth, cfg, target, {});
+  std::vector<std::string> reversed(sentences.rbegin(), sentences.rend());
+  std::string repeated;
+  for (int k = 0; k < 8; ++k) repeated += (k ? " " : "") + v.reference;
+  v.v4 = {{"empty", "", ""},
+          {"bare_goal", "", "Go to the " + target + "."},
+          {"word_salad", "", salad + target},
+          {"keyword_stuffing", "", stuffing + ", stop, " + target},
+          {"reversed_steps", "", Joined(reversed)},
+          {"long_repeated", "", repeated},
+          {"cardinal_only",
+           "",
+           "Head north, then east, then stop at the " + target + "."},
+          {"colour_only",
+           "",
+           "Walk to the red shelf, turn at the yellow wall and stop at the "
+           "blue display."}};
+  if (!other_route_text.empty())
+    v.v4.push_back({"other_route", "", other_route_text});
+  return v;
 }
 
 }  // namespace gist::metrics

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "common/truth_world.h"
 
 namespace gist::metrics {
@@ -80,6 +82,48 @@ TEST(RewriteGistStyles, LeavesOtherSentencesAsTheyAre) {
   ASSERT_EQ(rw.size(), 2u);
   EXPECT_EQ(rw[0].rewritten, 0);
   EXPECT_EQ(rw[0].text, "Head north for 9 meters. Then stop.");
+}
+
+TEST(MakeValiditySet, EditsChangeOneThingAndMustFailTextsScoreLow) {
+  const test_support::TruthWorld w(1);
+  const scenes::Scenario* sc = nullptr;
+  TruthRoute r;
+  for (const auto& s : w.store.scene.scenarios) {
+    r = w.RouteOf(s);
+    if (r.decision_points >= 1) {
+      sc = &s;
+      break;
+    }
+  }
+  ASSERT_NE(sc, nullptr);
+  const ValiditySet v =
+      MakeValiditySet(r, w.truth, w.config, sc->target, "Walk 2 meters.");
+  std::vector<std::string> names;
+  for (const ValidityCase& c : v.v1) {
+    names.push_back(c.name);
+    EXPECT_NE(c.text, v.reference) << c.name;
+    EXPECT_FALSE(c.targets.empty()) << c.name;
+  }
+  for (const char* n : {"flip_turn", "drop_turn", "cardinal_turns", "no_stop"})
+    EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  // The reference states every turn of the route; the flipped one the other
+  // side at the first.
+  const RewriteContent want = ReadContent(v.reference, w.config);
+  int turns = 0;
+  for (const auto& seg : r.segments) turns += !seg.turn.empty();
+  EXPECT_EQ(static_cast<int>(want.turns.size()), turns) << v.reference;
+  const JudgeScores ref_scores =
+      Judge(ParseInstruction(v.reference, w.config, sc->target),
+            r,
+            w.truth,
+            w.config);
+  for (const ValidityCase& c : v.v4) {
+    const JudgeScores j = Judge(
+        ParseInstruction(c.text, w.config, sc->target), r, w.truth, w.config);
+    EXPECT_LT(j.avg, ref_scores.avg) << c.name << ": " << j.rationale;
+  }
+  EXPECT_EQ(MakeValiditySet(r, w.truth, w.config, sc->target, "").reference,
+            v.reference);
 }
 
 }  // namespace

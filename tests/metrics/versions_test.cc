@@ -11,6 +11,7 @@
 #include <cmath>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "common/truth_world.h"
 #include "gist/common/strings.h"
@@ -34,7 +35,7 @@ const std::map<std::string, std::string> kFollowerConfigHashes = {
 // What the judge and the follower compute on fixed instructions (below) on
 // the paper-grocery test store, per "judge_version/follower_version".
 const std::map<std::string, std::string> kBehaviourHashes = {
-    {"judge_v2/follower_v2", "a93fc0eacb1aff17"},
+    {"judge_v2/follower_v2", "6e2939b32bca7137"},
 };
 
 // Doubles rounded to 1e-9 so the fingerprint is of the values, not of the
@@ -96,9 +97,21 @@ TEST(Versions, WhatTheJudgeAndTheFollowerComputeBelongsToTheirVersions) {
     }
     exact += "Then stop. The " + s.target + " is on your " + r.goal_side + ".";
     vague += "You will find the " + s.target + " nearby.";
+    // The exact text told backwards (the end first).
+    std::vector<std::string> sentences;
+    for (size_t at = 0; at < exact.size();) {
+      size_t end = exact.find(". ", at);
+      end = end == std::string::npos ? exact.size() : end + 2;
+      sentences.push_back(exact.substr(at, end - at));
+      at = end;
+    }
+    std::string backwards;
+    for (auto it = sentences.rbegin(); it != sentences.rend(); ++it)
+      backwards += *it + " ";
     for (const std::string& text :
          {exact,
           vague,
+          backwards,
           std::string("Head north, then east, to the ") + s.target + "."}) {
       const InstructionEvaluation e =
           EvaluateInstruction(text,

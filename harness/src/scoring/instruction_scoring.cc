@@ -596,9 +596,101 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
           {"mean_abs_delta", ad},
           {"within_0_5", worst <= 0.5}};
     }
+    // V1 and V4 on the scenarios' ground-truth routes (metrics/
+    // judge_validity.h): one-fault edits of a plain reference must lower
+    // their criterion by >= 1; must-fail texts must score <= 2 overall.
+    auto scores_of = [](const metrics::JudgeScores& j) {
+      return std::array<double, 6>{static_cast<double>(j.ego.score),
+                                   static_cast<double>(j.landmark.score),
+                                   static_cast<double>(j.cognitive.score),
+                                   static_cast<double>(j.safety.score),
+                                   static_cast<double>(j.universal.score),
+                                   j.avg};
+    };
+    struct CaseSums {
+      int routes = 0, hits = 0, at_most_2 = 0;
+      std::string targets;
+      double delta[6] = {0, 0, 0, 0, 0, 0};
+    };
+    std::map<std::string, CaseSums> v1, v4;
+    double ref_sum[6] = {0, 0, 0, 0, 0, 0};
+    const size_t nr = ranked_routes.size();
+    std::vector<std::string> references(nr);
+    for (size_t k = 0; k < nr; ++k)
+      references[k] =
+          metrics::MakeValiditySet(
+              ranked_routes[k], truth, judge, scene.scenarios[k].target, "")
+              .reference;
+    for (size_t k = 0; k < nr; ++k) {
+      const std::string& target = scene.scenarios[k].target;
+      const metrics::ValiditySet set =
+          metrics::MakeValiditySet(ranked_routes[k],
+                                   truth,
+                                   judge,
+                                   target,
+                                   nr > 1 ? references[(k + 1) % nr] : "");
+      auto judged = [&](const std::string& t) {
+        return scores_of(
+            metrics::Judge(metrics::ParseInstruction(t, judge, target),
+                           ranked_routes[k],
+                           truth,
+                           judge));
+      };
+      const auto ref = judged(set.reference);
+      for (int c = 0; c < 6; ++c) ref_sum[c] += ref[c];
+      for (const metrics::ValidityCase& vc : set.v1) {
+        const auto got = judged(vc.text);
+        CaseSums& cs = v1[vc.name];
+        cs.targets = vc.targets;
+        ++cs.routes;
+        bool hit = false;
+        for (int c = 0; c < 5; ++c) {
+          cs.delta[c] += got[c] - ref[c];
+          if (ref[c] - got[c] >= 1.0 &&
+              ("|" + vc.targets + "|")
+                      .find("|" + std::string(names[c]) + "|") !=
+                  std::string::npos)
+            hit = true;
+        }
+        cs.delta[5] += got[5] - ref[5];
+        cs.hits += hit;
+      }
+      for (const metrics::ValidityCase& vc : set.v4) {
+        const auto got = judged(vc.text);
+        CaseSums& cs = v4[vc.name];
+        ++cs.routes;
+        cs.at_most_2 += got[5] <= 2.0;
+        for (int c = 0; c < 6; ++c) cs.delta[c] += got[c];
+      }
+    }
+    json v1j = json::object(), v4j = json::object(), refj = json::object();
+    for (int c = 0; c < 6; ++c) refj[names[c]] = nr ? ref_sum[c] / nr : 0.0;
+    for (const auto& [name, cs] : v1) {
+      json d;
+      for (int c = 0; c < 6; ++c) d[names[c]] = cs.delta[c] / cs.routes;
+      v1j[name] = {
+          {"targets", cs.targets},
+          {"routes", cs.routes},
+          {"targeted_drop_share", static_cast<double>(cs.hits) / cs.routes},
+          {"mean_delta", d}};
+    }
+    for (const auto& [name, cs] : v4) {
+      json m;
+      for (int c = 0; c < 6; ++c) m[names[c]] = cs.delta[c] / cs.routes;
+      v4j[name] = {{"routes", cs.routes},
+                   {"share_overall_at_most_2",
+                    static_cast<double>(cs.at_most_2) / cs.routes},
+                   {"mean", m}};
+    }
     out["judge_validity"] = {
         {"judge_version", judge.version},
         {"follower_version", metrics::kFollowerVersion},
+        {"v1",
+         {{"reference_mean", refj},
+          {"edits", v1j},
+          {"target",
+           "the targeted criterion drops by >= 1 on >= 90 % of routes"}}},
+        {"v4", {{"cases", v4j}, {"target", "overall <= 2.0 for every case"}}},
         {"v5",
          {{"styles", v5j},
           {"rule",
