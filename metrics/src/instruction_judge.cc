@@ -1499,9 +1499,10 @@ JudgeScores Judge(const ParsedInstruction& ir,
     bool stopped = false;
     for (const Step& s : ir.steps) {
       if (s.kind == StepKind::kStop) stopped = true;
+      // A direction word alone after the stop describes where the target
+      // is ("straight ahead of you"), not a walk.
       if (stopped && (s.kind == StepKind::kTurn ||
-                      (s.kind == StepKind::kMove &&
-                       (s.distance_m || s.frame != DirFrame::kNone))))
+                      (s.kind == StepKind::kMove && s.distance_m)))
         steps_after_stop = true;
     }
   }
