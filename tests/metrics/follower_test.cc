@@ -337,6 +337,43 @@ TEST(Follower, PersonasApplyTheirOverridesAndABlindFollowerDoesWorse) {
   EXPECT_GT(b.navigation_error_m, s.navigation_error_m);
 }
 
+TEST(Follower, TurnMagnitudePicksAmongBranchesOnOneSide) {
+  // A junction 5 m ahead with two branches on the left, at 90° and 45°
+  // (and one straight on). The person turns by the prototype angle (90°
+  // plain, 45° for "bear left") plus the over-rotation and takes the branch
+  // nearest it: 90 + 17 → the 90° branch; 45 + 17 → the 45° one; a plain
+  // turn under-rotated by 40° (50°) → the 45° one. The goal is 5 m into the
+  // 90° branch; "Walk 4 meters" ends 1 m short of it.
+  scenes::Scene scene;
+  scene.aisle_graph.nodes = {{0, {0, 0}, "entrance"},
+                             {1, {0, 5}, "junction"},
+                             {2, {-5, 5}, "end"},
+                             {3, {-3.5, 8.5}, "end"},
+                             {4, {0, 10}, "end"}};
+  scene.aisle_graph.edges = {
+      {0, 1, 5.0}, {1, 2, 5.0}, {1, 3, 4.95}, {1, 4, 5.0}};
+  TruthStore truth;
+  truth.scene = &scene;
+  FollowTask task;
+  task.start = {Vector2d(0, 0), M_PI / 2};
+  task.route.polyline_m = {{0, 0}, {0, 5}, {-5, 5}};
+  task.route.goal_m = task.route.target_m = {-5, 5};
+  task.route.length_m = 10.0;
+  FollowerParams p = Noiseless();
+  p.turn_overshoot_mean_deg = 17.0;
+  auto follow = [&](const std::string& text) {
+    task.instruction = ParseInstruction(text, W().config, "X");
+    return Follow(task, truth, p).success;
+  };
+  EXPECT_DOUBLE_EQ(follow("Walk 5 meters. Turn left. Walk 4 meters. Stop."),
+                   1.0);
+  EXPECT_DOUBLE_EQ(follow("Walk 5 meters. Bear left. Walk 4 meters. Stop."),
+                   0.0);
+  p.turn_overshoot_mean_deg = -40.0;
+  EXPECT_DOUBLE_EQ(follow("Walk 5 meters. Turn left. Walk 4 meters. Stop."),
+                   0.0);
+}
+
 TEST(FollowerParams, JsonRoundTripUnknownKeysAndDefaults) {
   EXPECT_TRUE(FollowerParams{}.Validate());
   FollowerParams p;
