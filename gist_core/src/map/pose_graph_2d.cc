@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "gist/common/status.h"
+#include "gist/map/structure_axis.h"
 
 namespace gist::map {
 namespace {
@@ -37,7 +38,8 @@ struct RelativePoseCost {
   }
 };
 
-// a wrapped to [−π/4, π/4) (floor's derivative is zero, as Wrap's).
+// a wrapped to [−π/4, π/4) (floor's derivative is zero, as Wrap's): the
+// residual's WrapQuarterTurn, for Ceres' Jets.
 template <typename T>
 T WrapQuarter(const T& a) {
   using std::floor;
@@ -79,14 +81,15 @@ void PoseGraph2d::AddAxisConstraint(const AxisConstraint& c) {
   GIST_CHECK(c.sigma_rad > 0,
              "PoseGraph2d: standard deviations must be positive");
   if (!axis_)
-    axis_ = WrapQuarter(poses_[static_cast<size_t>(c.node)].yaw + c.local_rad);
+    axis_ =
+        WrapQuarterTurn(poses_[static_cast<size_t>(c.node)].yaw + c.local_rad);
   axis_constraints_.push_back(c);
 }
 
 double PoseGraph2d::AxisError(int k) const {
   const AxisConstraint& c = axis_constraints_[static_cast<size_t>(k)];
-  return WrapQuarter(poses_[static_cast<size_t>(c.node)].yaw + c.local_rad -
-                     axis_.value_or(0.0));
+  return WrapQuarterTurn(poses_[static_cast<size_t>(c.node)].yaw + c.local_rad -
+                         axis_.value_or(0.0));
 }
 
 double PoseGraph2d::Residual(int k) const {
@@ -154,7 +157,7 @@ PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
         std::isfinite(x[i][2]))
       poses_[i] = {x[i][0], x[i][1], WrapAngle(x[i][2])};
   }
-  if (axis_ && std::isfinite(axis)) axis_ = WrapQuarter(axis);
+  if (axis_ && std::isfinite(axis)) axis_ = WrapQuarterTurn(axis);
   return out;
 }
 

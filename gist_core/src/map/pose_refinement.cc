@@ -297,13 +297,13 @@ Status SliceNode(const capture::Capture& capture,
   }
   node->scan = ThinWeighted(points, o.resolution_m);
   if (o.structure_axis) {
-    node->axis = DominantAxis(node->scan,
-                              {o.axis_neighbour_radius_m,
-                               6,
-                               o.axis_max_thickness,
-                               o.axis_peak_window_deg,
-                               o.axis_min_lines,
-                               o.axis_min_support});
+    StructureAxisOptions axis;
+    axis.neighbour_radius_m = o.axis_neighbour_radius_m;
+    axis.max_thickness = o.axis_max_thickness;
+    axis.peak_window_deg = o.axis_peak_window_deg;
+    axis.min_lines = o.axis_min_lines;
+    axis.min_support = o.axis_min_support;
+    node->axis = DominantAxis(node->scan, axis);
   }
   return Ok();
 }
