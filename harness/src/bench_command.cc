@@ -33,6 +33,7 @@
 #include "gist/generators/store_generator.h"
 #include "gist/io/atomic_file.h"
 #include "gist/reports/bench_report.h"
+#include "tasks/task_pack.h"
 
 #ifndef GIST_VERSION
 #define GIST_VERSION "0.0.0"
@@ -289,6 +290,9 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   timings["map"] = map.record.value("seconds", 0.0);
   timings["map_stages"] = map.record.value("stages", json::object());
   map_lock->Release();
+  // Where gist tasks export and gist score find this run's stages.
+  if (auto s = tasks::WriteBenchStages(out, store_dir, capture_dir, map_dir); !s)
+    return fail(s.error());
   if (args.stop_after == "map") return 0;
 
   // evaluate

@@ -19,6 +19,8 @@ void AddSearchCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddLocalizeCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddServeCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 void AddSweepCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddTasksCommand(CLI::App& app, CliContext& ctx, int* exit_code);
+void AddScoreCommand(CLI::App& app, CliContext& ctx, int* exit_code);
 
 // Exit code of a command whose answer is a named "no" (gist route: no route;
 // gist localize: the frame showed no labels).

@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   gist::harness::AddServeCommand(app, ctx, &exit_code);
   gist::harness::AddBenchCommand(app, ctx, &exit_code);
   gist::harness::AddSweepCommand(app, ctx, &exit_code);
+  gist::harness::AddTasksCommand(app, ctx, &exit_code);
+  gist::harness::AddScoreCommand(app, ctx, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -17,6 +17,8 @@
 #include "gist/reports/map_figures.h"
 #include "gist/scenes/scene.h"
 #include "scoring/evaluators.h"
+#include "tasks/grading.h"
+#include "tasks/submission.h"
 
 namespace gist::harness {
 
@@ -222,6 +224,11 @@ Result<std::string> ScoreMapAgainstTruth(
   sctx.llm = llm;
   nlohmann::json timings = nlohmann::json::object();
   sctx.timings = &timings;
+  tasks::Submission answers;
+  answers.name = "GIST";
+  answers.description =
+      "gist map on the capture, with the simulated detector and labeller";
+  sctx.answers = &answers;
   struct Evaluator {
     const char* key;
     Result<nlohmann::json> (*run)(const ScoringContext&);
@@ -232,6 +239,47 @@ Result<std::string> ScoreMapAgainstTruth(
     GIST_ASSIGN_OR_RETURN(nlohmann::json block, e.run(sctx));
     if (!block.is_null()) doc[e.key] = std::move(block);
     lap(e.key);
+  }
+  // GIST's answers as a submission (MAP/submission/, what `gist tasks
+  // submission` hands out), graded from the files as `gist score` grades
+  // any system's.
+  answers.occupancy = built;
+  answers.graph = topology.graph;
+  if (semantic != nullptr) {
+    auto& products = answers.products.emplace();
+    for (const semantic::Product& p : semantic->products.products) {
+      if (!p.label.is_product || p.label.name.empty()) continue;
+      products.push_back({p.label.name,
+                          p.label.brand,
+                          p.label.category,
+                          p.position_m,
+                          p.sharp});
+    }
+  }
+  if (doc.contains("instructions") && doc["instructions"].contains("scenarios")) {
+    auto& texts = answers.instructions.emplace();
+    for (const auto& row : doc["instructions"]["scenarios"]) {
+      if (row.contains("gist") && row["gist"].contains("text"))
+        texts[row["id"].get<std::string>()] = row["gist"]["text"];
+    }
+  }
+  {
+    const std::filesystem::path sub = dir / "submission";
+    std::error_code ec;
+    std::filesystem::remove_all(sub, ec);
+    std::filesystem::create_directories(sub, ec);
+    if (ec) {
+      return IoError(sub.string() + ": cannot create folder: " + ec.message());
+    }
+    GIST_RETURN_IF_ERROR(tasks::WriteSubmission(answers, sub));
+    GIST_ASSIGN_OR_RETURN(const tasks::TaskTruth task_truth,
+                          tasks::LoadTaskTruth(capture_dir, dir, params.route));
+    GIST_ASSIGN_OR_RETURN(const tasks::TaskIds ids, tasks::IdsOf(task_truth));
+    GIST_ASSIGN_OR_RETURN(const tasks::Submission read,
+                          tasks::ReadSubmission(sub, ids));
+    GIST_ASSIGN_OR_RETURN(doc["tasks"],
+                          tasks::GradeSubmission(read, task_truth));
+    lap("tasks");
   }
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "metrics.json", doc.dump(1) + "\n"));

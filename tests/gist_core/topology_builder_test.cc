@@ -262,5 +262,77 @@ TEST(GraphIo, BadGraphJsonNamesTheEntry) {
   EXPECT_NE(g.error().message.find("hub"), std::string::npos);
 }
 
+TEST(GraphIo, GeoJsonRoundTripsAndReadsAForeignNav2Graph) {
+  Graph g;
+  const int a = g.AddNode({0, 0}, NodeKind::kEndpoint);
+  const int b = g.AddNode({3, 0}, NodeKind::kJunction);
+  const int c = g.AddNode({3, 4}, NodeKind::kTurn);
+  g.AddEdge(a, b);
+  g.AddEdge(c, b);
+  auto back = GraphFromGeoJson(GraphToGeoJson(g, "map"), "graph.geojson");
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  EXPECT_EQ(GraphToJson(*back).dump(), GraphToJson(g).dump());
+
+  // Another system's file: arbitrary ids, one directed edge, no kinds, a
+  // LineString, edges before the nodes they join.
+  const nlohmann::json foreign = nlohmann::json::parse(R"({
+    "type": "FeatureCollection",
+    "features": [
+      {"type": "Feature", "properties": {"id": 900, "startid": 17, "endid": 5},
+       "geometry": {"type": "LineString", "coordinates": [[0, 0], [2, 0]]}},
+      {"type": "Feature", "properties": {"id": 17},
+       "geometry": {"type": "Point", "coordinates": [0, 0]}},
+      {"type": "Feature", "properties": {"id": 5},
+       "geometry": {"type": "Point", "coordinates": [2, 0]}},
+      {"type": "Feature", "properties": {"id": 6},
+       "geometry": {"type": "Point", "coordinates": [2, 2]}},
+      {"type": "Feature", "properties": {"id": 901, "startid": 5, "endid": 6},
+       "geometry": {"type": "LineString", "coordinates": [[2, 0], [2, 2]]}}
+    ]})");
+  auto f = GraphFromGeoJson(foreign, "sub/graph.geojson");
+  ASSERT_TRUE(f.has_value()) << f.error().message;
+  ASSERT_EQ(f->num_nodes(), 3);
+  ASSERT_EQ(f->num_edges(), 2);
+  EXPECT_EQ(f->edge(0).a, 0);
+  EXPECT_EQ(f->edge(0).b, 1);
+  EXPECT_DOUBLE_EQ(f->edge(1).length_m, 2.0);
+  EXPECT_EQ(f->node(0).kind, NodeKind::kEndpoint);
+  EXPECT_EQ(f->node(1).kind, NodeKind::kTurn);
+}
+
+TEST(GraphIo, BadGeoJsonNamesTheFeature) {
+  nlohmann::json j = GraphToGeoJson(
+      [] {
+        Graph g;
+        g.AddNode({0, 0}, NodeKind::kEndpoint);
+        g.AddNode({1, 0}, NodeKind::kEndpoint);
+        g.AddEdge(0, 1);
+        return g;
+      }(),
+      "map");
+  auto expect_error = [](const nlohmann::json& doc, const std::string& what) {
+    auto g = GraphFromGeoJson(doc, "graph.geojson");
+    ASSERT_FALSE(g.has_value()) << what;
+    EXPECT_NE(g.error().message.find(what), std::string::npos)
+        << g.error().message;
+  };
+  nlohmann::json bad = j;
+  bad["features"][2]["properties"]["endid"] = 99;
+  expect_error(bad, "features[2].properties.endid = 99: no such node");
+  bad = j;
+  bad["features"][1]["properties"]["id"] = 0;
+  expect_error(bad, "features[1].properties.id = 0: repeated");
+  bad = j;
+  bad["features"][0]["geometry"]["coordinates"] = {1.0};
+  expect_error(bad, "features[0].geometry.coordinates");
+  bad = j;
+  bad["features"][0]["geometry"]["type"] = "Polygon";
+  expect_error(bad, "features[0].geometry.type = \"Polygon\"");
+  bad = j;
+  bad["features"][2]["properties"]["endid"] = 0;
+  expect_error(bad, "features[2]: an edge from a node to itself");
+  expect_error(nlohmann::json::array(), "expected a GeoJSON FeatureCollection");
+}
+
 }  // namespace
 }  // namespace gist::topology

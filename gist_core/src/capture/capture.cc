@@ -33,6 +33,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "gist/common/strings.h"
 #include "gist/io/bounded_read.h"
 
 #if defined(GIST_CORE_HAS_VIDEOIO)
@@ -96,27 +97,6 @@ std::string Printable(std::string_view s) {
     out += (c >= 0x20 && c < 0x7f) ? c : '?';
   }
   if (s.size() > 40) out += "...";
-  return out;
-}
-
-std::string_view Trim(std::string_view s) {
-  const auto is_space = [](char c) {
-    return c == ' ' || c == '\t' || c == '\r' || c == '\n';
-  };
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-std::vector<std::string_view> SplitFields(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    out.push_back(Trim(line.substr(start, comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
   return out;
 }
 

@@ -1,5 +1,9 @@
 #include "gist/topology/graph_io.h"
 
+#include <map>
+#include <optional>
+#include <set>
+
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 
@@ -134,6 +138,137 @@ nlohmann::json GraphToGeoJson(const Graph& graph, std::string_view frame) {
            {{"type", "name"},
             {"properties", {{"name", "urn:ogc:def:crs:EPSG::3857"}}}}},
           {"features", std::move(features)}};
+}
+
+Result<Graph> GraphFromGeoJson(const nlohmann::json& j,
+                               std::string_view source) {
+  const std::string root(source);
+  if (!j.is_object() || j.value("type", std::string()) != "FeatureCollection" ||
+      !j.contains("features") || !j["features"].is_array()) {
+    return ParseError(root +
+                      ": expected a GeoJSON FeatureCollection with an array "
+                      "\"features\"");
+  }
+  struct PendingNode {
+    Eigen::Vector2d p_m;
+    std::optional<NodeKind> kind;
+  };
+  std::vector<PendingNode> nodes;
+  std::map<int64_t, int> index_of;  // file id → position
+  std::set<int64_t> ids;            // every feature id (nodes and edges)
+  struct PendingEdge {
+    int64_t start = 0, end = 0;
+    std::string where;
+  };
+  std::vector<PendingEdge> edges;
+  const nlohmann::json& features = j["features"];
+  for (size_t i = 0; i < features.size(); ++i) {
+    const std::string where = StrFormat("%s: features[%zu]", root.c_str(), i);
+    const nlohmann::json& f = features[i];
+    if (!f.is_object() || !f.contains("geometry") || !f.contains("properties") ||
+        !f["geometry"].is_object() || !f["properties"].is_object()) {
+      return ParseError(where +
+                        ": expected a Feature with objects \"geometry\" and "
+                        "\"properties\"");
+    }
+    const nlohmann::json& g = f["geometry"];
+    const nlohmann::json& props = f["properties"];
+    const std::string type = g.value("type", std::string());
+    int64_t id = 0;
+    if (!props.contains("id") || !props["id"].is_number_integer())
+      return ParseError(where + ".properties.id: must be an integer");
+    id = props["id"].get<int64_t>();
+    if (!ids.insert(id).second) {
+      return ParseError(StrFormat(
+          "%s.properties.id = %lld: repeated (ids are unique across nodes and "
+          "edges)",
+          where.c_str(),
+          static_cast<long long>(id)));
+    }
+    if (type == "Point") {
+      const nlohmann::json& c = g.value("coordinates", nlohmann::json());
+      if (!c.is_array() || c.size() < 2 || !c[0].is_number() ||
+          !c[1].is_number()) {
+        return ParseError(where +
+                          ".geometry.coordinates: expected [x, y] in metres");
+      }
+      const Eigen::Vector2d p(c[0].get<double>(), c[1].get<double>());
+      if (!p.allFinite())
+        return ParseError(where + ".geometry.coordinates: not finite");
+      PendingNode n{p, std::nullopt};
+      if (props.contains("metadata")) {
+        const nlohmann::json& m = props["metadata"];
+        if (!m.is_object())
+          return ParseError(where + ".properties.metadata: must be an object");
+        if (m.contains("kind")) {
+          if (!m["kind"].is_string())
+            return ParseError(where +
+                              ".properties.metadata.kind: must be a string");
+          auto k = ParseKind(m["kind"].get<std::string>());
+          if (!k) {
+            return std::unexpected(
+                k.error().WithContext(where + ".properties.metadata.kind"));
+          }
+          n.kind = *k;
+        }
+      }
+      index_of[id] = static_cast<int>(nodes.size());
+      nodes.push_back(n);
+    } else if (type == "LineString" || type == "MultiLineString") {
+      PendingEdge e;
+      e.where = where;
+      for (const char* key : {"startid", "endid"}) {
+        if (!props.contains(key) || !props[key].is_number_integer()) {
+          return ParseError(where + ".properties." + key +
+                            ": must be an integer (a node's id)");
+        }
+      }
+      e.start = props["startid"].get<int64_t>();
+      e.end = props["endid"].get<int64_t>();
+      edges.push_back(std::move(e));
+    } else {
+      return ParseError(where + ".geometry.type = \"" + type +
+                        "\": expected Point (a node), LineString or "
+                        "MultiLineString (an edge)");
+    }
+  }
+  // Edges after every node: nav2 files may list them in any order.
+  std::vector<std::pair<int, int>> pairs;
+  std::set<std::pair<int, int>> seen;
+  std::vector<int> degree(nodes.size(), 0);
+  for (const PendingEdge& e : edges) {
+    int ends[2];
+    for (int k = 0; k < 2; ++k) {
+      const int64_t id = k == 0 ? e.start : e.end;
+      const auto it = index_of.find(id);
+      if (it == index_of.end()) {
+        return ParseError(StrFormat("%s.properties.%s = %lld: no such node",
+                                    e.where.c_str(),
+                                    k == 0 ? "startid" : "endid",
+                                    static_cast<long long>(id)));
+      }
+      ends[k] = it->second;
+    }
+    if (ends[0] == ends[1]) {
+      return ParseError(e.where + ": an edge from a node to itself");
+    }
+    const std::pair<int, int> key{std::min(ends[0], ends[1]),
+                                  std::max(ends[0], ends[1])};
+    if (!seen.insert(key).second) continue;  // the reverse of an earlier one
+    pairs.emplace_back(ends[0], ends[1]);
+    ++degree[ends[0]];
+    ++degree[ends[1]];
+  }
+  Graph graph;
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const NodeKind kind = nodes[i].kind ? *nodes[i].kind
+                          : degree[i] == 1 ? NodeKind::kEndpoint
+                          : degree[i] == 2 ? NodeKind::kTurn
+                                           : NodeKind::kJunction;
+    graph.AddNode(nodes[i].p_m, kind);
+  }
+  for (const auto& [a, b] : pairs) graph.AddEdge(a, b);
+  return graph;
 }
 
 std::string GraphToGraphMl(const Graph& graph) {

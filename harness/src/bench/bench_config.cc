@@ -127,7 +127,7 @@ StageKeys MakeStageKeys(const json& doc,
               {"options", render_params},
               {"seed", seed}};
   k.map = {{"stage", "map"},
-           {"cache_version", kCacheVersion},
+           {"cache_version", kMapCacheVersion},
            {"gist_version", gist_version},
            {"upstream", StageHash(k.render)},
            {"config", doc["map"]},

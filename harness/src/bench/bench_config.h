@@ -24,6 +24,10 @@ namespace gist::harness::bench {
 // Bumped when a stage's output for equal parameters changes meaning (a new
 // file layout), so old cache entries are not reused.
 inline constexpr int kCacheVersion = 1;
+// The map stage's own: bumped when what the stage writes changes for the same
+// configuration (2: MAP/submission/, MAP/drift_walk/ and metrics.json
+// "tasks" for gist tasks and gist score).
+inline constexpr int kMapCacheVersion = 2;
 
 // What the configuration is made of, as on bench's command line.
 struct ConfigRequest {

@@ -11,13 +11,13 @@
 //              rendered after inventory drift (10 % of placements moved,
 //              5 % sold out, 10 % substituted), scored on its shelf-facing
 //              frames against the first walk's map
+//              (kept in MAP/drift_walk/: the task pack's localization
+//              queries and their truth)
 //   particle_filter the filter over every frame of the second walk, its
 //              error over time against the one-shot top-1 on the same frames
 //   aliasing   the mirrored share of top-1 errors over frames_200
 // Cheap stores stay cheap: a capture of fewer than small_capture_frames
 // frames (ci-small in CI) scores 10 / 40 frames and a 40-frame second walk.
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <numbers>
@@ -35,6 +35,7 @@
 #include "gist/metrics/localization_metrics.h"
 #include "gist/reports/localization_figure.h"
 #include "scoring/evaluators.h"
+#include "tasks/submission.h"
 
 namespace gist::harness {
 namespace {
@@ -54,15 +55,6 @@ struct LocalizationEval {
   localize::LocalizerOptions localizer;
   localize::ParticleFilterOptions filter;
   metrics::LocalizationScoreOptions score;
-};
-
-// Removes a temporary folder when it goes out of scope.
-struct TempDir {
-  fs::path path;
-  ~TempDir() {
-    std::error_code ec;
-    if (!path.empty()) fs::remove_all(path, ec);
-  }
 };
 
 struct Scored {
@@ -243,10 +235,11 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
   GIST_ASSIGN_OR_RETURN(generators::RenderOptions first_walk,
                         FirstWalkRender(ctx.capture_dir, &first_seed));
   first_walk.threads = 0;
-  TempDir tmp{fs::temp_directory_path() /
-              StrFormat("gist-drift-walk-%d", static_cast<int>(getpid()))};
+  // Kept in the bundle: the task pack's localization queries
+  // (gist tasks export) and their truth (gist score).
+  const fs::path walk_dir = ctx.out_dir / "drift_walk";
   std::error_code ec;
-  fs::remove_all(tmp.path, ec);
+  fs::remove_all(walk_dir, ec);
   GIST_ASSIGN_OR_RETURN(generators::DriftWalk walk,
                         generators::RenderDriftWalk(ctx.store->scene,
                                                     ctx.store->catalogue,
@@ -254,15 +247,15 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
                                                     first_seed,
                                                     eval.walk,
                                                     eval.seed,
-                                                    tmp.path / "scene",
-                                                    tmp.path / "capture",
+                                                    walk_dir / "scene",
+                                                    walk_dir / "capture",
                                                     *ctx.progress));
   GIST_ASSIGN_OR_RETURN(capture::Capture walk_capture,
-                        capture::Capture::Open(tmp.path / "capture"));
+                        capture::Capture::Open(walk_dir / "capture"));
   GIST_ASSIGN_OR_RETURN(metrics::TruePoses walk_truth,
-                        metrics::ReadTruePoses(tmp.path / "capture"));
+                        metrics::ReadTruePoses(walk_dir / "capture"));
   GIST_ASSIGN_OR_RETURN(std::vector<SensorBackends> walk_sensors,
-                        SensorsPerWorker(tmp.path / "capture", ctx, workers));
+                        SensorsPerWorker(walk_dir / "capture", ctx, workers));
   std::vector<int> all_walk(walk_capture.size());
   for (int i = 0; i < walk_capture.size(); ++i) all_walk[i] = i;
   GIST_ASSIGN_OR_RETURN(Scored walk_scored,
@@ -281,6 +274,14 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
   std::vector<metrics::LocalizedFrame> walk_facing_rows;
   for (int f : walk_facing) walk_facing_rows.push_back(walk_scored.rows[f]);
   const auto walk_table = metrics::SummariseOneShot(walk_facing_rows);
+  if (ctx.answers != nullptr) {
+    auto& answers = ctx.answers->localization.emplace();
+    for (int i = 0; i < walk_capture.size(); ++i) {
+      const auto& q = walk_scored.queries[i];
+      if (q.status != localize::QueryStatus::kOk) continue;
+      for (const auto& h : q.top) answers[i].push_back({h.p_m, h.heading_rad});
+    }
+  }
 
   // The particle filter over the second walk, on its own (drifting)
   // odometry.

@@ -22,6 +22,10 @@ class ChatClient;
 
 namespace gist::harness {
 
+namespace tasks {
+struct Submission;
+}
+
 // The model back ends the instruction scoring adds (gist map --instructions
 // llm, --judge llm); a null client: none.
 struct LlmScoring {
@@ -53,6 +57,9 @@ struct ScoringContext {
   // stay out of metrics.json, which is byte-identical for the same inputs.
   nlohmann::json* timings = nullptr;
   LlmScoring llm;
+  // GIST's answers to the task pack's tasks (tasks/submission.h), filled by
+  // the evaluators that produce them (search, localization); null: none.
+  tasks::Submission* answers = nullptr;
 };
 
 }  // namespace gist::harness

@@ -11,6 +11,7 @@
 #include "gist/semantic/search.h"
 #include "gist/semantic/search_route.h"
 #include "scoring/evaluators.h"
+#include "tasks/submission.h"
 
 namespace gist::harness {
 namespace {
@@ -63,6 +64,21 @@ Result<nlohmann::json> ScoreSearchQueries(const ScoringContext& ctx) {
     run.query = &q;
     run.answer = std::move(answer);
     if (route.plan && route.plan->ok()) run.route_m = route.plan->length_m;
+    if (ctx.answers != nullptr) {
+      if (!ctx.answers->search) ctx.answers->search.emplace();
+      tasks::SubmittedAnswer a{.query = q.id, .route_m = run.route_m};
+      for (const semantic::SearchTarget& t : run.answer.targets) {
+        if (t.kind == semantic::TargetKind::kProduct) {
+          a.targets.push_back({tasks::TargetKind::kProduct,
+                               run.answer.hits[t.hit].name,
+                               t.position_m});
+        } else if (t.kind == semantic::TargetKind::kZone) {
+          a.targets.push_back(
+              {tasks::TargetKind::kZone, t.zone_name, t.position_m});
+        }
+      }
+      ctx.answers->search->push_back(std::move(a));
+    }
     runs.push_back(std::move(run));
   }
   metrics::SearchTruth truth;

@@ -26,4 +26,18 @@ Result<Graph> GraphFromJson(const nlohmann::json& j, std::string_view source);
 nlohmann::json GraphToGeoJson(const Graph& graph, std::string_view frame);
 std::string GraphToGraphMl(const Graph& graph);
 
+// Reads a nav2 Route Server GeoJSON graph, as GraphToGeoJson writes it or as
+// another system exports it. Strict: a FeatureCollection whose features are
+// Points (nodes: properties.id an integer unique across the file, optional
+// properties.frame, properties.metadata.kind one of junction, turn,
+// endpoint) and LineStrings or MultiLineStrings (edges: properties.startid
+// and .endid naming distinct nodes). Node ids may be any integers; nodes
+// keep their order of appearance and get ids 0..n-1. nav2's two directed
+// edges of a pair become one undirected edge (in the order of the first);
+// an edge's length is the straight distance between its nodes (geometry and
+// cost are not read). A node without a kind gets it from its degree
+// (1 endpoint, 2 turn, otherwise junction). Errors name `source` and the
+// feature: "graph.geojson: features[12].properties.endid = 99: no such node".
+Result<Graph> GraphFromGeoJson(const nlohmann::json& j, std::string_view source);
+
 }  // namespace gist::topology
