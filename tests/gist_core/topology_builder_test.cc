@@ -329,6 +329,9 @@ TEST(GraphIo, BadGeoJsonNamesTheFeature) {
   bad["features"][0]["geometry"]["type"] = "Polygon";
   expect_error(bad, "features[0].geometry.type = \"Polygon\"");
   bad = j;
+  bad["features"][0]["properties"]["frame"] = "odom";
+  expect_error(bad, "features[0].properties.frame = \"odom\": expected \"map\"");
+  bad = j;
   bad["features"][2]["properties"]["endid"] = 0;
   expect_error(bad, "features[2]: an edge from a node to itself");
   expect_error(nlohmann::json::array(), "expected a GeoJSON FeatureCollection");

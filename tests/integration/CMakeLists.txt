@@ -20,8 +20,13 @@ set(GIST_CI_SMALL ${CMAKE_CURRENT_BINARY_DIR}/ci_small)
 add_test(NAME cli.map COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/map_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL})
 set_tests_properties(cli.map PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_SETUP ci_small_map)
 
-add_test(NAME cli.bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_SOURCE_DIR}/bench_ci_small_bounds.json)
-set_tests_properties(cli.bench PROPERTIES LABELS integration TIMEOUT 900)
+# cli.bench keeps its first ci-small bench folder: the ci_small_bench fixture
+# that cli.tasks exports a task pack from and scores submissions against.
+set(GIST_CI_SMALL_BENCH ${CMAKE_CURRENT_BINARY_DIR}/ci_small_bench)
+add_test(NAME cli.bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli_test.sh $<TARGET_FILE:gist> ${CMAKE_CURRENT_SOURCE_DIR}/bench_ci_small_bounds.json ${GIST_CI_SMALL_BENCH})
+set_tests_properties(cli.bench PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_SETUP ci_small_bench)
+add_test(NAME cli.tasks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tasks_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL_BENCH})
+set_tests_properties(cli.tasks PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_bench)
 
 add_test(NAME cli.search COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/search_cli_test.sh $<TARGET_FILE:gist> ${GIST_CI_SMALL}/map)
 set_tests_properties(cli.search PROPERTIES LABELS integration TIMEOUT 900 FIXTURES_REQUIRED ci_small_map)

@@ -3,10 +3,14 @@
 # figures against committed lower bounds (a regression gate, not a timed
 # test), the report files, stage caching (a changed map parameter re-maps
 # without re-rendering), --compare, and bad input that exits 1 with one line
-# and leaves no results.json.
+# and leaves no results.json. The first run's folder is kept in $3 (the
+# ci_small_bench fixture, which cli.tasks reads).
 set -uo pipefail
 gist=$1
 bounds=$2
+keep=$3
+rm -rf "$keep"
+mkdir -p "$(dirname "$keep")"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
@@ -14,20 +18,20 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 "$gist" bench --help | grep -q -- '--compare' || fail "bench --help"
 
-"$gist" bench --preset ci-small --seed 1 --every 60 --out "$work/b" 2>"$work/log1.txt" ||
+"$gist" bench --preset ci-small --seed 1 --every 60 --out "$keep" 2>"$work/log1.txt" ||
   fail "bench: $(cat "$work/log1.txt")"
 for f in results.json report.md report.html tables/headline.csv tables/map_quality.csv \
          tables/keyframes.csv tables/timings.csv figures/occupancy.png figures/topology.png \
          figures/products.png figures/store.png; do
-  [ -s "$work/b/$f" ] || fail "missing $f"
+  [ -s "$keep/$f" ] || fail "missing $f"
 done
-grep -q '<html lang="en">' "$work/b/report.html" || fail "report.html lang"
-grep -q 'src="data:image/png;base64,' "$work/b/report.html" || fail "report.html embeds no image"
-grep -q '<th scope="col">' "$work/b/report.html" || fail "report.html table headers"
+grep -q '<html lang="en">' "$keep/report.html" || fail "report.html lang"
+grep -q 'src="data:image/png;base64,' "$keep/report.html" || fail "report.html embeds no image"
+grep -q '<th scope="col">' "$keep/report.html" || fail "report.html table headers"
 grep -q 'render: [0-9]* frames' "$work/log1.txt" || fail "first run did not render: $(cat "$work/log1.txt")"
 
 # Keys, pending capabilities as null, and the committed lower bounds.
-python3 - "$work/b/results.json" "$bounds" <<'PY' || fail "results.json keys or bounds"
+python3 - "$keep/results.json" "$bounds" <<'PY' || fail "results.json keys or bounds"
 import json, sys
 r = json.load(open(sys.argv[1]))
 b = json.load(open(sys.argv[2]))
@@ -81,17 +85,17 @@ sys.exit(1 if bad else 0)
 PY
 
 # A changed mapping parameter: store and capture come from the cache.
-"$gist" bench --preset ci-small --seed 1 --every 60 --out "$work/b" \
+"$gist" bench --preset ci-small --seed 1 --every 60 --out "$work/b" --cache "$keep/cache" \
   --set topology.merge_radius_m=0.8 2>"$work/log2.txt" || fail "bench rerun: $(cat "$work/log2.txt")"
 grep -q 'generate: cached' "$work/log2.txt" || fail "rerun regenerated: $(cat "$work/log2.txt")"
 grep -q 'render: cached' "$work/log2.txt" || fail "rerun re-rendered: $(cat "$work/log2.txt")"
 grep -q 'map: cached' "$work/log2.txt" && fail "rerun did not re-map after a map parameter changed"
 grep -q '"merge_radius_m": 0.8' "$work/b/results.json" || fail "effective config not in results.json"
-[ "$(ls -d "$work/b/cache/render-"* | wc -l)" -eq 1 ] || fail "more than one render in the cache"
-ls "$work/b/cache" | grep -q partial && fail "staging folders left in the cache"
+[ "$(ls -d "$keep/cache/render-"* | wc -l)" -eq 1 ] || fail "more than one render in the cache"
+ls "$keep/cache" | grep -q partial && fail "staging folders left in the cache"
 
 # --compare: a table of the numeric keys, exit 0.
-cp "$work/b/results.json" "$work/b2.json"
+cp "$keep/results.json" "$work/b2.json"
 "$gist" bench --compare "$work/b2.json" "$work/b/results.json" >"$work/cmp.txt" || fail "compare exit code"
 grep -q '^occupancy.iou_occupied ' "$work/cmp.txt" || fail "compare: no occupancy.iou_occupied row"
 grep -q '^config.map.topology.merge_radius_m ' "$work/cmp.txt" || fail "compare: no config row"

@@ -196,6 +196,12 @@ Result<Graph> GraphFromGeoJson(const nlohmann::json& j,
       if (!p.allFinite())
         return ParseError(where + ".geometry.coordinates: not finite");
       PendingNode n{p, std::nullopt};
+      if (props.contains("frame") &&
+          (!props["frame"].is_string() || props["frame"] != "map")) {
+        return ParseError(where + ".properties.frame = " + props["frame"].dump() +
+                          ": expected \"map\" (nodes in metres in the map "
+                          "frame)");
+      }
       if (props.contains("metadata")) {
         const nlohmann::json& m = props["metadata"];
         if (!m.is_object())

@@ -128,7 +128,17 @@ json GradeMapping(const Submission& s, const TaskTruth& truth) {
   if (s.occupancy && s.graph) {
     const auto rows =
         metrics::ScoreScenarios(*s.graph, *s.occupancy, scene, truth.route);
-    out["scenarios"] = metrics::ToJson(metrics::Summarise(rows));
+    json summary = metrics::ToJson(metrics::Summarise(rows));
+    // Reach over no routed scenario is no figure (not 0 m).
+    if (summary["routed"] == 0) {
+      for (const char* k : {"mean_reach_m",
+                            "max_reach_m",
+                            "mean_reach_no_virtual_m",
+                            "max_reach_no_virtual_m",
+                            "mean_abs_distance_error_m"})
+        summary[k] = nullptr;
+    }
+    out["scenarios"] = std::move(summary);
   }
   return out;
 }
