@@ -20,9 +20,14 @@ before=$(snapshot "$bench")
 "$gist" tasks export "$bench" --out "$work/pack" 2>"$work/log.txt" ||
   fail "export: $(cat "$work/log.txt")"
 for f in tasks.json capture/odometry.csv capture/camera_matrix.csv search/queries.json \
-         localization/walk/odometry.csv; do
+         localization/walk/frames.csv localization/walk/camera_matrix.csv; do
   [ -s "$work/pack/$f" ] || fail "pack: missing $f"
 done
+# The localization queries carry no pose.
+[ ! -e "$work/pack/localization/walk/odometry.csv" ] && [ ! -e "$work/pack/localization/walk/imu.csv" ] ||
+  fail "the localization walk carries its poses"
+head -1 "$work/pack/localization/walk/frames.csv" | grep -qx 'timestamp,frame,fx,fy,cx,cy' ||
+  fail "frames.csv header: $(head -1 "$work/pack/localization/walk/frames.csv")"
 [ -z "$(find "$work/pack" -name ground_truth -o -name 'scene.json' -o -name 'poses.csv' \
        -o -name 'instances*' -o -name 'catalogue.json')" ] || fail "the pack holds ground truth"
 python3 - "$work/pack" <<'PY' || fail "pack contents"

@@ -37,33 +37,6 @@ json Rate(int k, int n) { return n > 0 ? json(double(k) / n) : json(nullptr); }
 
 json NumberOrNull(double v) { return std::isfinite(v) ? json(v) : json(); }
 
-// The grid moved into the truth's frame: the same resolution, axis-aligned
-// around the moved cells, each cell the nearest source cell.
-map::OccupancyGrid MoveGrid(const map::OccupancyGrid& g,
-                            const FloorTransform& t) {
-  const double res = g.resolution_m();
-  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
-  for (int cx : {0, g.width()}) {
-    for (int cy : {0, g.height()}) {
-      const Eigen::Vector2d p =
-          t.Apply(g.origin_m() + Eigen::Vector2d(cx * res, cy * res));
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-  }
-  const int w = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / res)));
-  const int h = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / res)));
-  map::OccupancyGrid out(w, h, res, lo, map::Cell::kUnknown);
-  const FloorTransform inv = t.Inverse();
-  for (int row = 0; row < h; ++row) {
-    for (int col = 0; col < w; ++col) {
-      const Eigen::Vector2i c = g.CellOf(inv.Apply(out.CenterOf(col, row)));
-      if (g.Contains(c.x(), c.y())) out.set(col, row, g.at(c.x(), c.y()));
-    }
-  }
-  return out;
-}
-
 // The submission in the truth's frame.
 Submission Aligned(const Submission& s, const FloorTransform& t) {
   if (t.identity()) return s;
@@ -405,6 +378,31 @@ FloorTransform FloorTransform::Inverse() const {
   const double c = std::cos(-yaw_rad), s = std::sin(-yaw_rad);
   inv.t_m = -Eigen::Vector2d(c * t_m.x() - s * t_m.y(), s * t_m.x() + c * t_m.y());
   return inv;
+}
+
+map::OccupancyGrid MoveGrid(const map::OccupancyGrid& g,
+                            const FloorTransform& t) {
+  const double res = g.resolution_m();
+  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  for (int cx : {0, g.width()}) {
+    for (int cy : {0, g.height()}) {
+      const Eigen::Vector2d p =
+          t.Apply(g.origin_m() + Eigen::Vector2d(cx * res, cy * res));
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  }
+  const int w = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / res)));
+  const int h = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / res)));
+  map::OccupancyGrid out(w, h, res, lo, map::Cell::kUnknown);
+  const FloorTransform inv = t.Inverse();
+  for (int row = 0; row < h; ++row) {
+    for (int col = 0; col < w; ++col) {
+      const Eigen::Vector2i c = g.CellOf(inv.Apply(out.CenterOf(col, row)));
+      if (g.Contains(c.x(), c.y())) out.set(col, row, g.at(c.x(), c.y()));
+    }
+  }
+  return out;
 }
 
 Result<TaskTruth> LoadTaskTruth(const fs::path& capture_dir,

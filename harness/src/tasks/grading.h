@@ -61,6 +61,12 @@ struct FloorTransform {
   FloorTransform Inverse() const;
 };
 
+// `grid` moved by `t`: the same resolution, axis-aligned around the moved
+// cells, each cell the value of the source cell its centre falls in
+// (unknown outside). Exact for a translation by whole cells.
+map::OccupancyGrid MoveGrid(const map::OccupancyGrid& grid,
+                            const FloorTransform& t);
+
 // What the graders compare against: the store and the second walk, read
 // from a bench run's folders.
 struct TaskTruth {

@@ -1,6 +1,8 @@
 #include "tasks/task_pack.h"
 
 #include <numbers>
+#include <set>
+#include <sstream>
 #include <system_error>
 
 #include "gist/bundle/map_bundle.h"
@@ -19,9 +21,11 @@ using nlohmann::json;
 constexpr int kStagesFormatVersion = 1;
 
 // Mirrors `from` into `to` (files as hard links, copies across file
-// systems), leaving out `skip` (a top-level folder name) and gist's
-// output markers.
-Status LinkTree(const fs::path& from, const fs::path& to, const std::string& skip) {
+// systems), leaving out the top-level entries `skip` and gist's output
+// markers.
+Status LinkTree(const fs::path& from,
+                const fs::path& to,
+                const std::set<std::string>& skip) {
   std::error_code ec;
   fs::create_directories(to, ec);
   if (ec) return IoError(to.string() + ": cannot create folder: " + ec.message());
@@ -30,7 +34,7 @@ Status LinkTree(const fs::path& from, const fs::path& to, const std::string& ski
        it.increment(ec)) {
     const fs::path rel = fs::relative(it->path(), from, ec);
     if (ec) break;
-    if (it.depth() == 0 && rel == skip) {
+    if (it.depth() == 0 && skip.count(rel.string())) {
       it.disable_recursion_pending();
       continue;
     }
@@ -65,6 +69,38 @@ Status WriteInto(const fs::path& path, const std::string& text) {
                    ": cannot create folder: " + ec.message());
   }
   return io::WriteFileAtomic(path, text);
+}
+
+// The second walk's frames without their poses: frames.csv keeps the
+// timestamp and the intrinsics of odometry.csv ("timestamp, frame, x, y, z,
+// qx, qy, qz, qw[, fx, fy, cx, cy, ...]") and drops the pose.
+Status WriteWalkFrames(const fs::path& capture, const fs::path& dir) {
+  GIST_ASSIGN_OR_RETURN(
+      const std::string text,
+      io::ReadFileBounded(capture / "odometry.csv", uint64_t{256} << 20, "odometry CSV"));
+  std::istringstream in(text);
+  std::string line, out;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (Trim(line).empty()) continue;
+    const std::vector<std::string_view> f = SplitFields(line);
+    if (f.size() < 9) {
+      return ParseError((capture / "odometry.csv").string() +
+                        ": a line of fewer than 9 fields");
+    }
+    if (header) {
+      out += f.size() >= 13 ? "timestamp,frame,fx,fy,cx,cy\n" : "timestamp,frame\n";
+      header = false;
+      continue;
+    }
+    for (size_t k : {0, 1, 9, 10, 11, 12}) {
+      if (k >= 9 && f.size() < 13) break;
+      if (k > 0) out.push_back(',');
+      out.append(f[k].begin(), f[k].end());
+    }
+    out.push_back('\n');
+  }
+  return io::WriteFileAtomic(dir / "frames.csv", out);
 }
 
 }  // namespace
@@ -142,7 +178,8 @@ Status ExportTaskPack(const BenchRun& run,
                       const TaskTruth& truth,
                       const fs::path& dir) {
   const scenes::Scene& scene = truth.store.scene;
-  GIST_RETURN_IF_ERROR(LinkTree(run.capture_dir, dir / "capture", "ground_truth"));
+  GIST_RETURN_IF_ERROR(
+      LinkTree(run.capture_dir, dir / "capture", {"ground_truth"}));
   GIST_ASSIGN_OR_RETURN(const TaskIds ids, IdsOf(truth));
   json tasks = json::object();
   tasks["mapping"] = {
@@ -175,14 +212,18 @@ Status ExportTaskPack(const BenchRun& run,
         {"submit", {"search.json", "products.json (for 'mapped')"}}};
   }
   if (truth.walk_frames > 0) {
-    GIST_RETURN_IF_ERROR(LinkTree(run.map_dir / "drift_walk" / "capture",
+    // No poses: not the odometry (which starts at the walk's true pose in
+    // a simulated capture), not the IMU.
+    const fs::path walk = run.map_dir / "drift_walk" / "capture";
+    GIST_RETURN_IF_ERROR(LinkTree(walk,
                                   dir / "localization" / "walk",
-                                  "ground_truth"));
+                                  {"ground_truth", "odometry.csv", "imu.csv"}));
+    GIST_RETURN_IF_ERROR(WriteWalkFrames(walk, dir / "localization" / "walk"));
     tasks["localization"] = {
         {"description",
          "Localize each frame of the second walk (taken after the store's "
-         "inventory drifted) against your map of the first: up to k ranked "
-         "poses per frame"},
+         "inventory drifted) against your map of the first, one frame at a "
+         "time (the frames carry no pose): up to k ranked poses per frame"},
         {"inputs", {"capture/", "localization/walk/"}},
         {"frames", truth.walk_frames},
         {"submit", {"localization.csv"}}};

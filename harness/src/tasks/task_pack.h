@@ -10,9 +10,11 @@
 //                                   confidence, camera matrix, odometry, IMU
 //                                   (no ground_truth/)
 //   PACK/localization/walk/         the second walk through the drifted
-//                                   store: the localization queries (frames
-//                                   0..n-1, with their own odometry; no
-//                                   ground_truth/)
+//                                   store: the localization queries, frames
+//                                   0..n-1 (rgb/, depth/, confidence/,
+//                                   camera_matrix.csv, frames.csv with each
+//                                   frame's timestamp and intrinsics; no
+//                                   pose, no IMU, no ground_truth/)
 //   PACK/search/queries.json        [{"id", "text"}]: what a shopper types
 //   PACK/instructions/scenarios.json
 //                                   [{"id", "target", "start": {"position_m",
