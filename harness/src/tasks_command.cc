@@ -5,7 +5,8 @@
 //   gist tasks export BENCH_OUT --out PACK
 //   gist tasks submission BENCH_OUT --out DIR      GIST's own answers
 //   gist map PACK/capture --out MAP                 (any system's map)
-//   gist tasks baseline PACK --map MAP --out DIR   geometry only, random poses
+//   gist tasks baseline PACK --map MAP --out DIR   geometry only, random
+//                                                  poses, "Find X."
 //   gist score PACK --truth BENCH_OUT --submission DIR
 //
 // Formats: tasks/task_pack.h (the pack), tasks/submission.h (a submission).
@@ -102,8 +103,9 @@ int RunSubmission(const TasksArgs& args, CliContext& ctx) {
   return 0;
 }
 
-// A floor for every table: the map's geometry without products, and a
-// localizer that draws poses uniformly over the map's free cells.
+// A floor for every table: the map's geometry without products, a localizer
+// that draws poses uniformly over the map's free cells, and instructions
+// that name the target and nothing else.
 int RunBaseline(const TasksArgs& args, CliContext& ctx) {
   RemoveStagingOnInterrupt();
   auto fail = [&](const Error& e) { return ctx.Fail("tasks baseline", e); };
@@ -115,10 +117,11 @@ int RunBaseline(const TasksArgs& args, CliContext& ctx) {
       .kind = "submission", .inputs = {args.pack, args.map}, .force = args.force};
   if (auto s = io::ClaimOutputFolder(args.out, options); !s) return fail(s.error());
   tasks::Submission s;
-  s.name = "Baseline: geometry only, random poses";
+  s.name = "Baseline: geometry only, random poses, target name only";
   s.description = StrFormat(
       "the occupancy and graph of %s, no products; %d poses per frame drawn "
-      "uniformly over its free cells (seed %llu)",
+      "uniformly over its free cells (seed %llu); instructions that name "
+      "the target only",
       args.map.c_str(),
       args.hypotheses,
       static_cast<unsigned long long>(args.seed));
@@ -144,6 +147,11 @@ int RunBaseline(const TasksArgs& args, CliContext& ctx) {
             {free[i], rng.Uniform(-std::numbers::pi, std::numbers::pi)});
       }
     }
+  }
+  if (!pack->ids.scenarios.empty()) {
+    auto& texts = s.instructions.emplace();
+    for (size_t i = 0; i < pack->ids.scenarios.size(); ++i)
+      texts[pack->ids.scenarios[i]] = "Find " + pack->scenario_targets[i] + ".";
   }
   auto stage = io::StagedDirectory::Create(args.out, options);
   if (!stage) return fail(stage.error());
@@ -199,8 +207,9 @@ void AddTasksCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
 
   CLI::App* base = cmd->add_subcommand(
       "baseline",
-      "Write the baseline submission: a map's geometry (no products) and "
-      "random poses for the pack's localization frames");
+      "Write the baseline submission: a map's geometry (no products), random "
+      "poses for the pack's localization frames, instructions that only name "
+      "the target");
   base->add_option("pack", args->pack, "The task pack")
       ->required()
       ->check(NonEmptyPath());

@@ -63,7 +63,7 @@ PY
 "$gist" score "$work/pack" --truth "$bench" --submission "$work/gist" --submission "$work/base" \
   --out "$work/sc" >"$work/report.txt" 2>"$work/log.txt" || fail "score with the baseline: $(cat "$work/log.txt")"
 [ -s "$work/sc/report.md" ] && [ -s "$work/sc/score.json" ] || fail "score --out wrote no report"
-grep -q '^| Baseline: geometry only, random poses | not submitted |' "$work/report.txt" ||
+grep -q '^| Baseline: geometry only, random poses, target name only | not submitted |' "$work/report.txt" ||
   fail "the baseline's product row is not 'not submitted'"
 python3 - "$work/sc/score.json" <<'PY' || fail "baseline figures"
 import json, sys

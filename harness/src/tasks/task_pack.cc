@@ -305,9 +305,13 @@ Result<TaskPack> ReadTaskPack(const fs::path& dir) {
     GIST_ASSIGN_OR_RETURN(const json scenarios, ReadJsonFile(sfile));
     if (!scenarios.is_array()) return ParseError(sfile + ": must be an array");
     for (const auto& s : scenarios) {
-      if (!s.is_object() || !s.contains("id") || !s["id"].is_string())
-        return ParseError(sfile + ": an entry without a string \"id\"");
+      if (!s.is_object() || !s.contains("id") || !s["id"].is_string() ||
+          !s.contains("target") || !s["target"].is_string()) {
+        return ParseError(sfile +
+                          ": an entry without a string \"id\" and \"target\"");
+      }
       pack.ids.scenarios.push_back(s["id"].get<std::string>());
+      pack.scenario_targets.push_back(s["target"].get<std::string>());
     }
   }
   return pack;

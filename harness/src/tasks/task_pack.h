@@ -59,7 +59,8 @@ struct TaskPack {
   std::string preset;
   uint64_t seed = 0;
   TaskIds ids;
-  nlohmann::json doc;  // tasks.json
+  std::vector<std::string> scenario_targets;  // parallel to ids.scenarios
+  nlohmann::json doc;                         // tasks.json
 };
 
 // Writes the pack into `dir` (a fresh staging folder).
