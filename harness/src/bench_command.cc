@@ -291,7 +291,8 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   timings["map_stages"] = map.record.value("stages", json::object());
   map_lock->Release();
   // Where gist tasks export and gist score find this run's stages.
-  if (auto s = tasks::WriteBenchStages(out, store_dir, capture_dir, map_dir); !s)
+  if (auto s = tasks::WriteBenchStages(out, store_dir, capture_dir, map_dir);
+      !s)
     return fail(s.error());
   if (args.stop_after == "map") return 0;
 

@@ -256,7 +256,8 @@ Result<std::string> ScoreMapAgainstTruth(
                           p.sharp});
     }
   }
-  if (doc.contains("instructions") && doc["instructions"].contains("scenarios")) {
+  if (doc.contains("instructions") &&
+      doc["instructions"].contains("scenarios")) {
     auto& texts = answers.instructions.emplace();
     for (const auto& row : doc["instructions"]["scenarios"]) {
       if (row.contains("gist") && row["gist"].contains("text"))

@@ -57,7 +57,9 @@ const std::vector<TaskTable>& Tables() {
        {{"Occupied IoU", "/occupancy/occupied/iou", Column::kRatio},
         {"Free IoU", "/occupancy/free/iou", Column::kRatio},
         {"Aisle coverage", "/topology/coverage", Column::kPercent},
-        {"Edges through obstacles", "/topology/edges_through_obstacles", Column::kInt},
+        {"Edges through obstacles",
+         "/topology/edges_through_obstacles",
+         Column::kInt},
         {"Scenarios routed", "/scenarios/routed", Column::kInt},
         {"Mean reach (m)", "/scenarios/mean_reach_m", Column::kMetres}}},
       {"products",
@@ -66,7 +68,9 @@ const std::vector<TaskTable>& Tables() {
         {"Placement recall", "/placement_recall", Column::kPercent},
         {"SKU recall", "/sku_recall", Column::kPercent},
         {"Label precision", "/label_precision", Column::kPercent},
-        {"Position error, median (m)", "/position_error_median_m", Column::kMetres}}},
+        {"Position error, median (m)",
+         "/position_error_median_m",
+         Column::kMetres}}},
       {"search",
        "Product search: the store's query set",
        {{"Queries", "/queries", Column::kInt},
@@ -127,7 +131,8 @@ std::string Markdown(const json& doc) {
       static_cast<unsigned long long>(doc["pack"]["seed"].get<uint64_t>()));
   for (const TaskTable& t : Tables()) {
     bool any = false;
-    for (const auto& row : doc["rows"]) any = any || row["grade"].contains(t.task);
+    for (const auto& row : doc["rows"])
+      any = any || row["grade"].contains(t.task);
     if (!any) continue;
     md += StrFormat("\n## %s\n\n| System |", t.title);
     for (const Column& c : t.columns) md += StrFormat(" %s |", c.header);
@@ -153,8 +158,10 @@ int RunScore(const ScoreArgs& args, CliContext& ctx) {
   RemoveStagingOnInterrupt();
   auto fail = [&](const Error& e) { return ctx.Fail("score", e); };
   if (!args.out.empty()) {
-    if (auto s = io::ClaimOutputFolder(
-            args.out, {.kind = "score", .inputs = {args.pack, args.truth}, .force = args.force});
+    if (auto s = io::ClaimOutputFolder(args.out,
+                                       {.kind = "score",
+                                        .inputs = {args.pack, args.truth},
+                                        .force = args.force});
         !s)
       return fail(s.error());
   }
@@ -164,14 +171,17 @@ int RunScore(const ScoreArgs& args, CliContext& ctx) {
   if (!run) return fail(run.error());
   auto truth = tasks::LoadTaskTruth(run->capture_dir, run->map_dir, run->route);
   if (!truth) return fail(truth.error());
-  if (auto s = tasks::CheckPackMatches(*pack, *truth); !s) return fail(s.error());
+  if (auto s = tasks::CheckPackMatches(*pack, *truth); !s)
+    return fail(s.error());
   const fs::path metrics_file = run->map_dir / "metrics.json";
   auto metrics = ReadJsonFile(metrics_file.string());
   if (!metrics) return fail(metrics.error());
   if (!metrics->contains("tasks")) {
-    return fail(FailedPrecondition(
-        metrics_file.string() +
-        ": no \"tasks\" (scored by an older gist); run gist bench again").error());
+    return fail(
+        FailedPrecondition(
+            metrics_file.string() +
+            ": no \"tasks\" (scored by an older gist); run gist bench again")
+            .error());
   }
   json rows = json::array();
   rows.push_back({{"name", "GIST (bench)"},
@@ -182,22 +192,25 @@ int RunScore(const ScoreArgs& args, CliContext& ctx) {
     if (!sub) return fail(sub.error());
     auto grade = tasks::GradeSubmission(*sub, *truth);
     if (!grade) return fail(grade.error());
-    rows.push_back({{"name", sub->name}, {"source", dir}, {"grade", std::move(*grade)}});
+    rows.push_back(
+        {{"name", sub->name}, {"source", dir}, {"grade", std::move(*grade)}});
   }
-  const json doc = {{"pack",
-                     {{"dir", args.pack},
-                      {"preset", pack->preset},
-                      {"seed", pack->seed}}},
-                    {"truth", args.truth},
-                    {"tasks_version", tasks::kTasksVersion},
-                    {"rows", std::move(rows)}};
+  const json doc = {
+      {"pack",
+       {{"dir", args.pack}, {"preset", pack->preset}, {"seed", pack->seed}}},
+      {"truth", args.truth},
+      {"tasks_version", tasks::kTasksVersion},
+      {"rows", std::move(rows)}};
   const std::string md = Markdown(doc);
   if (!args.out.empty()) {
-    const io::OutputOptions options{
-        .kind = "score", .inputs = {args.pack, args.truth}, .force = args.force};
+    const io::OutputOptions options{.kind = "score",
+                                    .inputs = {args.pack, args.truth},
+                                    .force = args.force};
     auto stage = io::StagedDirectory::Create(args.out, options);
     if (!stage) return fail(stage.error());
-    if (auto s = io::WriteFileAtomic(stage->path() / "score.json", doc.dump(1) + "\n"); !s)
+    if (auto s = io::WriteFileAtomic(stage->path() / "score.json",
+                                     doc.dump(1) + "\n");
+        !s)
       return fail(s.error());
     if (auto s = io::WriteFileAtomic(stage->path() / "report.md", md); !s)
       return fail(s.error());
@@ -218,7 +231,8 @@ void AddScoreCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
   cmd->add_option("pack", args->pack, "The task pack (gist tasks export)")
       ->required()
       ->check(NonEmptyPath());
-  cmd->add_option("--truth", args->truth, "The gist bench folder the pack came from")
+  cmd->add_option(
+         "--truth", args->truth, "The gist bench folder the pack came from")
       ->required()
       ->check(NonEmptyPath());
   cmd->add_option("--submission",
@@ -227,7 +241,8 @@ void AddScoreCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       ->required()
       ->check(NonEmptyPath());
   cmd->add_flag("--json", args->json, "Print JSON instead of markdown tables");
-  cmd->add_option("--out", args->out, "Also write OUT/score.json and OUT/report.md")
+  cmd->add_option(
+         "--out", args->out, "Also write OUT/score.json and OUT/report.md")
       ->check(NonEmptyPath());
   cmd->add_flag("--force",
                 args->force,

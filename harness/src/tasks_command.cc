@@ -48,7 +48,8 @@ int RunExport(const TasksArgs& args, CliContext& ctx) {
       .kind = "task-pack",
       .inputs = {run->out, run->capture_dir, run->map_dir},
       .force = args.force};
-  if (auto s = io::ClaimOutputFolder(args.out, options); !s) return fail(s.error());
+  if (auto s = io::ClaimOutputFolder(args.out, options); !s)
+    return fail(s.error());
   auto truth = tasks::LoadTaskTruth(run->capture_dir, run->map_dir, run->route);
   if (!truth) return fail(truth.error());
   auto stage = io::StagedDirectory::Create(args.out, options);
@@ -78,26 +79,30 @@ int RunSubmission(const TasksArgs& args, CliContext& ctx) {
   const fs::path from = run->map_dir / "submission";
   std::error_code ec;
   if (!fs::is_directory(from, ec)) {
-    return fail(FailedPrecondition(
-        run->map_dir.string() +
-        ": no submission/ (mapped by an older gist, or without scoring); run "
-        "gist bench again").error());
+    return fail(FailedPrecondition(run->map_dir.string() +
+                                   ": no submission/ (mapped by an older gist, "
+                                   "or without scoring); run "
+                                   "gist bench again")
+                    .error());
   }
   const io::OutputOptions options{.kind = "submission",
                                   .inputs = {run->out, run->map_dir},
                                   .force = args.force};
-  if (auto s = io::ClaimOutputFolder(args.out, options); !s) return fail(s.error());
+  if (auto s = io::ClaimOutputFolder(args.out, options); !s)
+    return fail(s.error());
   auto stage = io::StagedDirectory::Create(args.out, options);
   if (!stage) return fail(stage.error());
   for (const auto& entry : fs::directory_iterator(from, ec)) {
     if (entry.path().filename() == std::string(io::kOutputMarker)) continue;
     fs::copy_file(entry.path(), stage->path() / entry.path().filename(), ec);
     if (ec) {
-      return fail(Error{ErrorCode::kIo,
-                        entry.path().string() + ": cannot copy: " + ec.message()});
+      return fail(
+          Error{ErrorCode::kIo,
+                entry.path().string() + ": cannot copy: " + ec.message()});
     }
   }
-  if (ec) return fail(Error{ErrorCode::kIo, from.string() + ": " + ec.message()});
+  if (ec)
+    return fail(Error{ErrorCode::kIo, from.string() + ": " + ec.message()});
   if (auto s = stage->Commit(); !s) return fail(s.error());
   ctx.Info("GIST's answers from " + run->map_dir.string() + " → " + args.out);
   return 0;
@@ -113,9 +118,11 @@ int RunBaseline(const TasksArgs& args, CliContext& ctx) {
   if (!pack) return fail(pack.error());
   auto map = bundle::ReadMapBundle(args.map);
   if (!map) return fail(map.error());
-  const io::OutputOptions options{
-      .kind = "submission", .inputs = {args.pack, args.map}, .force = args.force};
-  if (auto s = io::ClaimOutputFolder(args.out, options); !s) return fail(s.error());
+  const io::OutputOptions options{.kind = "submission",
+                                  .inputs = {args.pack, args.map},
+                                  .force = args.force};
+  if (auto s = io::ClaimOutputFolder(args.out, options); !s)
+    return fail(s.error());
   tasks::Submission s;
   s.name = "Baseline: geometry only, random poses, target name only";
   s.description = StrFormat(
@@ -136,7 +143,8 @@ int RunBaseline(const TasksArgs& args, CliContext& ctx) {
     if (free.empty()) {
       return fail(FailedPrecondition(args.map +
                                      ": the map has no free cell to draw "
-                                     "poses from").error());
+                                     "poses from")
+                      .error());
     }
     Rng rng(args.seed);
     auto& poses = s.localization.emplace();
@@ -155,7 +163,8 @@ int RunBaseline(const TasksArgs& args, CliContext& ctx) {
   }
   auto stage = io::StagedDirectory::Create(args.out, options);
   if (!stage) return fail(stage.error());
-  if (auto st = tasks::WriteSubmission(s, stage->path()); !st) return fail(st.error());
+  if (auto st = tasks::WriteSubmission(s, stage->path()); !st)
+    return fail(st.error());
   if (auto st = stage->Commit(); !st) return fail(st.error());
   ctx.Info(s.name + " → " + args.out);
   return 0;
@@ -182,20 +191,23 @@ void AddTasksCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
       "Write a task pack from a gist bench folder: the capture without its "
       "ground truth, the search queries, the localization walk, the "
       "scenarios");
-  exp->add_option("bench_out", args->bench_out, "A finished gist bench --out folder")
+  exp->add_option(
+         "bench_out", args->bench_out, "A finished gist bench --out folder")
       ->required()
       ->check(NonEmptyPath());
   exp->add_option("--out", args->out, "Task pack folder to write")
       ->required()
       ->check(NonEmptyPath());
   force_flag(exp);
-  exp->callback([args, &ctx, exit_code] { *exit_code = RunExport(*args, ctx); });
+  exp->callback(
+      [args, &ctx, exit_code] { *exit_code = RunExport(*args, ctx); });
 
   CLI::App* sub = cmd->add_subcommand(
       "submission",
       "Write GIST's own answers of a gist bench folder as a submission (what "
       "gist score grades exactly as the bench did)");
-  sub->add_option("bench_out", args->bench_out, "A finished gist bench --out folder")
+  sub->add_option(
+         "bench_out", args->bench_out, "A finished gist bench --out folder")
       ->required()
       ->check(NonEmptyPath());
   sub->add_option("--out", args->out, "Submission folder to write")

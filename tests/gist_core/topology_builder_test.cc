@@ -330,7 +330,8 @@ TEST(GraphIo, BadGeoJsonNamesTheFeature) {
   expect_error(bad, "features[0].geometry.type = \"Polygon\"");
   bad = j;
   bad["features"][0]["properties"]["frame"] = "odom";
-  expect_error(bad, "features[0].properties.frame = \"odom\": expected \"map\"");
+  expect_error(bad,
+               "features[0].properties.frame = \"odom\": expected \"map\"");
   bad = j;
   bad["features"][2]["properties"]["endid"] = 0;
   expect_error(bad, "features[2]: an edge from a node to itself");

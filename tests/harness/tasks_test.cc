@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <numbers>
 
+#include "common/cached_store.h"
 #include "gist/metrics/occupancy_metrics.h"
 #include "gist/scenes/queries.h"
 #include "tasks/grading.h"
 #include "tasks/submission.h"
-#include "common/cached_store.h"
 
 namespace gist::harness::tasks {
 namespace {
@@ -104,7 +104,8 @@ TEST(TaskGrading, ASubmissionInAnotherFrameScoresAsInTheTruths) {
   }
   auto in_map = GradeSubmission(moved, truth);
   ASSERT_TRUE(in_map.has_value()) << in_map.error().message;
-  EXPECT_GT((*in_map)["mapping"]["occupancy"]["occupied"]["iou"].get<double>(), 0.98);
+  EXPECT_GT((*in_map)["mapping"]["occupancy"]["occupied"]["iou"].get<double>(),
+            0.98);
   EXPECT_EQ((*in_map)["products"]["placement_recall"],
             (*in_world)["products"]["placement_recall"]);
   EXPECT_NEAR((*in_map)["localization"]["top1_m"].get<double>(), 0.0, 1e-9);
@@ -130,7 +131,8 @@ TEST(TaskGrading, AFrameWithoutAnAnswerIsAMiss) {
   EXPECT_EQ(loc["no_labels"].get<int>(), scored - 1);
   EXPECT_DOUBLE_EQ(loc["recall"]["top1_within_5m"].get<double>(), 1.0 / scored);
   EXPECT_EQ(std::vector<std::string>((*g)["missing"]),
-            (std::vector<std::string>{"mapping", "products", "search", "instructions"}));
+            (std::vector<std::string>{
+                "mapping", "products", "search", "instructions"}));
 }
 
 TEST(Submission, WritesWhatItReadsBack) {
@@ -153,7 +155,7 @@ TEST(Submission, WritesWhatItReadsBack) {
   s.localization.emplace()[2] = {{{0.125, 1.0 / 7.0}, 0.3}, {{4, 5}, -2.0}};
   s.instructions = std::map<std::string, std::string>{{"s01", "Walk ahead."}};
   const fs::path dir = fs::temp_directory_path() /
-                        ("gist_tasks_round_trip_" + std::to_string(getpid()));
+                       ("gist_tasks_round_trip_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   ASSERT_TRUE(WriteSubmission(s, dir).has_value());

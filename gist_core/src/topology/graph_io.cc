@@ -165,8 +165,9 @@ Result<Graph> GraphFromGeoJson(const nlohmann::json& j,
   for (size_t i = 0; i < features.size(); ++i) {
     const std::string where = StrFormat("%s: features[%zu]", root.c_str(), i);
     const nlohmann::json& f = features[i];
-    if (!f.is_object() || !f.contains("geometry") || !f.contains("properties") ||
-        !f["geometry"].is_object() || !f["properties"].is_object()) {
+    if (!f.is_object() || !f.contains("geometry") ||
+        !f.contains("properties") || !f["geometry"].is_object() ||
+        !f["properties"].is_object()) {
       return ParseError(where +
                         ": expected a Feature with objects \"geometry\" and "
                         "\"properties\"");
@@ -198,7 +199,8 @@ Result<Graph> GraphFromGeoJson(const nlohmann::json& j,
       PendingNode n{p, std::nullopt};
       if (props.contains("frame") &&
           (!props["frame"].is_string() || props["frame"] != "map")) {
-        return ParseError(where + ".properties.frame = " + props["frame"].dump() +
+        return ParseError(where +
+                          ".properties.frame = " + props["frame"].dump() +
                           ": expected \"map\" (nodes in metres in the map "
                           "frame)");
       }
@@ -267,7 +269,7 @@ Result<Graph> GraphFromGeoJson(const nlohmann::json& j,
   }
   Graph graph;
   for (size_t i = 0; i < nodes.size(); ++i) {
-    const NodeKind kind = nodes[i].kind ? *nodes[i].kind
+    const NodeKind kind = nodes[i].kind    ? *nodes[i].kind
                           : degree[i] == 1 ? NodeKind::kEndpoint
                           : degree[i] == 2 ? NodeKind::kTurn
                                            : NodeKind::kJunction;

@@ -44,7 +44,8 @@ Submission Aligned(const Submission& s, const FloorTransform& t) {
   if (out.occupancy) out.occupancy = MoveGrid(*s.occupancy, t);
   if (out.graph) {
     topology::Graph g;
-    for (const auto& n : s.graph->nodes()) g.AddNode(t.Apply(n.position_m), n.kind);
+    for (const auto& n : s.graph->nodes())
+      g.AddNode(t.Apply(n.position_m), n.kind);
     for (const auto& e : s.graph->edges()) g.AddEdge(e.a, e.b);
     out.graph = std::move(g);
   }
@@ -52,7 +53,8 @@ Submission Aligned(const Submission& s, const FloorTransform& t) {
     for (auto& p : *out.products) p.position_m = t.Apply(p.position_m);
   if (out.search)
     for (auto& a : *out.search)
-      for (auto& target : a.targets) target.position_m = t.Apply(target.position_m);
+      for (auto& target : a.targets)
+        target.position_m = t.Apply(target.position_m);
   if (out.localization) {
     for (auto& [frame, poses] : *out.localization) {
       for (auto& p : poses) {
@@ -135,12 +137,14 @@ json GradeProducts(const std::vector<SubmittedProduct>& products,
     sharp += p.sharp ? 1 : 0;
     const semantic::ProductLabel label = AsMapProduct(p, 0).label;
     near.clear();
-    tree.Radius(p.position_m, kProductMatchRadiusM * kProductMatchRadiusM, &near);
+    tree.Radius(
+        p.position_m, kProductMatchRadiusM * kProductMatchRadiusM, &near);
     double best = std::numeric_limits<double>::infinity();
     for (const int i : near) {
       const scenes::Sku* sku = sku_of[i];
       if (sku == nullptr) continue;
-      if (metrics::MatchLabel(label, *sku, scene) != metrics::LabelMatch::kExact)
+      if (metrics::MatchLabel(label, *sku, scene) !=
+          metrics::LabelMatch::kExact)
         continue;
       found[i] = true;
       best = std::min(best, (at[i] - p.position_m).norm());
@@ -167,24 +171,28 @@ json GradeProducts(const std::vector<SubmittedProduct>& products,
       ++n;
       k += found[i] ? 1 : 0;
     }
-    by_level.push_back(
-        {{"level", level}, {"placements", n}, {"found", k}, {"recall", Rate(k, n)}});
+    by_level.push_back({{"level", level},
+                        {"placements", n},
+                        {"found", k},
+                        {"recall", Rate(k, n)}});
   }
   const int entries = static_cast<int>(products.size());
-  return {{"match_radius_m", kProductMatchRadiusM},
-          {"entries", entries},
-          {"sharp_entries", sharp},
-          {"entries_naming_a_placement", correct},
-          {"label_precision", Rate(correct, entries)},
-          {"placements", static_cast<int>(at.size())},
-          {"placements_found", placements_found},
-          {"placement_recall", Rate(placements_found, static_cast<int>(at.size()))},
-          {"skus_stocked", static_cast<int>(stocked.size())},
-          {"skus_found", static_cast<int>(skus_found.size())},
-          {"sku_recall",
-           Rate(static_cast<int>(skus_found.size()), static_cast<int>(stocked.size()))},
-          {"position_error_median_m", NumberOrNull(Median(errors))},
-          {"recall_by_level", std::move(by_level)}};
+  return {
+      {"match_radius_m", kProductMatchRadiusM},
+      {"entries", entries},
+      {"sharp_entries", sharp},
+      {"entries_naming_a_placement", correct},
+      {"label_precision", Rate(correct, entries)},
+      {"placements", static_cast<int>(at.size())},
+      {"placements_found", placements_found},
+      {"placement_recall", Rate(placements_found, static_cast<int>(at.size()))},
+      {"skus_stocked", static_cast<int>(stocked.size())},
+      {"skus_found", static_cast<int>(skus_found.size())},
+      {"sku_recall",
+       Rate(static_cast<int>(skus_found.size()),
+            static_cast<int>(stocked.size()))},
+      {"position_error_median_m", NumberOrNull(Median(errors))},
+      {"recall_by_level", std::move(by_level)}};
 }
 
 Result<json> GradeSearch(const std::vector<SubmittedAnswer>& answers,
@@ -192,12 +200,13 @@ Result<json> GradeSearch(const std::vector<SubmittedAnswer>& answers,
                          const TaskTruth& truth) {
   const scenes::Scene& scene = truth.store.scene;
   const std::string kind = scene.spec.value("kind", std::string("grocery"));
-  GIST_ASSIGN_OR_RETURN(const scenes::QuerySet set, scenes::EmbeddedQuerySet(kind));
+  GIST_ASSIGN_OR_RETURN(const scenes::QuerySet set,
+                        scenes::EmbeddedQuerySet(kind));
   std::vector<metrics::QueryRun> runs;
   for (const scenes::SearchQuery& q : set.queries) {
-    const auto a = std::find_if(answers.begin(), answers.end(), [&](const auto& x) {
-      return x.query == q.id;
-    });
+    const auto a = std::find_if(answers.begin(),
+                                answers.end(),
+                                [&](const auto& x) { return x.query == q.id; });
     metrics::QueryRun run;
     run.query = &q;
     bool zone = false;
@@ -205,15 +214,17 @@ Result<json> GradeSearch(const std::vector<SubmittedAnswer>& answers,
       for (const SubmittedTarget& t : a->targets) {
         semantic::SearchTarget st;
         st.label = t.label;
-        st.kind = t.kind == TargetKind::kProduct ? semantic::TargetKind::kProduct
-                                                 : semantic::TargetKind::kZone;
+        st.kind = t.kind == TargetKind::kProduct
+                      ? semantic::TargetKind::kProduct
+                      : semantic::TargetKind::kZone;
         st.position_m = t.position_m;
         zone = zone || t.kind == TargetKind::kZone;
         run.answer.targets.push_back(std::move(st));
       }
       run.route_m = a->route_m;
     }
-    run.answer.status = run.answer.targets.empty() ? semantic::SearchStatus::kNotFound
+    run.answer.status = run.answer.targets.empty()
+                            ? semantic::SearchStatus::kNotFound
                         : zone ? semantic::SearchStatus::kZoneEstimate
                                : semantic::SearchStatus::kFound;
     runs.push_back(std::move(run));
@@ -292,8 +303,8 @@ Result<json> GradeInstructions(const std::map<std::string, std::string>& texts,
       metrics::JudgeConfig::Load(metrics::JudgeConfig::DefaultPath()));
   metrics::FollowerParams follower;
   follower.trials = truth.follower_trials;
-  const metrics::TruthStore store =
-      metrics::MakeTruthStore(scene, truth.store.catalogue, truth.store.occupancy);
+  const metrics::TruthStore store = metrics::MakeTruthStore(
+      scene, truth.store.catalogue, truth.store.occupancy);
   constexpr const char* kCriteria[] = {
       "ego", "landmark", "cognitive", "safety", "universal"};
   double c[5] = {0, 0, 0, 0, 0};
@@ -305,13 +316,14 @@ Result<json> GradeInstructions(const std::map<std::string, std::string>& texts,
     const auto it = texts.find(sc.id);
     const std::string text = it == texts.end() ? std::string() : it->second;
     unanswered += it == texts.end() ? 1 : 0;
-    const metrics::TruthRoute route = metrics::MakeTruthRoute(store,
-                                                              scene.entrance,
-                                                              sc.route_m,
-                                                              sc.goal_m,
-                                                              sc.sku_id,
-                                                              truth.store.catalogue,
-                                                              judge);
+    const metrics::TruthRoute route =
+        metrics::MakeTruthRoute(store,
+                                scene.entrance,
+                                sc.route_m,
+                                sc.goal_m,
+                                sc.sku_id,
+                                truth.store.catalogue,
+                                judge);
     const metrics::InstructionEvaluation e =
         metrics::EvaluateInstruction(text,
                                      sc.target,
@@ -376,7 +388,8 @@ FloorTransform FloorTransform::Inverse() const {
   FloorTransform inv;
   inv.yaw_rad = -yaw_rad;
   const double c = std::cos(-yaw_rad), s = std::sin(-yaw_rad);
-  inv.t_m = -Eigen::Vector2d(c * t_m.x() - s * t_m.y(), s * t_m.x() + c * t_m.y());
+  inv.t_m =
+      -Eigen::Vector2d(c * t_m.x() - s * t_m.y(), s * t_m.x() + c * t_m.y());
   return inv;
 }
 
@@ -392,8 +405,10 @@ map::OccupancyGrid MoveGrid(const map::OccupancyGrid& g,
       hi = hi.cwiseMax(p);
     }
   }
-  const int w = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / res)));
-  const int h = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / res)));
+  const int w =
+      std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / res)));
+  const int h =
+      std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / res)));
   map::OccupancyGrid out(w, h, res, lo, map::Cell::kUnknown);
   const FloorTransform inv = t.Inverse();
   for (int row = 0; row < h; ++row) {
@@ -409,8 +424,9 @@ Result<TaskTruth> LoadTaskTruth(const fs::path& capture_dir,
                                 const fs::path& map_dir,
                                 const routing::RouteOptions& route) {
   TaskTruth truth;
-  GIST_ASSIGN_OR_RETURN(truth.store,
-                        RegenerateStore(capture_dir / "ground_truth" / "scene.json"));
+  GIST_ASSIGN_OR_RETURN(
+      truth.store,
+      RegenerateStore(capture_dir / "ground_truth" / "scene.json"));
   truth.route = route;
   if (truth.store.scene.preset.rfind("ci-", 0) == 0) truth.follower_trials = 20;
   // The map frame: the capture's first reported pose against its truth.
@@ -450,7 +466,8 @@ Result<TaskIds> IdsOf(const TaskTruth& truth) {
     return std::unexpected(set.error());
   }
   ids.walk_frames = truth.walk_frames;
-  for (const auto& sc : truth.store.scene.scenarios) ids.scenarios.push_back(sc.id);
+  for (const auto& sc : truth.store.scene.scenarios)
+    ids.scenarios.push_back(sc.id);
   return ids;
 }
 
@@ -461,8 +478,9 @@ Result<json> GradeSubmission(const Submission& submission,
   if (s.occupancy || s.graph) out["mapping"] = GradeMapping(s, truth);
   if (s.products) out["products"] = GradeProducts(*s.products, truth);
   if (s.search && !truth.store.scene.placements.empty()) {
-    GIST_ASSIGN_OR_RETURN(out["search"],
-                          GradeSearch(*s.search, AsMapProducts(s.products), truth));
+    GIST_ASSIGN_OR_RETURN(
+        out["search"],
+        GradeSearch(*s.search, AsMapProducts(s.products), truth));
   }
   if (s.localization && truth.walk_frames > 0)
     out["localization"] = GradeLocalization(*s.localization, truth);

@@ -109,8 +109,7 @@ Result<std::vector<SubmittedAnswer>> ReadSearch(const fs::path& path,
                         "\": the pack has no such query");
     }
     if (by_id.count(a.query)) {
-      return ParseError(where + ".query = \"" + a.query +
-                        "\": answered twice");
+      return ParseError(where + ".query = \"" + a.query + "\": answered twice");
     }
     if (!targets.is_array())
       return ParseError(where + ".targets: must be an array");
@@ -159,8 +158,7 @@ Result<double> CsvNumber(std::string_view cell,
   char* end = nullptr;
   const double v = std::strtod(t.c_str(), &end);
   if (t.empty() || end != t.c_str() + t.size()) {
-    return ParseError(where + ": " + column + " = \"" + t +
-                      "\": not a number");
+    return ParseError(where + ": " + column + " = \"" + t + "\": not a number");
   }
   if (!std::isfinite(v))
     return ParseError(where + ": " + column + " = " + t + ": not finite");
@@ -193,29 +191,32 @@ Result<std::map<int, std::vector<SubmittedPose>>> ReadLocalization(
       continue;
     }
     if (cells.size() != 5) {
-      return ParseError(StrFormat(
-          "%s: %zu fields: expected 5 (frame,rank,x_m,y_m,yaw_deg)",
-          where.c_str(),
-          cells.size()));
+      return ParseError(
+          StrFormat("%s: %zu fields: expected 5 (frame,rank,x_m,y_m,yaw_deg)",
+                    where.c_str(),
+                    cells.size()));
     }
-    GIST_ASSIGN_OR_RETURN(const double frame, CsvNumber(cells[0], where, "frame"));
-    GIST_ASSIGN_OR_RETURN(const double rank, CsvNumber(cells[1], where, "rank"));
+    GIST_ASSIGN_OR_RETURN(const double frame,
+                          CsvNumber(cells[0], where, "frame"));
+    GIST_ASSIGN_OR_RETURN(const double rank,
+                          CsvNumber(cells[1], where, "rank"));
     GIST_ASSIGN_OR_RETURN(const double x, CsvNumber(cells[2], where, "x_m"));
     GIST_ASSIGN_OR_RETURN(const double y, CsvNumber(cells[3], where, "y_m"));
     GIST_ASSIGN_OR_RETURN(const double yaw,
                           CsvNumber(cells[4], where, "yaw_deg"));
     if (frame != std::floor(frame) || frame < 0 || frame >= ids.walk_frames) {
-      return ParseError(StrFormat(
-          "%s: frame = %s: the pack's walk has frames 0..%d",
-          where.c_str(),
-          std::string(cells[0]).c_str(),
-          ids.walk_frames - 1));
+      return ParseError(
+          StrFormat("%s: frame = %s: the pack's walk has frames 0..%d",
+                    where.c_str(),
+                    std::string(cells[0]).c_str(),
+                    ids.walk_frames - 1));
     }
     if (rank != std::floor(rank) || rank < 1 || rank > kMaxRanks) {
-      return ParseError(StrFormat("%s: rank = %s: must be an integer in [1, %d]",
-                                  where.c_str(),
-                                  std::string(cells[1]).c_str(),
-                                  kMaxRanks));
+      return ParseError(
+          StrFormat("%s: rank = %s: must be an integer in [1, %d]",
+                    where.c_str(),
+                    std::string(cells[1]).c_str(),
+                    kMaxRanks));
     }
     auto& of_frame = ranked[static_cast<int>(frame)];
     const int r = static_cast<int>(rank);
@@ -233,11 +234,12 @@ Result<std::map<int, std::vector<SubmittedPose>>> ReadLocalization(
     int expected = 1;
     for (auto& [r, pose] : poses) {
       if (r != expected) {
-        return ParseError(StrFormat("%s: frame %d: rank %d is missing (ranks "
-                                    "run 1, 2, ... without gaps)",
-                                    file.c_str(),
-                                    frame,
-                                    expected));
+        return ParseError(
+            StrFormat("%s: frame %d: rank %d is missing (ranks "
+                      "run 1, 2, ... without gaps)",
+                      file.c_str(),
+                      frame,
+                      expected));
       }
       ++expected;
       out[frame].push_back(pose);
@@ -329,7 +331,8 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
   if (!s.description.empty()) meta["description"] = s.description;
   GIST_RETURN_IF_ERROR(
       io::WriteFileAtomic(dir / "submission.json", meta.dump(1) + "\n"));
-  if (s.occupancy) GIST_RETURN_IF_ERROR(map::WriteRosMap(*s.occupancy, dir, "occupancy"));
+  if (s.occupancy)
+    GIST_RETURN_IF_ERROR(map::WriteRosMap(*s.occupancy, dir, "occupancy"));
   if (s.graph) {
     GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
         dir / "graph.geojson",
@@ -344,12 +347,12 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
       if (!p.sharp) e["sharp"] = false;
       list.push_back(std::move(e));
     }
-    GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
-        dir / "products.json",
-        json{{"format_version", kSubmissionFormatVersion},
-             {"products", std::move(list)}}
-                .dump(1) +
-            "\n"));
+    GIST_RETURN_IF_ERROR(
+        io::WriteFileAtomic(dir / "products.json",
+                            json{{"format_version", kSubmissionFormatVersion},
+                                 {"products", std::move(list)}}
+                                    .dump(1) +
+                                "\n"));
   }
   if (s.search) {
     json list = json::array();
@@ -365,12 +368,12 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
       if (a.route_m) e["route_m"] = *a.route_m;
       list.push_back(std::move(e));
     }
-    GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
-        dir / "search.json",
-        json{{"format_version", kSubmissionFormatVersion},
-             {"answers", std::move(list)}}
-                .dump(1) +
-            "\n"));
+    GIST_RETURN_IF_ERROR(
+        io::WriteFileAtomic(dir / "search.json",
+                            json{{"format_version", kSubmissionFormatVersion},
+                                 {"answers", std::move(list)}}
+                                    .dump(1) +
+                                "\n"));
   }
   if (s.localization) {
     std::string csv = "frame,rank,x_m,y_m,yaw_deg\n";
@@ -391,12 +394,12 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
     json list = json::array();
     for (const auto& [id, text] : *s.instructions)
       list.push_back({{"scenario", id}, {"text", text}});
-    GIST_RETURN_IF_ERROR(io::WriteFileAtomic(
-        dir / "instructions.json",
-        json{{"format_version", kSubmissionFormatVersion},
-             {"instructions", std::move(list)}}
-                .dump(1) +
-            "\n"));
+    GIST_RETURN_IF_ERROR(
+        io::WriteFileAtomic(dir / "instructions.json",
+                            json{{"format_version", kSubmissionFormatVersion},
+                                 {"instructions", std::move(list)}}
+                                    .dump(1) +
+                                "\n"));
   }
   return Ok();
 }

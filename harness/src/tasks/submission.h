@@ -60,7 +60,7 @@ struct SubmittedTarget {
 };
 
 struct SubmittedAnswer {
-  std::string query;  // the pack's query id
+  std::string query;                     // the pack's query id
   std::vector<SubmittedTarget> targets;  // best first (dishes: one per need)
   std::optional<double> route_m;         // the walk from the start, if known
 };

@@ -28,7 +28,8 @@ Status LinkTree(const fs::path& from,
                 const std::set<std::string>& skip) {
   std::error_code ec;
   fs::create_directories(to, ec);
-  if (ec) return IoError(to.string() + ": cannot create folder: " + ec.message());
+  if (ec)
+    return IoError(to.string() + ": cannot create folder: " + ec.message());
   for (auto it = fs::recursive_directory_iterator(from, ec);
        !ec && it != fs::recursive_directory_iterator();
        it.increment(ec)) {
@@ -77,7 +78,8 @@ Status WriteInto(const fs::path& path, const std::string& text) {
 Status WriteWalkFrames(const fs::path& capture, const fs::path& dir) {
   GIST_ASSIGN_OR_RETURN(
       const std::string text,
-      io::ReadFileBounded(capture / "odometry.csv", uint64_t{256} << 20, "odometry CSV"));
+      io::ReadFileBounded(
+          capture / "odometry.csv", uint64_t{256} << 20, "odometry CSV"));
   std::istringstream in(text);
   std::string line, out;
   bool header = true;
@@ -89,7 +91,8 @@ Status WriteWalkFrames(const fs::path& capture, const fs::path& dir) {
                         ": a line of fewer than 9 fields");
     }
     if (header) {
-      out += f.size() >= 13 ? "timestamp,frame,fx,fy,cx,cy\n" : "timestamp,frame\n";
+      out += f.size() >= 13 ? "timestamp,frame,fx,fy,cx,cy\n"
+                            : "timestamp,frame\n";
       header = false;
       continue;
     }
@@ -167,9 +170,10 @@ Result<BenchRun> OpenBenchRun(const fs::path& bench_out) {
   if (!m.contains("parameters")) {
     return ParseError(map_json.string() + ": no \"parameters\"");
   }
-  GIST_ASSIGN_OR_RETURN(const bundle::MapParameters params,
-                        bundle::MapParametersFromJson(
-                            m["parameters"], map_json.string() + ": parameters"));
+  GIST_ASSIGN_OR_RETURN(
+      const bundle::MapParameters params,
+      bundle::MapParametersFromJson(m["parameters"],
+                                    map_json.string() + ": parameters"));
   run.route = params.route;
   return run;
 }
@@ -201,8 +205,8 @@ Status ExportTaskPack(const BenchRun& run,
     json queries = json::array();
     for (const auto& q : set.queries)
       queries.push_back({{"id", q.id}, {"text", q.text}});
-    GIST_RETURN_IF_ERROR(WriteInto(
-        dir / "search" / "queries.json", queries.dump(1) + "\n"));
+    GIST_RETURN_IF_ERROR(
+        WriteInto(dir / "search" / "queries.json", queries.dump(1) + "\n"));
     tasks["search"] = {
         {"description",
          "Answer each query with ranked targets (a product or a zone) and "
@@ -232,18 +236,18 @@ Status ExportTaskPack(const BenchRun& run,
     const FloorTransform map_from_world = truth.world_from_map.Inverse();
     json scenarios = json::array();
     for (const auto& sc : scene.scenarios) {
-      const double yaw_deg =
-          (scene.entrance.yaw_rad + map_from_world.yaw_rad) * 180.0 /
-          std::numbers::pi;
+      const double yaw_deg = (scene.entrance.yaw_rad + map_from_world.yaw_rad) *
+                             180.0 / std::numbers::pi;
       scenarios.push_back(
           {{"id", sc.id},
            {"target", sc.target},
            {"start",
-            {{"position_m", PointJson(map_from_world.Apply(scene.entrance.p_m))},
+            {{"position_m",
+              PointJson(map_from_world.Apply(scene.entrance.p_m))},
              {"yaw_deg", yaw_deg}}}});
     }
-    GIST_RETURN_IF_ERROR(WriteInto(
-        dir / "instructions" / "scenarios.json", scenarios.dump(1) + "\n"));
+    GIST_RETURN_IF_ERROR(WriteInto(dir / "instructions" / "scenarios.json",
+                                   scenarios.dump(1) + "\n"));
     tasks["instructions"] = {
         {"description",
          "Write route instructions a shopper can follow from the start to the "
@@ -276,7 +280,8 @@ Result<TaskPack> ReadTaskPack(const fs::path& dir) {
   const std::string file = (dir / "tasks.json").string();
   GIST_ASSIGN_OR_RETURN(pack.doc, ReadJsonFile(file));
   const json& d = pack.doc;
-  if (!d.is_object() || d.value("format_version", 0) != kTaskPackFormatVersion ||
+  if (!d.is_object() ||
+      d.value("format_version", 0) != kTaskPackFormatVersion ||
       !d.contains("store") || !d["store"].is_object() || !d.contains("tasks") ||
       !d["tasks"].is_object()) {
     return ParseError(StrFormat(
@@ -301,7 +306,8 @@ Result<TaskPack> ReadTaskPack(const fs::path& dir) {
   if (tasks.contains("localization"))
     pack.ids.walk_frames = tasks["localization"].value("frames", 0);
   if (tasks.contains("instructions")) {
-    const std::string sfile = (dir / "instructions" / "scenarios.json").string();
+    const std::string sfile =
+        (dir / "instructions" / "scenarios.json").string();
     GIST_ASSIGN_OR_RETURN(const json scenarios, ReadJsonFile(sfile));
     if (!scenarios.is_array()) return ParseError(sfile + ": must be an array");
     for (const auto& s : scenarios) {

@@ -38,6 +38,7 @@ std::string GraphToGraphMl(const Graph& graph);
 // cost are not read). A node without a kind gets it from its degree
 // (1 endpoint, 2 turn, otherwise junction). Errors name `source` and the
 // feature: "graph.geojson: features[12].properties.endid = 99: no such node".
-Result<Graph> GraphFromGeoJson(const nlohmann::json& j, std::string_view source);
+Result<Graph> GraphFromGeoJson(const nlohmann::json& j,
+                               std::string_view source);
 
 }  // namespace gist::topology
