@@ -288,4 +288,53 @@ uint64_t SeedOf(std::string_view key) {
   return h;
 }
 
+void InstructionSummary::Add(const InstructionEvaluation& e) {
+  const CriterionScore* s[5] = {&e.judge.ego,
+                                &e.judge.landmark,
+                                &e.judge.cognitive,
+                                &e.judge.safety,
+                                &e.judge.universal};
+  for (int k = 0; k < 5; ++k) c[k] += s[k]->score;
+  avg += e.judge.avg;
+  success += e.follow.success;
+  success_3m += e.follow.success_3m;
+  oracle += e.follow.oracle_success;
+  spl += e.follow.spl;
+  ndtw += e.follow.ndtw;
+  sdtw += e.follow.sdtw;
+  cls += e.follow.cls;
+  ne += e.follow.navigation_error_m;
+  outcomes.push_back(e.follow);
+  avgs.push_back(e.judge.avg);
+  ++n;
+}
+
+nlohmann::json InstructionSummary::ToJson(const std::string& seed) const {
+  nlohmann::json j;
+  if (n == 0) {
+    for (const char* k : kCriteria) j[k] = nullptr;
+    j["avg"] = j["avg_ci95"] = nullptr;
+    for (const char* k : kFollowerKeys) j[k] = nullptr;
+    j["scenarios"] = 0;
+    return j;
+  }
+  const double d = n;
+  for (int k = 0; k < 5; ++k) j[kCriteria[k]] = c[k] / d;
+  j["avg"] = avg / d;
+  j["avg_ci95"] = metrics::ToJson(
+      BootstrapMean(avgs, kBootstrapDraws, SeedOf("avg/" + seed)));
+  j["follower_success"] = success / d;
+  j["follower_success_ci95"] = metrics::ToJson(
+      BootstrapSuccess(outcomes, kBootstrapDraws, SeedOf("success/" + seed)));
+  j["follower_success_3m"] = success_3m / d;
+  j["oracle_success"] = oracle / d;
+  j["spl"] = spl / d;
+  j["ndtw"] = ndtw / d;
+  j["sdtw"] = sdtw / d;
+  j["cls"] = cls / d;
+  j["navigation_error_m"] = ne / d;
+  j["scenarios"] = n;
+  return j;
+}
+
 }  // namespace gist::metrics

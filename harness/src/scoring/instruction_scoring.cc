@@ -38,80 +38,8 @@ namespace {
 
 using nlohmann::json;
 
-constexpr const char* kCriteria[] = {
-    "ego", "landmark", "cognitive", "safety", "universal"};
-
-// Bootstrap draws of the 95 % intervals.
-constexpr int kBootstrapDraws = 1000;
 // The research note's V7 asks for 1,000 draws.
 constexpr int kRobustnessDraws = 1000;
-
-struct Sums {
-  double c[5] = {0, 0, 0, 0, 0};
-  double avg = 0, success = 0, success_3m = 0, oracle = 0, spl = 0, ndtw = 0,
-         sdtw = 0, cls = 0, ne = 0;
-  int n = 0;
-  std::vector<metrics::FollowOutcome> outcomes;  // per scenario
-  std::vector<double> avgs;
-  void Add(const metrics::InstructionEvaluation& e) {
-    const metrics::CriterionScore* s[5] = {&e.judge.ego,
-                                           &e.judge.landmark,
-                                           &e.judge.cognitive,
-                                           &e.judge.safety,
-                                           &e.judge.universal};
-    for (int k = 0; k < 5; ++k) c[k] += s[k]->score;
-    avg += e.judge.avg;
-    success += e.follow.success;
-    success_3m += e.follow.success_3m;
-    oracle += e.follow.oracle_success;
-    spl += e.follow.spl;
-    ndtw += e.follow.ndtw;
-    sdtw += e.follow.sdtw;
-    cls += e.follow.cls;
-    ne += e.follow.navigation_error_m;
-    outcomes.push_back(e.follow);
-    avgs.push_back(e.judge.avg);
-    ++n;
-  }
-  static constexpr const char* kFollowerKeys[] = {"follower_success",
-                                                  "follower_success_ci95",
-                                                  "follower_success_3m",
-                                                  "oracle_success",
-                                                  "spl",
-                                                  "ndtw",
-                                                  "sdtw",
-                                                  "cls",
-                                                  "navigation_error_m"};
-  // Means over the scenarios; null (not 0) when there were none. `seed`
-  // names the bootstrap streams ("gist", "blind_cane/gist").
-  json ToJson(const std::string& seed) const {
-    json j;
-    if (n == 0) {
-      for (const char* k : kCriteria) j[k] = nullptr;
-      j["avg"] = j["avg_ci95"] = nullptr;
-      for (const char* k : kFollowerKeys) j[k] = nullptr;
-      j["scenarios"] = 0;
-      return j;
-    }
-    const double d = n;
-    for (int k = 0; k < 5; ++k) j[kCriteria[k]] = c[k] / d;
-    j["avg"] = avg / d;
-    j["avg_ci95"] = metrics::ToJson(metrics::BootstrapMean(
-        avgs, kBootstrapDraws, metrics::SeedOf("avg/" + seed)));
-    j["follower_success"] = success / d;
-    j["follower_success_ci95"] = metrics::ToJson(metrics::BootstrapSuccess(
-        outcomes, kBootstrapDraws, metrics::SeedOf("success/" + seed)));
-    j["follower_success_3m"] = success_3m / d;
-    j["oracle_success"] = oracle / d;
-    j["spl"] = spl / d;
-    j["ndtw"] = ndtw / d;
-    j["sdtw"] = sdtw / d;
-    j["cls"] = cls / d;
-    j["navigation_error_m"] = ne / d;
-    j["scenarios"] = n;
-    return j;
-  }
-};
 
 json Row(const std::string& text, const metrics::InstructionEvaluation& e) {
   return {{"text", text},
@@ -148,7 +76,7 @@ struct LlmSums {
   json ToJson() const {
     json j;
     for (int k = 0; k < 5; ++k)
-      j[kCriteria[k]] = parsed[k] ? json(c[k] / parsed[k]) : json(nullptr);
+      j[metrics::InstructionSummary::kCriteria[k]] = parsed[k] ? json(c[k] / parsed[k]) : json(nullptr);
     j["avg"] = with_avg ? json(avg / with_avg) : json(nullptr);
     j["texts"] = texts;
     j["failed_criteria"] = failures;
@@ -312,7 +240,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                           metrics::ApplyPersona(follower, name));
     personas.emplace_back(name, pp);
   }
-  std::map<std::string, std::map<std::string, Sums>> by_persona;
+  std::map<std::string, std::map<std::string, metrics::InstructionSummary>> by_persona;
   // For the judge's weight robustness (research note V7).
   const std::vector<std::string> ranked = {"gist", "navcomposer", "naive"};
   std::vector<std::vector<metrics::ParsedInstruction>> ranked_parsed(
@@ -330,9 +258,9 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   };
   std::map<std::string, V5Sums> v5;
 
-  std::map<std::string, Sums> by_method;
+  std::map<std::string, metrics::InstructionSummary> by_method;
   std::map<std::string, LlmSums> llm_by_method;
-  std::map<std::string, std::map<std::string, Sums>> by_difficulty;
+  std::map<std::string, std::map<std::string, metrics::InstructionSummary>> by_difficulty;
   json rows = json::array();
   json examples = json::object();
   double main_seconds = 0.0;
@@ -531,7 +459,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     for (const auto& [m, sums] : methods) {
       const json all = sums.ToJson(name + "/" + m);
       json f;
-      for (const char* k : Sums::kFollowerKeys) f[k] = all[k];
+      for (const char* k : metrics::InstructionSummary::kFollowerKeys) f[k] = all[k];
       pj[m] = std::move(f);
     }
     pers[name] = pj;
@@ -737,7 +665,7 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
       {"describer", "simulated-vlm"},
       {"describer_options",
        generators::ToJson(generators::SimulatedDescriberOptions{})},
-      {"bootstrap_draws", kBootstrapDraws}};
+      {"bootstrap_draws", metrics::InstructionSummary::kBootstrapDraws}};
   // Wall time of the scenario loop (every method's instruction, judge and
   // follower trials) and of the probes: timings.json, so that metrics.json
   // stays byte-identical between runs.

@@ -305,12 +305,8 @@ Result<json> GradeInstructions(const std::map<std::string, std::string>& texts,
   follower.trials = truth.follower_trials;
   const metrics::TruthStore store = metrics::MakeTruthStore(
       scene, truth.store.catalogue, truth.store.occupancy);
-  constexpr const char* kCriteria[] = {
-      "ego", "landmark", "cognitive", "safety", "universal"};
-  double c[5] = {0, 0, 0, 0, 0};
-  double avg = 0, success = 0, success_3m = 0, oracle = 0, spl = 0, ndtw = 0,
-         ne = 0;
-  int n = 0, unanswered = 0;
+  metrics::InstructionSummary sums;
+  int unanswered = 0;
   json rows = json::array();
   for (const scenes::Scenario& sc : scene.scenarios) {
     const auto it = texts.find(sc.id);
@@ -333,38 +329,17 @@ Result<json> GradeInstructions(const std::map<std::string, std::string>& texts,
                                      judge,
                                      follower,
                                      metrics::SeedOf(sc.id + "/task"));
-    const metrics::CriterionScore* s[5] = {&e.judge.ego,
-                                           &e.judge.landmark,
-                                           &e.judge.cognitive,
-                                           &e.judge.safety,
-                                           &e.judge.universal};
-    for (int k = 0; k < 5; ++k) c[k] += s[k]->score;
-    avg += e.judge.avg;
-    success += e.follow.success;
-    success_3m += e.follow.success_3m;
-    oracle += e.follow.oracle_success;
-    spl += e.follow.spl;
-    ndtw += e.follow.ndtw;
-    ne += e.follow.navigation_error_m;
-    ++n;
+    sums.Add(e);
     rows.push_back({{"id", sc.id},
                     {"avg", e.judge.avg},
                     {"follower_success", e.follow.success}});
   }
-  json out = {{"scenarios", n},
-              {"unanswered", unanswered},
-              {"judge", judge.version},
-              {"follower_version", metrics::kFollowerVersion},
-              {"follower_trials", follower.trials}};
-  const auto mean = [n](double v) { return n ? json(v / n) : json(nullptr); };
-  for (int k = 0; k < 5; ++k) out[kCriteria[k]] = mean(c[k]);
-  out["avg"] = mean(avg);
-  out["follower_success"] = mean(success);
-  out["follower_success_3m"] = mean(success_3m);
-  out["oracle_success"] = mean(oracle);
-  out["spl"] = mean(spl);
-  out["ndtw"] = mean(ndtw);
-  out["navigation_error_m"] = mean(ne);
+  // The same seed for every system: their intervals are over the same draws.
+  json out = sums.ToJson("task");
+  out["unanswered"] = unanswered;
+  out["judge"] = judge.version;
+  out["follower_version"] = metrics::kFollowerVersion;
+  out["follower_trials"] = follower.trials;
   out["rows"] = std::move(rows);
   return out;
 }

@@ -96,4 +96,34 @@ nlohmann::json PaperInstructionReference();
 // A stable 64-bit seed from a string ("s01/gist").
 uint64_t SeedOf(std::string_view key);
 
+// A method's figures over the routes it was evaluated on: the five criteria,
+// the overall mean with its bootstrap 95 % interval, and the follower's SR
+// (with its two-level bootstrap interval), SR@3 m, OSR, SPL, nDTW, SDTW, CLS
+// and navigation error; means over the routes added.
+struct InstructionSummary {
+  static constexpr int kBootstrapDraws = 1000;
+  static constexpr const char* kCriteria[] = {
+      "ego", "landmark", "cognitive", "safety", "universal"};
+  static constexpr const char* kFollowerKeys[] = {"follower_success",
+                                                  "follower_success_ci95",
+                                                  "follower_success_3m",
+                                                  "oracle_success",
+                                                  "spl",
+                                                  "ndtw",
+                                                  "sdtw",
+                                                  "cls",
+                                                  "navigation_error_m"};
+  double c[5] = {0, 0, 0, 0, 0};
+  double avg = 0, success = 0, success_3m = 0, oracle = 0, spl = 0, ndtw = 0,
+         sdtw = 0, cls = 0, ne = 0;
+  int n = 0;
+  std::vector<FollowOutcome> outcomes;  // per route
+  std::vector<double> avgs;
+
+  void Add(const InstructionEvaluation& e);
+  // Means over the routes; null (not 0) when there were none. `seed` names
+  // the bootstrap streams ("gist", "blind_cane/gist").
+  nlohmann::json ToJson(const std::string& seed) const;
+};
+
 }  // namespace gist::metrics
