@@ -123,12 +123,14 @@ std::string Cell(const json& block, const Column& c) {
 
 std::string Markdown(const json& doc) {
   std::string md = StrFormat(
-      "# gist score: %s seed %llu\n\nGIST's row is the bench's own grade of "
+      "# gist score: %s seed %llu (store %s)\n\nGIST's row is the bench's own "
+      "grade of "
       "its answers; every row is graded by the same code "
       "(harness/src/tasks/grading.h). \"not submitted\": the submission does "
       "not answer the task.\n",
       doc["pack"]["preset"].get<std::string>().c_str(),
-      static_cast<unsigned long long>(doc["pack"]["seed"].get<uint64_t>()));
+      static_cast<unsigned long long>(doc["pack"]["seed"].get<uint64_t>()),
+      doc["pack"]["store_id"].get<std::string>().c_str());
   for (const TaskTable& t : Tables()) {
     bool any = false;
     for (const auto& row : doc["rows"])
@@ -195,12 +197,14 @@ int RunScore(const ScoreArgs& args, CliContext& ctx) {
     rows.push_back(
         {{"name", sub->name}, {"source", dir}, {"grade", std::move(*grade)}});
   }
-  const json doc = {
-      {"pack",
-       {{"dir", args.pack}, {"preset", pack->preset}, {"seed", pack->seed}}},
-      {"truth", args.truth},
-      {"tasks_version", tasks::kTasksVersion},
-      {"rows", std::move(rows)}};
+  const json doc = {{"pack",
+                     {{"dir", args.pack},
+                      {"preset", pack->preset},
+                      {"store_id", pack->store_id},
+                      {"seed", truth->store.scene.seed}}},
+                    {"truth", args.truth},
+                    {"tasks_version", tasks::kTasksVersion},
+                    {"rows", std::move(rows)}};
   const std::string md = Markdown(doc);
   if (!args.out.empty()) {
     const io::OutputOptions options{.kind = "score",

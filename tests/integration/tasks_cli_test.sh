@@ -35,6 +35,7 @@ import json, sys, os
 pack = sys.argv[1]
 t = json.load(open(os.path.join(pack, "tasks.json")))
 assert t["format_version"] == 1 and t["store"]["preset"] == "ci-small", t["store"]
+assert "seed" not in t["store"], "the pack gives its store's seed away"
 assert {"mapping", "products", "search", "localization"} <= set(t["tasks"]), t["tasks"].keys()
 q = json.load(open(os.path.join(pack, "search/queries.json")))
 assert q and all(set(x) == {"id", "text"} for x in q), "queries carry more than id and text"
@@ -129,9 +130,9 @@ expect_bad malformed-json 'search.json' 'echo "{" > search.json'
 # A pack from another run, and outputs over inputs.
 cp -r "$work/pack/tasks.json" "$work/tasks.json"
 mkdir -p "$work/pack2" && cp -rl "$work/pack/." "$work/pack2/" && rm "$work/pack2/tasks.json"
-python3 -c "import json; d=json.load(open('$work/tasks.json')); d['store']['seed']=2; json.dump(d, open('$work/pack2/tasks.json','w'))"
+python3 -c "import json; d=json.load(open('$work/tasks.json')); d['store']['id']='0123456789abcdef'; json.dump(d, open('$work/pack2/tasks.json','w'))"
 "$gist" score "$work/pack2" --truth "$bench" --submission "$work/gist" >/dev/null 2>"$work/err.txt"
-[ $? -eq 1 ] && grep -q 'exported from ci-small seed 2' "$work/err.txt" || fail "a foreign pack: $(cat "$work/err.txt")"
+[ $? -eq 1 ] && grep -q 'exported from another store (ci-small, id 0123456789abcdef)' "$work/err.txt" || fail "a foreign pack: $(cat "$work/err.txt")"
 "$gist" score "$work/pack" --truth "$bench" --submission "$work/gist" --out "$work/gist" >/dev/null 2>"$work/err.txt"
 [ $? -ne 0 ] || fail "score --out over its submission was not refused"
 "$gist" tasks export "$bench" --out "$bench" --force >/dev/null 2>"$work/err.txt"

@@ -76,7 +76,8 @@ struct LlmSums {
   json ToJson() const {
     json j;
     for (int k = 0; k < 5; ++k)
-      j[metrics::InstructionSummary::kCriteria[k]] = parsed[k] ? json(c[k] / parsed[k]) : json(nullptr);
+      j[metrics::InstructionSummary::kCriteria[k]] =
+          parsed[k] ? json(c[k] / parsed[k]) : json(nullptr);
     j["avg"] = with_avg ? json(avg / with_avg) : json(nullptr);
     j["texts"] = texts;
     j["failed_criteria"] = failures;
@@ -240,7 +241,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                           metrics::ApplyPersona(follower, name));
     personas.emplace_back(name, pp);
   }
-  std::map<std::string, std::map<std::string, metrics::InstructionSummary>> by_persona;
+  std::map<std::string, std::map<std::string, metrics::InstructionSummary>>
+      by_persona;
   // For the judge's weight robustness (research note V7).
   const std::vector<std::string> ranked = {"gist", "navcomposer", "naive"};
   std::vector<std::vector<metrics::ParsedInstruction>> ranked_parsed(
@@ -260,7 +262,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
 
   std::map<std::string, metrics::InstructionSummary> by_method;
   std::map<std::string, LlmSums> llm_by_method;
-  std::map<std::string, std::map<std::string, metrics::InstructionSummary>> by_difficulty;
+  std::map<std::string, std::map<std::string, metrics::InstructionSummary>>
+      by_difficulty;
   json rows = json::array();
   json examples = json::object();
   double main_seconds = 0.0;
@@ -459,7 +462,8 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     for (const auto& [m, sums] : methods) {
       const json all = sums.ToJson(name + "/" + m);
       json f;
-      for (const char* k : metrics::InstructionSummary::kFollowerKeys) f[k] = all[k];
+      for (const char* k : metrics::InstructionSummary::kFollowerKeys)
+        f[k] = all[k];
       pj[m] = std::move(f);
     }
     pers[name] = pj;

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "bench/stage_cache.h"
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
@@ -107,6 +108,11 @@ Status WriteWalkFrames(const fs::path& capture, const fs::path& dir) {
 }
 
 }  // namespace
+
+std::string StoreId(const TaskTruth& truth) {
+  return bench::StageHash({{"scene", scenes::SceneToText(truth.store.scene)},
+                           {"purpose", "task pack"}});
+}
 
 Status WriteBenchStages(const fs::path& out,
                         const fs::path& store_dir,
@@ -260,7 +266,7 @@ Status ExportTaskPack(const BenchRun& run,
       {"format_version", kTaskPackFormatVersion},
       {"store",
        {{"preset", scene.preset},
-        {"seed", scene.seed},
+        {"id", StoreId(truth)},
         {"kind", scene.spec.value("kind", std::string("grocery"))}}},
       {"frame",
        "map frame: metres on the floor, x = capture world x, y = -(capture "
@@ -291,7 +297,7 @@ Result<TaskPack> ReadTaskPack(const fs::path& dir) {
         kTaskPackFormatVersion));
   }
   pack.preset = d["store"].value("preset", std::string());
-  pack.seed = d["store"].value("seed", uint64_t{0});
+  pack.store_id = d["store"].value("id", std::string());
   const json& tasks = d["tasks"];
   if (tasks.contains("search")) {
     const std::string qfile = (dir / "search" / "queries.json").string();
@@ -326,17 +332,19 @@ Result<TaskPack> ReadTaskPack(const fs::path& dir) {
 Status CheckPackMatches(const TaskPack& pack, const TaskTruth& truth) {
   const scenes::Scene& scene = truth.store.scene;
   GIST_ASSIGN_OR_RETURN(const TaskIds ids, IdsOf(truth));
-  if (pack.preset != scene.preset || pack.seed != scene.seed ||
+  if (pack.preset != scene.preset || pack.store_id != StoreId(truth) ||
       pack.ids.queries != ids.queries || pack.ids.scenarios != ids.scenarios ||
       pack.ids.walk_frames != ids.walk_frames) {
     return FailedPrecondition(StrFormat(
-        "%s: the pack was exported from %s seed %llu, the truth is %s seed "
-        "%llu (or its tasks differ): export the pack from this bench folder",
+        "%s: the pack was exported from another store (%s, id %s) than the "
+        "truth's (%s seed %llu, id %s), or its tasks differ: export the pack "
+        "from this bench folder",
         (pack.dir / "tasks.json").string().c_str(),
         pack.preset.c_str(),
-        static_cast<unsigned long long>(pack.seed),
+        pack.store_id.c_str(),
         scene.preset.c_str(),
-        static_cast<unsigned long long>(scene.seed)));
+        static_cast<unsigned long long>(scene.seed),
+        StoreId(truth).c_str()));
   }
   return Ok();
 }

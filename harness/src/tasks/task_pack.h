@@ -2,8 +2,11 @@
 // (`gist tasks export BENCH_OUT --out PACK`). The ground truth stays in the
 // bench folder, which `gist score` reads.
 //
-//   PACK/tasks.json                 format_version, the store (preset, seed,
-//                                   kind), the map frame, each task with its
+//   PACK/tasks.json                 format_version, the store (preset, kind
+//                                   and an opaque id, not its seed: the
+//                                   generator is public, and a seed would
+//                                   hand out the truth), the map frame,
+//                                   each task with its
 //                                   inputs and the submission files it
 //                                   expects (tasks/submission.h)
 //   PACK/capture/                   the mapping walk: RGB, depth,
@@ -54,10 +57,14 @@ Status WriteBenchStages(const std::filesystem::path& out,
                         const std::filesystem::path& map_dir);
 Result<BenchRun> OpenBenchRun(const std::filesystem::path& bench_out);
 
+// The pack's name for the store behind `truth` (StoreId): a hash of its
+// scene, so a pack names its store without giving its seed away.
+std::string StoreId(const TaskTruth& truth);
+
 struct TaskPack {
   std::filesystem::path dir;
   std::string preset;
-  uint64_t seed = 0;
+  std::string store_id;
   TaskIds ids;
   std::vector<std::string> scenario_targets;  // parallel to ids.scenarios
   nlohmann::json doc;                         // tasks.json
