@@ -307,6 +307,7 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   if (auto s = bench::CollectResults({store_dir, map_dir}, results); !s)
     return fail(s.error());
   bench::MarkPending(results);
+  bench::LabelCalibrations(results);
   timings["evaluate"] =
       map.record.value("metrics_seconds", 0.0) + Since(t_eval);
   ctx.Info(

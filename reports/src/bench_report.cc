@@ -104,6 +104,37 @@ const json& ArrayOr(const json& v) {
   return v.is_array() ? v : empty;
 }
 
+// Whether the calibration `id` of results["calibrations"] shaped this run's
+// figures in sample (they are then the fit, not a measurement).
+bool InSample(const json& r, std::string_view id) {
+  const json list = At(r, "calibrations");
+  for (const json& c : ArrayOr(list))
+    if (c.value("id", std::string()) == id) return c.value("in_sample", false);
+  return false;
+}
+
+std::optional<ReportTable> Calibrations(const json& r) {
+  const json calibrations = At(r, "calibrations");
+  const json& list = ArrayOr(calibrations);
+  if (list.empty()) return std::nullopt;
+  ReportTable t{"calibrations",
+                "Calibrated, fitted, engineered and assumed defaults",
+                "A figure these shape on the store they were set on is the "
+                "fit itself, not a measurement (“in sample: yes”); "
+                "results.json “calibrations” lists the figures each shapes.",
+                {"What", "Kind", "Value", "Set on", "How", "In sample here"},
+                {}};
+  for (const json& c : list) {
+    t.rows.push_back({Num(c["parameter"]),
+                      Num(c["kind"]),
+                      c.contains("value") ? Num(c["value"]) : kNone,
+                      Num(c["calibrated_on"]),
+                      Num(c["how"]),
+                      c.value("in_sample", false) ? "yes" : "no"});
+  }
+  return t;
+}
+
 ReportTable Headline(const json& r, const PaperFigures& paper) {
   ReportTable t{"headline",
                 "Headline figures",
@@ -113,7 +144,10 @@ ReportTable Headline(const json& r, const PaperFigures& paper) {
                 {}};
   const json sc = At(r, "scenarios");
   t.rows.push_back(
-      {"Scenarios within tolerance (turns equal, distance ±15 %)",
+      {InSample(r, "scenario_fit")
+           ? "Scenarios within tolerance (turns equal, distance ±15 %; store "
+             "fitted to the paper's table)"
+           : "Scenarios within tolerance (turns equal, distance ±15 %)",
        StrFormat("%s of %s",
                  Num(At(sc, "within_tolerance")).c_str(),
                  Num(At(sc, "count")).c_str()),
@@ -139,7 +173,10 @@ ReportTable Headline(const json& r, const PaperFigures& paper) {
                     Num(At(r, "semantic_map.position_error_median_m"), 2),
                     kNone});
   t.rows.push_back(
-      {"Frames → keyframes",
+      {InSample(r, "keyframe_threshold")
+           ? "Frames → keyframes (threshold calibrated on this store to the "
+             "paper's count)"
+           : "Frames → keyframes",
        Count(At(r, "keyframes.frames")) + " → " +
            Count(At(r, "keyframes.keyframes")),
        Thousands(paper.frames) + " → " + Thousands(paper.keyframes)});
@@ -697,7 +734,9 @@ ReportTable Keyframes(const json& r, const PaperFigures& paper) {
   t.rows.push_back({"Frames", Thousands(paper.frames), Count(At(k, "frames"))});
   t.rows.push_back(
       {"Keyframes", Thousands(paper.keyframes), Count(At(k, "keyframes"))});
-  t.rows.push_back({"Reduction",
+  t.rows.push_back({InSample(r, "keyframe_threshold")
+                        ? "Reduction (calibrated here: the fit, not a result)"
+                        : "Reduction",
                     Pct(json(1.0 - double(paper.keyframes) / paper.frames)),
                     Pct(At(k, "reduction"))});
   t.rows.push_back(
@@ -816,7 +855,7 @@ struct Section {
 
 const std::vector<Section>& Sections() {
   static const std::vector<Section> s = {
-      {"Summary", {"t:headline", "f:store"}},
+      {"Summary", {"t:headline", "t:calibrations", "f:store"}},
       {"Scenarios", {"t:scenarios", "f:routes"}},
       {"Geometric map", {"t:map_quality", "f:occupancy", "f:topology"}},
       {"Reach", {"t:reach"}},
@@ -891,6 +930,7 @@ std::vector<ReportTable> BenchTablesOrThrow(const nlohmann::json& r) {
   const PaperFigures paper;
   std::vector<ReportTable> t;
   t.push_back(Headline(r, paper));
+  if (auto x = Calibrations(r)) t.push_back(*std::move(x));
   if (auto x = Scenarios(r)) t.push_back(*std::move(x));
   t.push_back(MapQuality(r));
   if (auto x = Reach(r)) t.push_back(*std::move(x));

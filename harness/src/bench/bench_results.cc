@@ -595,6 +595,115 @@ void MarkPending(nlohmann::json& results) {
   results["pending"] = std::move(pending);
 }
 
+void LabelCalibrations(nlohmann::json& results) {
+  const std::string preset = results.value("preset", std::string());
+  const uint64_t seed = results.value("seed", uint64_t{0});
+  const json& config = results["config"];
+  auto on = [&](std::initializer_list<std::pair<const char*, uint64_t>> sets) {
+    for (const auto& [p, s] : sets)
+      if (preset == p && seed == s) return true;
+    return false;
+  };
+  auto value_at = [&](const char* dotted) { return At(config, dotted); };
+  json list = json::array();
+  {
+    const json v = value_at("map.semantic.keyframes.similarity_threshold");
+    const bool is_default = v == json(0.781);
+    list.push_back(
+        {{"id", "keyframe_threshold"},
+         {"kind", "calibrated"},
+         {"parameter", "map.semantic.keyframes.similarity_threshold"},
+         {"value", v},
+         {"default", 0.781},
+         {"calibrated_on", "paper-grocery seed 1"},
+         {"how",
+          "swept over 0.300-0.999 until the walk kept 661 of its 8,700 "
+          "frames (the paper: 660 of 8,668); the keyframe and mosaic counts "
+          "there are the fit, not a result"},
+         {"figures",
+          {"keyframes.keyframes",
+           "keyframes.reduction",
+           "keyframes.crops",
+           "keyframes.mosaics",
+           "keyframes.labeler_calls"}},
+         {"in_sample", is_default && on({{"paper-grocery", 1}})}});
+  }
+  const bool has_scenarios = At(results, "scenarios.count").is_number() &&
+                             At(results, "scenarios.count").get<int>() > 0;
+  list.push_back(
+      {{"id", "scenario_fit"},
+       {"kind", "fitted"},
+       {"parameter", "scenes/data/scenarios/paper.json"},
+       {"calibrated_on", "the paper's table of 15 navigation scenarios"},
+       {"how",
+        "the generator places each target where the store's true route from "
+        "the entrance has the paper's turns and distance within 15 %: "
+        "'within tolerance' compares a map against a store built to agree "
+        "with the paper, routing to the true product position"},
+       {"figures",
+        {"scenarios.within_tolerance",
+         "scenarios.truth_within_tolerance",
+         "scenarios.turns_match_paper",
+         "scenarios.distance_within_15pct",
+         "scenarios.mean_abs_distance_error_m"}},
+       {"in_sample", has_scenarios}});
+  const bool has_probe =
+      At(results, "instructions.probe.targets").is_number() &&
+      At(results, "instructions.probe.targets").get<int>() > 0;
+  list.push_back(
+      {{"id", "probe_failures"},
+       {"kind", "engineered"},
+       {"parameter", "scenes/data/scenarios/paper.json probes[].bottom_shelf"},
+       {"calibrated_on", "the paper's formative probe (section 6.4)"},
+       {"how",
+        "Ragi and Gud are stocked on the bottom shelf on purpose, where the "
+        "paper's in-situ probe failed; the probe's successes and failures "
+        "are partly placed"},
+       {"figures",
+        {"instructions.probe.success",
+         "instructions.probe.mean_follower_success"}},
+       {"in_sample", has_probe}});
+  list.push_back(
+      {{"id", "labeler_accuracy"},
+       {"kind", "assumed"},
+       {"parameter", "map.simulated_labeler.accuracy"},
+       {"value", value_at("map.simulated_labeler.accuracy")},
+       {"default", 0.9},
+       {"calibrated_on",
+        "nothing: a simulator parameter, not measured on a VLM"},
+       {"how",
+        "the simulated labeller names a product right with probability p; "
+        "label accuracy echoes p (semantic_map.labeler_sensitivity reruns "
+        "labelling at p = 1.0, 0.9, 0.7)"},
+       {"figures",
+        {"semantic_map.labels",
+         "semantic_map.sku_recall",
+         "search.success_rate"}},
+       {"in_sample", true}});
+  list.push_back(
+      {{"id", "pose_refinement"},
+       {"kind", "tuned"},
+       {"parameter", "map.pose_refinement"},
+       {"calibrated_on",
+        "paper-grocery seeds 1 (drift-free capture) and 11, ci-small seeds 1 "
+        "and 3"},
+       {"how",
+        "the loop-closure exclusion (0.35 m), the relocalisation-jump "
+        "thresholds and the structure-axis prior (left off) were chosen on "
+        "these captures; seeds 2-5 of paper-grocery were held out"},
+       {"figures",
+        {"occupancy.iou_occupied",
+         "occupancy.iou_occupied_aligned",
+         "topology.gt_aisle_coverage",
+         "trajectory"}},
+       {"in_sample",
+        on({{"paper-grocery", 1},
+            {"paper-grocery", 11},
+            {"ci-small", 1},
+            {"ci-small", 3}})}});
+  results["calibrations"] = std::move(list);
+}
+
 const std::vector<std::string>& RequiredKeys() {
   static const std::vector<std::string> keys = [] {
     std::vector<std::string> k = {"format_version",

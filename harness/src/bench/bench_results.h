@@ -42,6 +42,14 @@ Status CollectResults(const CollectInput& in, nlohmann::json& results);
 // the paper's reference figures under instructions.paper.
 void MarkPending(nlohmann::json& results);
 
+// results["calibrations"]: every default that was calibrated, fitted or
+// engineered to meet a paper figure, or assumed rather than measured — the
+// parameter and its value here, what it was set on and how, the figures it
+// shapes (dotted keys of results.json), and "in_sample": whether this run's
+// store is the one it was set on (so its figures there are the fit itself,
+// not a measurement). Reads results["preset"], ["seed"] and ["config"].
+void LabelCalibrations(nlohmann::json& results);
+
 // The keys the issue requires in every results.json (dotted).
 const std::vector<std::string>& RequiredKeys();
 
