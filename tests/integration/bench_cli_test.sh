@@ -70,6 +70,17 @@ for key in null_leaves(r):
         bad.append(key + " is null but not listed in pending")
 if r.get("format_version") != 1:
     bad.append("format_version")
+# Calibrations: named, with whether ci-small seed 1 is their own store.
+cal = {c["id"]: c for c in r.get("calibrations", [])}
+expect = {"keyframe_threshold": False, "scenario_fit": False, "probe_failures": False,
+          "labeler_accuracy": True, "pose_refinement": True}
+for cid, in_sample in expect.items():
+    if cid not in cal:
+        bad.append("calibrations: no " + cid)
+    elif cal[cid]["in_sample"] is not in_sample:
+        bad.append(f"calibrations.{cid}.in_sample = {cal[cid]['in_sample']}, expected {in_sample}")
+if cal.get("keyframe_threshold", {}).get("value") != 0.781:
+    bad.append("calibrations.keyframe_threshold.value is not the effective 0.781")
 for key, bound in b["bounds"].items():
     v = at(key)
     if not isinstance(v, (int, float)):
