@@ -4,8 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <queue>
 #include <set>
+#include <unordered_map>
 
+#include "gist/common/strings.h"
 #include "gist/metrics/product_metrics.h"
 
 namespace gist::metrics {
@@ -69,7 +72,99 @@ std::string ZoneAt(const SearchTruth& t, const Eigen::Vector2d& p) {
 struct Candidate {
   semantic::TargetKind kind;
   Eigen::Vector2d p_m;
+  std::optional<semantic::ProductLabel> label;  // a product target's
 };
+
+// The free cell of `g` nearest p within max_m (ties: the first in row-major
+// order), if any.
+std::optional<Eigen::Vector2i> NearestFree(const map::OccupancyGrid& g,
+                                           const Eigen::Vector2d& p,
+                                           double max_m) {
+  const Eigen::Vector2i c = g.CellOf(p);
+  const int reach = static_cast<int>(std::ceil(max_m / g.resolution_m()));
+  std::optional<Eigen::Vector2i> best;
+  int best_d2 = reach * reach + 1;
+  for (int dr = -reach; dr <= reach; ++dr) {
+    for (int dc = -reach; dc <= reach; ++dc) {
+      const int d2 = dr * dr + dc * dc;
+      if (d2 >= best_d2) continue;
+      const int col = c.x() + dc, row = c.y() + dr;
+      if (!g.Contains(col, row) || g.at(col, row) != map::Cell::kFree) continue;
+      best = Eigen::Vector2i(col, row);
+      best_d2 = d2;
+    }
+  }
+  return best;
+}
+
+// Walking distances (m) from `start` over the free cells of `g`,
+// 8-connected (diagonals √2 cells), out to limit_m; key row * width + col.
+std::unordered_map<int, double> WalkFrom(const map::OccupancyGrid& g,
+                                         const Eigen::Vector2i& start,
+                                         double limit_m) {
+  const double res = g.resolution_m();
+  std::unordered_map<int, double> dist;
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  const int w = g.width();
+  const int s = start.y() * w + start.x();
+  dist[s] = 0.0;
+  open.push({0.0, s});
+  while (!open.empty()) {
+    const auto [d, k] = open.top();
+    open.pop();
+    if (d > dist[k]) continue;
+    const int col = k % w, row = k / w;
+    for (int dr = -1; dr <= 1; ++dr) {
+      for (int dc = -1; dc <= 1; ++dc) {
+        if (dr == 0 && dc == 0) continue;
+        const int c2 = col + dc, r2 = row + dr;
+        if (!g.Contains(c2, r2) || g.at(c2, r2) != map::Cell::kFree) continue;
+        const double nd = d + res * ((dr != 0 && dc != 0) ? M_SQRT2 : 1.0);
+        if (nd > limit_m) continue;
+        const int k2 = r2 * w + c2;
+        const auto it = dist.find(k2);
+        if (it != dist.end() && it->second <= nd) continue;
+        dist[k2] = nd;
+        open.push({nd, k2});
+      }
+    }
+  }
+  return dist;
+}
+
+// The strict reading of one candidate (see search_metrics.h); `walk_m` gets
+// the walk to the nearest instance its label names (NaN: none in reach).
+std::string StrictOutcome(
+    const Candidate& c,
+    const std::vector<Instance>& instances,
+    const std::vector<std::optional<Eigen::Vector2i>>& access,
+    bool mapped,
+    bool zone_ok,
+    const SearchTruth& t,
+    double* walk_m) {
+  *walk_m = std::numeric_limits<double>::quiet_NaN();
+  if (c.kind == semantic::TargetKind::kZone) {
+    if (!mapped && zone_ok) return "fallback_correct";
+    return mapped ? "missed_mapped" : "wrong_zone";
+  }
+  const std::optional<Eigen::Vector2i> start =
+      c.label ? NearestFree(*t.grid, c.p_m, t.access_search_m) : std::nullopt;
+  if (start) {
+    const auto dist = WalkFrom(*t.grid, *start, t.strict_walk_m);
+    for (size_t i = 0; i < instances.size(); ++i) {
+      if (!access[i]) continue;
+      if (!Satisfies(MatchLabel(*c.label, *instances[i].sku, *t.scene),
+                     instances[i].need))
+        continue;
+      const auto it =
+          dist.find(access[i]->y() * t.grid->width() + access[i]->x());
+      if (it == dist.end()) continue;
+      if (!std::isfinite(*walk_m) || it->second < *walk_m) *walk_m = it->second;
+    }
+  }
+  return std::isfinite(*walk_m) ? "exact_hit" : "wrong_product";
+}
 
 TargetScore ScoreTarget(const scenes::QueryTarget& target,
                         const std::vector<Candidate>& candidates,
@@ -110,12 +205,17 @@ TargetScore ScoreTarget(const scenes::QueryTarget& target,
     if (s.mapped) break;
   }
   if (candidates.empty()) {
-    s.outcome = "no_target";
+    s.outcome = s.strict_outcome = "no_target";
+    s.strict_walk_m = std::numeric_limits<double>::quiet_NaN();
     return s;
   }
+  std::vector<std::optional<Eigen::Vector2i>> access;
+  for (const auto& in : instances)
+    access.push_back(NearestFree(*t.grid, in.p_m, t.access_search_m));
   // The best candidate: a hit, else a zone-correct one (when unmapped), else
   // the first.
   std::string outcome;
+  s.strict_walk_m = std::numeric_limits<double>::quiet_NaN();
   for (const Candidate& c : candidates) {
     double d = std::numeric_limits<double>::infinity();
     for (const auto& in : instances) d = std::min(d, (c.p_m - in.p_m).norm());
@@ -139,6 +239,13 @@ TargetScore ScoreTarget(const scenes::QueryTarget& target,
       s.instance_distance_m =
           std::isfinite(d) ? d : std::numeric_limits<double>::quiet_NaN();
       s.target_zone = zone;
+    }
+    double walk = 0;
+    const std::string so =
+        StrictOutcome(c, instances, access, s.mapped, zone_ok, t, &walk);
+    if (s.strict_outcome.empty() || rank(so) < rank(s.strict_outcome)) {
+      s.strict_outcome = so;
+      s.strict_walk_m = walk;
     }
   }
   s.outcome = outcome;
@@ -164,6 +271,8 @@ void Count(std::vector<std::pair<std::string, int>>& v, const std::string& k) {
 SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
                         const SearchTruth& truth) {
   SearchScore score;
+  score.radius_m = truth.radius_m;
+  score.strict_walk_m = truth.strict_walk_m;
   std::map<std::string, int> sku_index;
   for (size_t k = 0; k < truth.catalogue->skus.size(); ++k)
     sku_index[truth.catalogue->skus[k].id] = static_cast<int>(k);
@@ -191,10 +300,17 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
     for (size_t i = 0; i < n_candidates; ++i) {
       const auto& c = run.answer.targets[i];
       if (c.kind == semantic::TargetKind::kNone) continue;
-      candidates.push_back({c.kind, c.position_m});
+      Candidate cand{c.kind, c.position_m, std::nullopt};
+      if (c.kind == semantic::TargetKind::kProduct && c.hit >= 0 &&
+          c.hit < static_cast<int>(run.answer.hits.size())) {
+        const semantic::SearchHit& h = run.answer.hits[c.hit];
+        cand.label = semantic::ProductLabel{
+            .name = h.name, .brand = h.brand, .category = h.category};
+      }
+      candidates.push_back(std::move(cand));
     }
-    bool any_unmapped = false, all_exact = true;
-    std::string first_failure;
+    bool any_unmapped = false, all_exact = true, strict_all_exact = true;
+    std::string first_failure, strict_first_failure;
     for (const auto& target : q.targets) {
       TargetScore ts = ScoreTarget(target, candidates, truth, placements_of);
       any_unmapped = any_unmapped || !ts.mapped;
@@ -206,12 +322,24 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
         first_failure = ts.outcome;
       }
       all_exact = all_exact && ts.outcome == "exact_hit";
+      if (Met(ts.strict_outcome)) {
+        ++row.strict_targets_met;
+        ++score.strict.targets_met;
+      } else if (strict_first_failure.empty()) {
+        strict_first_failure = ts.strict_outcome;
+      }
+      strict_all_exact = strict_all_exact && ts.strict_outcome == "exact_hit";
       row.targets.push_back(std::move(ts));
     }
     row.success = row.targets_met == static_cast<int>(q.targets.size());
     row.outcome = !row.success ? first_failure
                   : all_exact  ? "exact_hit"
                                : "fallback_correct";
+    row.strict_success =
+        row.strict_targets_met == static_cast<int>(q.targets.size());
+    row.strict_outcome = !row.strict_success ? strict_first_failure
+                         : strict_all_exact  ? "exact_hit"
+                                             : "fallback_correct";
     ++score.queries;
     TypeSummary* ty = nullptr;
     for (auto& t : score.by_type)
@@ -221,6 +349,19 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
       ++score.unmapped;
       ++ty->unmapped;
       if (row.success) ++score.unmapped_success;
+    }
+    for (StrictTally* tally : {&score.strict, &ty->strict}) {
+      if (row.strict_success) {
+        ++tally->success;
+        if (any_unmapped && tally == &score.strict) ++tally->unmapped_success;
+        if (row.strict_outcome == "exact_hit") {
+          ++tally->exact_hit;
+        } else {
+          ++tally->fallback_correct;
+        }
+      } else {
+        Count(tally->failures, row.strict_outcome);
+      }
     }
     if (row.success) {
       ++score.success;
@@ -260,52 +401,78 @@ nlohmann::json ToJson(const SearchScore& s) {
     by_type.push_back(
         {{"type", t.type},
          {"queries", t.queries},
-         {"success_rate", rate(t.success, t.queries)},
-         {"exact_hit_rate", rate(t.exact_hit, t.queries)},
-         {"fallback_correct_rate", rate(t.fallback_correct, t.queries)},
+         {"success_rate", rate(t.strict.success, t.queries)},
+         {"exact_hit_rate", rate(t.strict.exact_hit, t.queries)},
+         {"fallback_correct_rate", rate(t.strict.fallback_correct, t.queries)},
          {"unmapped", t.unmapped},
-         {"failures", counts(t.failures)}});
+         {"failures", counts(t.strict.failures)},
+         {"lenient",
+          {{"success_rate", rate(t.success, t.queries)},
+           {"exact_hit_rate", rate(t.exact_hit, t.queries)},
+           {"fallback_correct_rate", rate(t.fallback_correct, t.queries)},
+           {"failures", counts(t.failures)}}}});
   }
+  auto metres = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(std::round(v * 1000) / 1000)
+                            : nlohmann::json();
+  };
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& r : s.rows) {
     nlohmann::json targets = nlohmann::json::array();
     for (const auto& t : r.targets) {
-      targets.push_back(
-          {{"label", t.label},
-           {"correct_skus", t.correct_skus},
-           {"mapped", t.mapped},
-           {"outcome", t.outcome},
-           {"instance_distance_m",
-            std::isfinite(t.instance_distance_m)
-                ? nlohmann::json(std::round(t.instance_distance_m * 1000) /
-                                 1000)
-                : nlohmann::json()},
-           {"target_zone", t.target_zone}});
+      targets.push_back({{"label", t.label},
+                         {"correct_skus", t.correct_skus},
+                         {"mapped", t.mapped},
+                         {"outcome", t.strict_outcome},
+                         {"walk_m", metres(t.strict_walk_m)},
+                         {"lenient_outcome", t.outcome},
+                         {"instance_distance_m", metres(t.instance_distance_m)},
+                         {"target_zone", t.target_zone}});
     }
     rows.push_back(
         {{"id", r.id},
          {"type", r.type},
          {"text", r.text},
          {"status", r.status},
-         {"success", r.success},
-         {"outcome", r.outcome},
-         {"targets_met", r.targets_met},
+         {"success", r.strict_success},
+         {"outcome", r.strict_outcome},
+         {"targets_met", r.strict_targets_met},
+         {"lenient_success", r.success},
+         {"lenient_outcome", r.outcome},
          {"route_m", r.route_m ? nlohmann::json(*r.route_m) : nlohmann::json()},
          {"targets", std::move(targets)}});
   }
-  return {{"queries", s.queries},
-          {"success_rate", rate(s.success, s.queries)},
-          {"exact_hit_rate", rate(s.exact_hit, s.queries)},
-          {"fallback_correct_rate", rate(s.fallback_correct, s.queries)},
-          {"targets", s.targets},
-          {"target_success_rate", rate(s.targets_met, s.targets)},
-          {"unmapped_queries", s.unmapped},
-          {"unmapped_success_rate", rate(s.unmapped_success, s.unmapped)},
-          {"routed", s.routed},
-          {"mean_route_m", s.mean_route_m},
-          {"failures", counts(s.failures)},
-          {"by_type", std::move(by_type)},
-          {"rows", std::move(rows)}};
+  return {
+      {"scoring",
+       StrFormat("strict: an exact hit is a product target whose label "
+                 "names a correct product, within a %.1f m walk of an "
+                 "instance on the store's free space; a fallback is a "
+                 "zone target in a correct zone when the map lacks the "
+                 "product. lenient: any product target within %.1f m "
+                 "straight-line of an instance, or any target in a "
+                 "correct zone",
+                 s.strict_walk_m,
+                 s.radius_m)},
+      {"queries", s.queries},
+      {"success_rate", rate(s.strict.success, s.queries)},
+      {"exact_hit_rate", rate(s.strict.exact_hit, s.queries)},
+      {"fallback_correct_rate", rate(s.strict.fallback_correct, s.queries)},
+      {"targets", s.targets},
+      {"target_success_rate", rate(s.strict.targets_met, s.targets)},
+      {"unmapped_queries", s.unmapped},
+      {"unmapped_success_rate", rate(s.strict.unmapped_success, s.unmapped)},
+      {"routed", s.routed},
+      {"mean_route_m", s.mean_route_m},
+      {"failures", counts(s.strict.failures)},
+      {"lenient",
+       {{"success_rate", rate(s.success, s.queries)},
+        {"exact_hit_rate", rate(s.exact_hit, s.queries)},
+        {"fallback_correct_rate", rate(s.fallback_correct, s.queries)},
+        {"target_success_rate", rate(s.targets_met, s.targets)},
+        {"unmapped_success_rate", rate(s.unmapped_success, s.unmapped)},
+        {"failures", counts(s.failures)}}},
+      {"by_type", std::move(by_type)},
+      {"rows", std::move(rows)}};
 }
 
 }  // namespace gist::metrics

@@ -425,18 +425,25 @@ std::optional<ReportTable> Search(const json& r) {
   if (!s.is_object() || !At(s, "success_rate").is_number()) return std::nullopt;
   ReportTable t{"search",
                 "Search by query type",
-                "Success: the target lies within 2 m of a ground-truth "
-                "instance of a correct product (exact hit), or, when the map "
-                "has none, inside a correct ground-truth zone (fallback). A "
-                "dish succeeds when every ingredient does. Unmapped: queries "
-                "some target of which the map lacks.",
+                "Strict (the headline): an exact hit is a product target whose "
+                "label names a correct product within a 1.5 m walk of a "
+                "ground-truth instance on the store's free space (the far "
+                "side of a gondola is a walk around it); a fallback is a zone "
+                "target inside a correct zone when the map lacks the product. "
+                "Lenient (the earlier reading): any product target within 2 m "
+                "straight-line of an instance, whatever its label, or any "
+                "target in a correct zone. A dish succeeds when every "
+                "ingredient does. Unmapped: queries some target of which the "
+                "map lacks.",
                 {"Type",
                  "Queries",
                  "Success",
                  "Exact hit",
                  "Fallback correct",
+                 "Success, lenient",
+                 "Exact hit, lenient",
                  "Unmapped",
-                 "Failures"},
+                 "Failures (strict)"},
                 {}};
   auto failures = [](const json& f) {
     std::string o;
@@ -454,6 +461,8 @@ std::optional<ReportTable> Search(const json& r) {
                       Pct(ty["success_rate"]),
                       Pct(ty["exact_hit_rate"]),
                       Pct(ty["fallback_correct_rate"]),
+                      Pct(At(ty, "lenient.success_rate")),
+                      Pct(At(ty, "lenient.exact_hit_rate")),
                       Count(ty["unmapped"]),
                       failures(ty["failures"])});
   }
@@ -462,6 +471,8 @@ std::optional<ReportTable> Search(const json& r) {
                     Pct(At(s, "success_rate")),
                     Pct(At(s, "exact_hit_rate")),
                     Pct(At(s, "fallback_correct_rate")),
+                    Pct(At(s, "lenient.success_rate")),
+                    Pct(At(s, "lenient.exact_hit_rate")),
                     Count(At(s, "unmapped_queries")),
                     failures(At(s, "failures"))});
   t.note += StrFormat(

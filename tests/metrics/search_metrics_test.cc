@@ -145,9 +145,70 @@ TEST(ScoreSearch, ClassifiesEachOutcome) {
   EXPECT_EQ(score.by_type[0].queries, 6);
   EXPECT_EQ(score.by_type[0].success, 2);
   const nlohmann::json j = ToJson(score);
-  EXPECT_NEAR(j["success_rate"].get<double>(), 0.5, 1e-12);
-  EXPECT_EQ(j["failures"]["wrong_zone"], 1);
-  EXPECT_EQ(j["by_type"][0]["failures"]["no_target"], 1);
+  EXPECT_NEAR(j["lenient"]["success_rate"].get<double>(), 0.5, 1e-12);
+  EXPECT_EQ(j["lenient"]["failures"]["wrong_zone"], 1);
+  EXPECT_EQ(j["by_type"][0]["lenient"]["failures"]["no_target"], 1);
+  // Unlabelled product targets are no strict hit; the zone answers stand.
+  EXPECT_EQ(score.rows[0].strict_outcome, "wrong_product");
+  EXPECT_EQ(score.rows[1].strict_outcome, "fallback_correct");
+  EXPECT_NEAR(j["success_rate"].get<double>(), 2.0 / 8.0, 1e-12);
+}
+
+// A product answer with its label, as the search returns it.
+QueryRun RanLabelled(const scenes::SearchQuery& q,
+                     TargetKind kind,
+                     const Vector2d& p,
+                     const char* name) {
+  QueryRun r = Ran(q, {{kind, p}});
+  if (kind == TargetKind::kProduct) {
+    semantic::SearchHit hit;
+    hit.name = name;
+    r.answer.hits.push_back(hit);
+    r.answer.targets[0].hit = 0;
+  }
+  return r;
+}
+
+// Each strict rule, with a case the lenient reading accepts and the strict
+// one rejects, and one both accept.
+TEST(ScoreSearch, StrictScoringChecksTheLabelTheWalkAndTheKind) {
+  Store s;
+  const auto exact = Query("exact", "exact", {Asks("Laxmi", "Chana Dal")});
+  const auto rajma = Query("rajma", "exact", {Asks("Swad", "Rajma")});
+  // "lenient/strict"
+  auto outcomes = [&](const QueryRun& run) {
+    const SearchScore score = ScoreSearch({run}, s.truth);
+    return score.rows[0].outcome + "/" + score.rows[0].strict_outcome;
+  };
+  // The right product, labelled right, a step away: both hit.
+  EXPECT_EQ(outcomes(RanLabelled(
+                exact, TargetKind::kProduct, {1.1, 1.2}, "Laxmi Chana Dal")),
+            "exact_hit/exact_hit");
+  // Label: another product's entry next to the chana dal.
+  EXPECT_EQ(outcomes(RanLabelled(
+                exact, TargetKind::kProduct, {1.1, 1.2}, "Swad Rajma")),
+            "exact_hit/wrong_product");
+  // Kind: the rajma is not mapped; a product target in its zone (another
+  // product) is no fallback, a zone target is.
+  EXPECT_EQ(outcomes(RanLabelled(
+                rajma, TargetKind::kProduct, {7.0, 3.0}, "Swad Kala Chana")),
+            "fallback_correct/wrong_product");
+  EXPECT_EQ(outcomes(RanLabelled(rajma, TargetKind::kZone, {7.0, 3.0}, "")),
+            "fallback_correct/fallback_correct");
+  // Walk: a gondola between the answer and the product (0.8 m straight,
+  // a walk of several metres around its end).
+  for (int r = 13; r <= 16; ++r)
+    for (int c = 0; c < 60; ++c) s.grid.set(c, r, map::Cell::kOccupied);
+  const QueryRun across =
+      RanLabelled(exact, TargetKind::kProduct, {1.0, 1.8}, "Laxmi Chana Dal");
+  EXPECT_EQ(outcomes(across), "exact_hit/wrong_product");
+  // With the gondola's end near, the walk is short enough.
+  for (int r = 13; r <= 16; ++r)
+    for (int c = 12; c < 60; ++c) s.grid.set(c, r, map::Cell::kFree);
+  const SearchScore around = ScoreSearch({across}, s.truth);
+  EXPECT_EQ(around.rows[0].strict_outcome, "exact_hit");
+  EXPECT_GT(around.rows[0].targets[0].strict_walk_m, 0.8);
+  EXPECT_LE(around.rows[0].targets[0].strict_walk_m, 1.5);
 }
 
 // A mislabelled entry near the product does not make it "mapped": a zone

@@ -538,7 +538,8 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
              {"exact_hit_rate", At(t, "exact_hit_rate")},
              {"fallback_correct_rate", At(t, "fallback_correct_rate")},
              {"unmapped", At(t, "unmapped")},
-             {"failures", At(t, "failures")}});
+             {"failures", At(t, "failures")},
+             {"lenient", At(t, "lenient")}});
       }
     }
     r["search"] = {{"queries", At(sr, "queries")},
@@ -550,6 +551,8 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
                    {"unmapped_success_rate", At(sr, "unmapped_success_rate")},
                    {"mean_route_m", At(sr, "mean_route_m")},
                    {"failures", At(sr, "failures")},
+                   {"scoring", At(sr, "scoring")},
+                   {"lenient", At(sr, "lenient")},
                    {"by_type", std::move(by_type)}};
     if (!timings.is_null()) {
       r["search"]["query_median_ms"] = At(timings, "search.query_median_ms");

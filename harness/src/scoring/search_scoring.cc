@@ -69,9 +69,12 @@ Result<nlohmann::json> ScoreSearchQueries(const ScoringContext& ctx) {
       tasks::SubmittedAnswer a{.query = q.id, .route_m = run.route_m};
       for (const semantic::SearchTarget& t : run.answer.targets) {
         if (t.kind == semantic::TargetKind::kProduct) {
+          const semantic::SearchHit& h = run.answer.hits[t.hit];
           a.targets.push_back({tasks::TargetKind::kProduct,
-                               run.answer.hits[t.hit].name,
-                               t.position_m});
+                               h.name,
+                               t.position_m,
+                               h.brand,
+                               h.category});
         } else if (t.kind == semantic::TargetKind::kZone) {
           a.targets.push_back(
               {tasks::TargetKind::kZone, t.zone_name, t.position_m});

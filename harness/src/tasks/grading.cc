@@ -218,6 +218,16 @@ Result<json> GradeSearch(const std::vector<SubmittedAnswer>& answers,
                       ? semantic::TargetKind::kProduct
                       : semantic::TargetKind::kZone;
         st.position_m = t.position_m;
+        if (t.kind == TargetKind::kProduct) {
+          // The label the strict reading checks.
+          st.hit = static_cast<int>(run.answer.hits.size());
+          semantic::SearchHit hit;
+          hit.name = t.label;
+          hit.brand = t.brand;
+          hit.category = t.category;
+          hit.position_m = t.position_m;
+          run.answer.hits.push_back(std::move(hit));
+        }
         zone = zone || t.kind == TargetKind::kZone;
         run.answer.targets.push_back(std::move(st));
       }

@@ -122,6 +122,8 @@ Result<std::vector<SubmittedAnswer>> ReadSearch(const fs::path& path,
       tr.Required("kind", kind);
       tr.Required("label", t.label);
       tr.Required("position_m", position);
+      tr.Optional("brand", t.brand);
+      tr.Optional("category", t.category);
       GIST_RETURN_IF_ERROR(tr.Finish());
       if (kind == "product") {
         t.kind = TargetKind::kProduct;
@@ -359,10 +361,12 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
     for (const SubmittedAnswer& a : *s.search) {
       json targets = json::array();
       for (const SubmittedTarget& t : a.targets) {
-        targets.push_back(
-            {{"kind", t.kind == TargetKind::kProduct ? "product" : "zone"},
-             {"label", t.label},
-             {"position_m", Point(t.position_m)}});
+        json e = {{"kind", t.kind == TargetKind::kProduct ? "product" : "zone"},
+                  {"label", t.label},
+                  {"position_m", Point(t.position_m)}};
+        if (!t.brand.empty()) e["brand"] = t.brand;
+        if (!t.category.empty()) e["category"] = t.category;
+        targets.push_back(std::move(e));
       }
       json e = {{"query", a.query}, {"targets", std::move(targets)}};
       if (a.route_m) e["route_m"] = *a.route_m;

@@ -15,7 +15,8 @@
 //                          "sharp"?}]}
 //   DIR/search.json       {"format_version": 1, "answers": [{"query": id,
 //                          "targets": [{"kind": "product"|"zone", "label",
-//                          "position_m": [x, y]}], "route_m"?}]}
+//                          "position_m": [x, y], "brand"?, "category"?}],
+//                          "route_m"?}]}
 //   DIR/localization.csv  frame,rank,x_m,y_m,yaw_deg (rank 1 = best; the
 //                          frames of the pack's second walk)
 //   DIR/instructions.json {"format_version": 1, "instructions": [
@@ -57,6 +58,7 @@ struct SubmittedTarget {
   TargetKind kind = TargetKind::kProduct;
   std::string label;
   Eigen::Vector2d position_m = Eigen::Vector2d::Zero();
+  std::string brand, category;  // a product target's, optional
 };
 
 struct SubmittedAnswer {

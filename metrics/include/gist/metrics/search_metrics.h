@@ -28,6 +28,22 @@
 // has none (products sit on shelves), the nearest zone cell within
 // zone_search_m.
 //
+// That reading is lenient (a target within 2 m straight-line of a correct
+// instance, perhaps across a gondola, hits whatever its label says; a wrong
+// product standing in a correct zone is a fallback). The strict reading, the
+// headline of ToJson, asks:
+//   exact_hit         a product target whose label names a correct product
+//                     (MatchLabel, as for "mapped") and whose walking
+//                     distance on the store's free space to an instance of
+//                     it is at most strict_walk_m: from the free cell nearest
+//                     the target to the free cell nearest the instance (each
+//                     within access_search_m), 8-connected; the far side of
+//                     a gondola is a walk around it;
+//   fallback_correct  not mapped, and a zone target (not a product) in a
+//                     correct zone.
+// Both are reported: the strict counts in SearchScore::strict, the lenient
+// in the plain fields.
+//
 //   std::vector<QueryRun> runs = ...;  // answer + route length per query
 //   SearchScore s = ScoreSearch(runs, truth);
 #pragma once
@@ -58,6 +74,8 @@ struct SearchTruth {
   const std::vector<semantic::Product>* products = nullptr;
   double radius_m = 2.0;
   double zone_search_m = 1.0;
+  double strict_walk_m = 1.5;
+  double access_search_m = 0.5;
 };
 
 // One query as the harness ran it.
@@ -76,17 +94,31 @@ struct TargetScore {
   std::string outcome;  // exact_hit, fallback_correct, missed_mapped, ...
   // Nearest instance of a correct SKU from the scored target (NaN: none).
   double instance_distance_m = 0;
-  std::string target_zone;  // ground-truth zone at the target ("" none)
+  std::string target_zone;     // ground-truth zone at the target ("" none)
+  std::string strict_outcome;  // the strict reading (see above)
+  // Walk from the best product target to an instance its label names (NaN:
+  // none within reach).
+  double strict_walk_m = 0;
 };
 
 struct QueryScore {
   std::string id, type, text;
-  std::string status;  // the search's SearchStatus name
-  bool success = false;
-  std::string outcome;  // the target's; a dish: "dish" + counts below
+  std::string status;    // the search's SearchStatus name
+  bool success = false;  // lenient
+  std::string outcome;   // the target's; a dish: "dish" + counts below
   std::vector<TargetScore> targets;
   int targets_met = 0;
+  bool strict_success = false;
+  std::string strict_outcome;
+  int strict_targets_met = 0;
   std::optional<double> route_m;
+};
+
+// The strict reading's counts.
+struct StrictTally {
+  int success = 0, exact_hit = 0, fallback_correct = 0;
+  int targets_met = 0, unmapped_success = 0;
+  std::vector<std::pair<std::string, int>> failures;  // outcome → count
 };
 
 struct TypeSummary {
@@ -94,6 +126,7 @@ struct TypeSummary {
   int queries = 0, success = 0, exact_hit = 0, fallback_correct = 0;
   int unmapped = 0;  // queries some target of which is not mapped
   std::vector<std::pair<std::string, int>> failures;  // outcome → count
+  StrictTally strict;
 };
 
 struct SearchScore {
@@ -105,10 +138,15 @@ struct SearchScore {
   std::vector<TypeSummary> by_type;                   // QueryTypes() order
   std::vector<std::pair<std::string, int>> failures;  // outcome → count
   std::vector<QueryScore> rows;
+  StrictTally strict;
+  double radius_m = 0, strict_walk_m = 0;  // the truth's, for the report
 };
 
 SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
                         const SearchTruth& truth);
+// The strict figures at the top ("success_rate", "exact_hit_rate", ...,
+// "failures"; rows' "outcome" and "success"), the lenient ones under
+// "lenient" (and rows' "lenient_outcome", "lenient_success").
 nlohmann::json ToJson(const SearchScore& s);
 
 }  // namespace gist::metrics
