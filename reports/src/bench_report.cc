@@ -676,7 +676,10 @@ std::optional<ReportTable> Probe(const json& r) {
                 "Probe targets followed with GIST instructions (paper §6.4)",
                 "A target succeeds when at least half of the follower's trials "
                 "stop within 1.5 m in the right aisle. The paper's in-situ "
-                "probe failed on Ragi and Gud (bottom shelf).",
+                "probe failed on Ragi and Gud (bottom shelf); ours stocks "
+                "those two on the bottom shelf on purpose (see the "
+                "calibrations), so the last row, 20 placements drawn at "
+                "random, is the probe without its fit.",
                 {"Target", "Bottom shelf", "Follower success", "Success"},
                 {}};
   const json rows = ArrayOr(At(p, "rows"));
@@ -694,6 +697,15 @@ std::optional<ReportTable> Probe(const json& r) {
                     kNone,
                     Count(At(r, "instructions.paper.probe.success")) + " / " +
                         Count(At(r, "instructions.paper.probe.targets"))});
+  // Targets drawn at random, nothing placed: the probe without its fit.
+  const json rnd = At(r, "instructions.random_probes");
+  if (At(rnd, "targets").is_number() && At(rnd, "targets").get<double>() > 0) {
+    t.rows.push_back(
+        {"All, random placements (ours; any shelf level)",
+         kNone,
+         Pct(At(rnd, "mean_follower_success")),
+         Count(At(rnd, "success")) + " / " + Count(At(rnd, "targets"))});
+  }
   return t;
 }
 

@@ -18,7 +18,9 @@
 #include <chrono>
 #include <map>
 #include <memory>
+#include <set>
 
+#include "gist/common/random.h"
 #include "gist/common/strings.h"
 #include "gist/generators/simulated_navcomposer.h"
 #include "gist/generators/store_generator.h"
@@ -40,6 +42,8 @@ using nlohmann::json;
 
 // The research note's V7 asks for 1,000 draws.
 constexpr int kRobustnessDraws = 1000;
+// Probe targets drawn at random beside the paper's ten (issue 23).
+constexpr size_t kRandomProbes = 20;
 
 json Row(const std::string& text, const metrics::InstructionEvaluation& e) {
   return {{"text", text},
@@ -374,6 +378,41 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
   const auto p0 = std::chrono::steady_clock::now();
   const generators::RouteOracle oracle(scene,
                                        ctx.params->route.turn_threshold_deg);
+  // One probe: GIST's instruction to `target`, followed from the entrance to
+  // `placement` (nullopt: no ground-truth route to it).
+  auto run_probe =
+      [&](const std::string& target,
+          const scenes::Placement& placement,
+          const std::string& seed_key) -> Result<std::optional<json>> {
+    const generators::GroundTruthRoute gt =
+        oracle.RouteTo(placement.position_m.head<2>());
+    if (!gt.reachable || gt.polyline_m.empty()) return std::optional<json>();
+    std::string why;
+    GIST_ASSIGN_OR_RETURN(auto texts, make_texts(target, &why, false));
+    const metrics::TruthRoute route =
+        metrics::MakeTruthRoute(truth,
+                                scene.entrance,
+                                gt.polyline_m,
+                                gt.polyline_m.back(),
+                                placement.sku_id,
+                                catalogue,
+                                judge);
+    const metrics::InstructionEvaluation e =
+        metrics::EvaluateInstruction(texts["gist"],
+                                     target,
+                                     scene.entrance,
+                                     route,
+                                     truth,
+                                     judge,
+                                     follower,
+                                     metrics::SeedOf(seed_key));
+    return std::optional<json>(json{{"target", target},
+                                    {"level", placement.level},
+                                    {"target_reason", why},
+                                    {"text", texts["gist"]},
+                                    {"follower_success", e.follow.success},
+                                    {"success", e.follow.success >= 0.5}});
+  };
   for (const scenes::Probe& p : scene.probes) {
     const scenes::Placement* placement = nullptr;
     for (const scenes::Placement& pl : scene.placements)
@@ -382,38 +421,44 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
         break;
       }
     if (!placement) continue;
-    const generators::GroundTruthRoute gt =
-        oracle.RouteTo(placement->position_m.head<2>());
-    if (!gt.reachable || gt.polyline_m.empty()) continue;
-    std::string why;
-    GIST_ASSIGN_OR_RETURN(auto texts, make_texts(p.target, &why, false));
-    const metrics::TruthRoute route =
-        metrics::MakeTruthRoute(truth,
-                                scene.entrance,
-                                gt.polyline_m,
-                                gt.polyline_m.back(),
-                                p.sku_id,
-                                catalogue,
-                                judge);
-    const metrics::InstructionEvaluation e =
-        metrics::EvaluateInstruction(texts["gist"],
-                                     p.target,
-                                     scene.entrance,
-                                     route,
-                                     truth,
-                                     judge,
-                                     follower,
-                                     metrics::SeedOf("probe/" + p.target));
-    const bool ok = e.follow.success >= 0.5;
-    probe_success += ok;
-    probe_rate += e.follow.success;
-    probe_rows.push_back({{"target", p.target},
-                          {"bottom_shelf", p.bottom_shelf},
-                          {"isolated", p.isolated},
-                          {"target_reason", why},
-                          {"text", texts["gist"]},
-                          {"follower_success", e.follow.success},
-                          {"success", ok}});
+    GIST_ASSIGN_OR_RETURN(std::optional<json> row,
+                          run_probe(p.target, *placement, "probe/" + p.target));
+    if (!row) continue;
+    (*row)["bottom_shelf"] = p.bottom_shelf;
+    (*row)["isolated"] = p.isolated;
+    probe_success += (*row)["success"].get<bool>();
+    probe_rate += (*row)["follower_success"].get<double>();
+    probe_rows.push_back(std::move(*row));
+  }
+  // Random probes (issue 23): placements drawn at random on any shelf level,
+  // none of the paper's probe products, scored like the paper's; nothing
+  // about them is placed on purpose.
+  json random_rows = json::array();
+  int random_success = 0;
+  double random_rate = 0.0;
+  if (!scene.probes.empty()) {
+    std::set<std::string> paper_skus;
+    for (const scenes::Probe& p : scene.probes) paper_skus.insert(p.sku_id);
+    std::vector<const scenes::Placement*> pool;
+    for (const scenes::Placement& pl : scene.placements)
+      if (!paper_skus.count(pl.sku_id)) pool.push_back(&pl);
+    Rng rng(metrics::SeedOf(StrFormat(
+        "random_probes/%llu", static_cast<unsigned long long>(scene.seed))));
+    for (size_t i = 0; i < pool.size() && random_rows.size() < kRandomProbes;
+         ++i) {
+      const size_t j = i + static_cast<size_t>(rng.UniformInt(
+                               0, static_cast<int64_t>(pool.size() - i) - 1));
+      std::swap(pool[i], pool[j]);
+      const scenes::Sku* sku = catalogue.Find(pool[i]->sku_id);
+      if (sku == nullptr) continue;
+      GIST_ASSIGN_OR_RETURN(
+          std::optional<json> row,
+          run_probe(sku->name, *pool[i], "random_probe/" + sku->id));
+      if (!row) continue;
+      random_success += (*row)["success"].get<bool>();
+      random_rate += (*row)["follower_success"].get<double>();
+      random_rows.push_back(std::move(*row));
+    }
   }
 
   const double probe_seconds =
@@ -656,6 +701,16 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
        probe_rows.empty() ? 0.0 : probe_rate / probe_rows.size()},
       {"rule", "a probe succeeds when at least half its follower trials do"},
       {"rows", probe_rows}};
+  out["random_probes"] = {
+      {"targets", static_cast<int>(random_rows.size())},
+      {"success", random_success},
+      {"mean_follower_success",
+       random_rows.empty() ? 0.0 : random_rate / random_rows.size()},
+      {"rule",
+       StrFormat("%d stocked placements drawn at random (any shelf level; "
+                 "not the paper's probe products), scored like the probe",
+                 static_cast<int>(kRandomProbes))},
+      {"rows", random_rows}};
   out["examples"] = examples;
   out["scenarios"] = rows;
   out["paper"] = metrics::PaperInstructionReference();
