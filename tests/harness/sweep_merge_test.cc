@@ -99,6 +99,40 @@ TEST(SweepMerge, MovedMetricsAreThoseTheParametersChange) {
       << md;
 }
 
+// A tiny noisy count with a large relative range (mirrored views: 2 in one
+// run of eight, 0 otherwise) ranks below a small effect every seed agrees
+// on, and is marked within noise.
+TEST(SweepMerge, EffectsAreRankedAgainstTheSpreadBetweenRuns) {
+  const SweepPlan plan = TwoByTwoTwoSeeds();
+  std::map<int, json> results;
+  for (const auto& job : plan.jobs) {
+    json r = FakeResults(job);
+    const double threshold = job.values[0].get<double>();
+    const double turn = job.values[1].get<double>();
+    r["localization"] = {
+        {"mirrored", threshold < 0.8 && turn == 30 && job.seed == 1 ? 2 : 0}};
+    r["occupancy"] = {{"iou_occupied",
+                       0.5 + (threshold > 0.8 ? 0.01 : 0.0) + 1e-4 * job.seed}};
+    results[job.id] = r;
+  }
+  auto m = MergeSweep(plan, results);
+  ASSERT_TRUE(m.has_value()) << m.error().message;
+  const std::string md = SweepSummaryMarkdown(*m, SweepFigures(*m));
+  const size_t table = md.find("semantic.keyframes.similarity_threshold");
+  ASSERT_NE(table, std::string::npos) << md;
+  const size_t iou = md.find("`occupancy.iou_occupied`", table);
+  const size_t mirrored = md.find("`localization.mirrored`", table);
+  ASSERT_NE(iou, std::string::npos) << md;
+  ASSERT_NE(mirrored, std::string::npos) << md;
+  EXPECT_LT(iou, mirrored) << md;
+  const std::string mirrored_row =
+      md.substr(mirrored, md.find('\n', mirrored) - mirrored);
+  EXPECT_NE(mirrored_row.find("100.0 % | within noise |"), std::string::npos)
+      << mirrored_row;
+  const std::string iou_row = md.substr(iou, md.find('\n', iou) - iou);
+  EXPECT_EQ(iou_row.find("within noise"), std::string::npos) << iou_row;
+}
+
 // Too many combinations of the other parameters to draw one line each: the
 // lines collapse to the preset, except the spec's series parameter, which
 // stays apart (raw against refined in a drift sweep).

@@ -366,11 +366,18 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
             .append("\n");
     }
     // Mean per value over every other parameter and seed; metrics ranked by
-    // how far apart their means are, relative to the largest magnitude.
+    // the effect against the spread between runs of one value (seeds and
+    // the other parameters): d = (max − min mean) / pooled within-value sd.
+    // An effect is within noise when the two extreme means are less than
+    // 2 standard errors of their difference apart (about a 95 % two-sample
+    // test), or when there is no spread to measure it against (one run per
+    // value): those rank below every effect that clears the noise, a tiny
+    // noisy count no longer tops the list by its relative range.
     struct Line {
       std::string metric;
       std::vector<std::optional<double>> means;
-      double effect = 0;
+      double range = 0, relative = 0, d = 0;
+      bool measured = false, within_noise = true;
     };
     std::vector<Line> lines;
     for (const std::string& metric : m.moved) {
@@ -379,8 +386,9 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
       for (const auto& row : m.rows)
         if (row.metrics[k])
           by_value[axis.IndexOf(row.values[p])].push_back(*row.metrics[k]);
-      Line line{metric, {}, 0};
-      double lo = INFINITY, hi = -INFINITY, scale = 0;
+      Line line{metric, {}};
+      double lo = INFINITY, hi = -INFINITY, scale = 0, ss = 0;
+      int dof = 0, n_lo = 0, n_hi = 0;
       for (const auto& v : by_value) {
         if (v.empty()) {
           line.means.push_back(std::nullopt);
@@ -388,48 +396,82 @@ std::string SweepSummaryMarkdown(const MergedSweep& m,
         }
         const double mean = Of(v).mean;
         line.means.push_back(mean);
-        lo = std::min(lo, mean);
-        hi = std::max(hi, mean);
+        for (double x : v) ss += (x - mean) * (x - mean);
+        dof += static_cast<int>(v.size()) - 1;
+        if (mean < lo) {
+          lo = mean;
+          n_lo = static_cast<int>(v.size());
+        }
+        if (mean > hi) {
+          hi = mean;
+          n_hi = static_cast<int>(v.size());
+        }
         scale = std::max(scale, std::abs(mean));
       }
-      line.effect = hi > lo ? (hi - lo) / std::max(scale, 1e-12) : 0.0;
+      if (!(hi > lo)) continue;
+      line.range = hi - lo;
+      line.relative = line.range / std::max(scale, 1e-12);
+      if (dof > 0) {
+        const double sd = std::sqrt(ss / dof);
+        line.measured = true;
+        if (sd > 0) {
+          line.d = line.range / sd;
+          line.within_noise =
+              line.range < 2.0 * sd * std::sqrt(1.0 / n_lo + 1.0 / n_hi);
+        } else {
+          line.d = INFINITY;  // every run of a value agrees
+          line.within_noise = false;
+        }
+      }
       lines.push_back(std::move(line));
     }
     std::stable_sort(
         lines.begin(), lines.end(), [](const Line& a, const Line& b) {
-          return a.effect > b.effect;
+          if (a.within_noise != b.within_noise) return !a.within_noise;
+          if (a.d != b.d) return a.d > b.d;
+          return a.relative > b.relative;
         });
     size_t shown = 0;
     std::string table = "| metric |";
     for (const auto& v : axis.values)
       table.append(" ").append(ValueText(v)).append(" |");
-    table += " relative range |\n|---|";
+    table += " effect d | relative range | |\n|---|";
     for (size_t i = 0; i < axis.values.size(); ++i) table += "---:|";
-    table += "---:|\n";
+    table += "---:|---:|---|\n";
     for (const Line& line : lines) {
-      if (line.effect <= 0 || shown == kSummaryMetrics) continue;
+      if (shown == kSummaryMetrics) break;
       ++shown;
       table.append("| `").append(line.metric).append("` |");
       for (const auto& mean : line.means)
         table.append(" ")
             .append(mean ? StrFormat("%.4g", *mean) : std::string("—"))
             .append(" |");
-      table += StrFormat(" %.1f %% |\n", 100.0 * line.effect);
+      table += StrFormat(
+          " %s | %.1f %% | %s |\n",
+          !line.measured       ? "—"
+          : std::isinf(line.d) ? "∞"
+                               : StrFormat("%.2f", line.d).c_str(),
+          100.0 * line.relative,
+          !line.measured      ? "no spread to test against (one run per value)"
+          : line.within_noise ? "within noise"
+                              : "");
     }
     if (shown == 0) {
       out += "No metric's mean changes with this parameter.\n";
     } else {
       out += StrFormat(
           "The %zu metrics whose mean (over seeds and the other parameters) "
-          "changes most with it; relative range = (max − min) / max "
-          "|mean|.\n\n",
+          "changes most with it against the spread between runs: effect d = "
+          "(max − min mean) / pooled sd within a value; \"within noise\": "
+          "the extreme means lie less than 2 standard errors apart. Ranked "
+          "by d, effects that clear the noise first; relative range = (max "
+          "− min) / max |mean|.\n\n",
           shown);
       out += table;
     }
     std::set<std::string> listed;
     for (const Line& line : lines)
-      if (line.effect > 0 && listed.size() < kSummaryMetrics)
-        listed.insert(line.metric);
+      if (listed.size() < kSummaryMetrics) listed.insert(line.metric);
     std::string links;
     for (const auto& f : figures)
       if (f.parameter == m.parameters[p] && listed.contains(f.metric))
