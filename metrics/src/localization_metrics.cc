@@ -12,6 +12,7 @@
 #include "gist/common/random.h"
 #include "gist/common/strings.h"
 #include "gist/io/bounded_read.h"
+#include "gist/metrics/instruction_metrics.h"
 
 namespace gist::metrics {
 namespace {
@@ -432,6 +433,33 @@ nlohmann::json ToJson(const FilterScore& s) {
           {"one_shot_within_1m", s.one_shot_within_1m},
           {"error_over_time_columns", {"t_s", "filter_m", "one_shot_m"}},
           {"error_over_time", std::move(series)}};
+}
+
+nlohmann::json RecallWithin(const std::vector<LocalizedFrame>& frames,
+                            const std::vector<double>& radii_m,
+                            int draws,
+                            uint64_t seed) {
+  nlohmann::json out = {{"n", static_cast<int>(frames.size())}};
+  for (const double r : radii_m) {
+    for (const int k : {1, 5}) {
+      std::vector<double> hit;
+      for (const LocalizedFrame& f : frames) {
+        const double e = k == 1 ? f.error_top1_m : f.error_top5_m;
+        hit.push_back(f.has_labels && e <= r ? 1.0 : 0.0);
+      }
+      const std::string key = StrFormat("top%d_within_%gm", k, r);
+      if (hit.empty()) {
+        out[key] = {{"rate", nullptr}, {"ci95", nullptr}};
+        continue;
+      }
+      double sum = 0;
+      for (double h : hit) sum += h;
+      out[key] = {
+          {"rate", sum / hit.size()},
+          {"ci95", ToJson(BootstrapMean(hit, draws, seed ^ SeedOf(key)))}};
+    }
+  }
+  return out;
 }
 
 }  // namespace gist::metrics

@@ -495,6 +495,39 @@ std::string MeanSd(const json& stats, int decimals = 2) {
          Num(At(stats, "sd"), decimals);
 }
 
+// The out-of-sample headline: the second walk's shelf-facing frames,
+// labelled with their own sensor seed, R@k within r with 95 % intervals.
+std::optional<ReportTable> LocalizationHeadline(const json& r) {
+  const json h = At(r, "localization.headline");
+  if (!h.is_object() || !At(h, "frames").is_number()) return std::nullopt;
+  ReportTable t{"localization_headline",
+                "Localization headline: a second walk, out of sample",
+                Num(At(h, "protocol")) +
+                    ". The paper's protocol (20 frames of the mapping walk, "
+                    "whose labels built the map) is the reproduction in the "
+                    "next table.",
+                {"Measure", "Top-1", "Top-5"},
+                {}};
+  auto rate = [&](const std::string& key) {
+    const json v = At(h, "recall." + key);
+    const json ci = At(v, "ci95");
+    if (!At(v, "rate").is_number()) return std::string(kNone);
+    return Pct(At(v, "rate")) +
+           (ci.is_array() && ci.size() == 2
+                ? " [" + Pct(ci[0]) + ", " + Pct(ci[1]) + "]"
+                : std::string());
+  };
+  for (const char* radius : {"1m", "2m", "5m"}) {
+    t.rows.push_back({StrFormat("Within %c m (95 %% interval)", radius[0]),
+                      rate(std::string("top1_within_") + radius),
+                      rate(std::string("top5_within_") + radius)});
+  }
+  t.rows.push_back(
+      {"Mean error (m)", Num(At(h, "top1_m"), 2), Num(At(h, "top5_m"), 2)});
+  t.rows.push_back({"Frames", Count(At(h, "frames")), Count(At(h, "frames"))});
+  return t;
+}
+
 std::optional<ReportTable> Localization(const json& r) {
   const json l = At(r, "localization");
   if (!l.is_object() || !At(l, "top1_m").is_number()) return std::nullopt;
@@ -891,7 +924,10 @@ const std::vector<Section>& Sections() {
         "t:keyframes"}},
       {"Zones and search", {"f:zones", "t:zones", "t:search"}},
       {"Localization",
-       {"t:localization", "f:localization", "t:particle_filter"}},
+       {"t:localization_headline",
+        "t:localization",
+        "f:localization",
+        "t:particle_filter"}},
       {"Route instructions",
        {"t:criteria",
         "t:difficulty",
@@ -964,6 +1000,7 @@ std::vector<ReportTable> BenchTablesOrThrow(const nlohmann::json& r) {
   t.push_back(Keyframes(r, paper));
   if (auto x = Zones(r)) t.push_back(*std::move(x));
   if (auto x = Search(r)) t.push_back(*std::move(x));
+  if (auto x = LocalizationHeadline(r)) t.push_back(*std::move(x));
   if (auto x = Localization(r)) t.push_back(*std::move(x));
   if (auto x = ParticleFilter(r)) t.push_back(*std::move(x));
   if (auto x = Criteria(r)) t.push_back(*std::move(x));

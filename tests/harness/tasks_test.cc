@@ -109,7 +109,7 @@ TEST(TaskGrading, ASubmissionInAnotherFrameScoresAsInTheTruths) {
   EXPECT_EQ((*in_map)["products"]["placement_recall"],
             (*in_world)["products"]["placement_recall"]);
   EXPECT_NEAR((*in_map)["localization"]["top1_m"].get<double>(), 0.0, 1e-9);
-  EXPECT_EQ((*in_map)["localization"]["recall"]["top1_within_1m"], 1.0);
+  EXPECT_EQ((*in_map)["localization"]["recall"]["top1_within_1m"]["rate"], 1.0);
   // Unmoved, the turned answers are wrong.
   truth.world_from_map = {};
   auto unaligned = GradeSubmission(moved, truth);
@@ -129,7 +129,8 @@ TEST(TaskGrading, AFrameWithoutAnAnswerIsAMiss) {
   const int scored = loc["scored_frames"];
   ASSERT_GT(scored, 1);
   EXPECT_EQ(loc["no_labels"].get<int>(), scored - 1);
-  EXPECT_DOUBLE_EQ(loc["recall"]["top1_within_5m"].get<double>(), 1.0 / scored);
+  EXPECT_DOUBLE_EQ(loc["recall"]["top1_within_5m"]["rate"].get<double>(),
+                   1.0 / scored);
   EXPECT_EQ(std::vector<std::string>((*g)["missing"]),
             (std::vector<std::string>{
                 "mapping", "products", "search", "instructions"}));

@@ -7,7 +7,7 @@
 // Protocol (LocalizationEval below; all frame samples seeded):
 //   paper      20 random shelf-facing frames of the mapping walk (the paper's)
 //   frames_200 200 of them (all when fewer)
-//   drift_walk a second walk (another trajectory seed, 200 frames at 4 fps)
+//   drift_walk a second walk (another trajectory seed, 480 frames at 4 fps)
 //              rendered after inventory drift (10 % of placements moved,
 //              5 % sold out, 10 % substituted), scored on its shelf-facing
 //              frames against the first walk's map
@@ -16,6 +16,12 @@
 //   particle_filter the filter over every frame of the second walk, its
 //              error over time against the one-shot top-1 on the same frames
 //   aliasing   the mirrored share of top-1 errors over frames_200
+//   headline   the drift walk's shelf-facing frames (about 200 on
+//              paper-grocery), labelled by a labeller of another seed than
+//              the map's: out of sample. R@1 and R@5 within 1, 2 and 5 m
+//              with bootstrap 95 % intervals, beside the mean errors; the
+//              paper's 20-frame protocol stays as a reproduction row (its
+//              frames and labels are the ones that built the map)
 // Cheap stores stay cheap: a capture of fewer than small_capture_frames
 // frames (ci-small in CI) scores 10 / 40 frames and a 40-frame second walk.
 #include <cmath>
@@ -32,6 +38,7 @@
 #include "gist/localize/localizer.h"
 #include "gist/localize/particle_filter.h"
 #include "gist/localize/pose_map.h"
+#include "gist/metrics/instruction_metrics.h"
 #include "gist/metrics/localization_metrics.h"
 #include "gist/reports/localization_figure.h"
 #include "scoring/evaluators.h"
@@ -43,6 +50,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct LocalizationEval {
+  LocalizationEval() { walk.frames = 480; }
   int paper_frames = 20;
   int many_frames = 200;
   uint64_t seed = 1;
@@ -66,15 +74,16 @@ struct Scored {
 // Their outputs depend only on (seed, frame, detection), never on which
 // worker perceives a frame, so the scores are the same on any thread count.
 Result<std::vector<SensorBackends>> SensorsPerWorker(
-    const fs::path& capture_dir, const ScoringContext& ctx, int workers) {
+    const fs::path& capture_dir,
+    const ScoringContext& ctx,
+    int workers,
+    uint64_t sensor_seed) {
   std::vector<SensorBackends> out;
   for (int w = 0; w < workers; ++w) {
-    GIST_ASSIGN_OR_RETURN(SensorBackends s,
-                          MakeSensorBackends(capture_dir,
-                                             "simulated",
-                                             "simulated",
-                                             ctx.sensors,
-                                             ctx.sensor_seed));
+    GIST_ASSIGN_OR_RETURN(
+        SensorBackends s,
+        MakeSensorBackends(
+            capture_dir, "simulated", "simulated", ctx.sensors, sensor_seed));
     out.push_back(std::move(s));
   }
   return out;
@@ -142,6 +151,13 @@ Result<Scored> ScoreFrames(const std::vector<int>& frames,
   return out;
 }
 
+// The second walk's sensors draw from a stream of their own: its frame
+// numbers restart at 0, and with the map's seed frame k of either walk would
+// get the same labelling noise.
+uint64_t SecondWalkSensorSeed(uint64_t map_seed) {
+  return map_seed ^ metrics::SeedOf("second walk sensors");
+}
+
 Result<generators::RenderOptions> FirstWalkRender(const fs::path& capture_dir,
                                                   uint64_t* seed) {
   const fs::path path = capture_dir / "ground_truth" / "render.json";
@@ -203,8 +219,9 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
   const std::vector<int> many =
       metrics::SampleFrames(candidates, eval.many_frames, eval.seed + 1);
   const int workers = WorkerCount(0, static_cast<int>(many.size()));
-  GIST_ASSIGN_OR_RETURN(std::vector<SensorBackends> sensors,
-                        SensorsPerWorker(ctx.capture_dir, ctx, workers));
+  GIST_ASSIGN_OR_RETURN(
+      std::vector<SensorBackends> sensors,
+      SensorsPerWorker(ctx.capture_dir, ctx, workers, ctx.sensor_seed));
   GIST_ASSIGN_OR_RETURN(Scored paper_scored,
                         ScoreFrames(paper,
                                     *ctx.capture,
@@ -254,8 +271,12 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
                         capture::Capture::Open(walk_dir / "capture"));
   GIST_ASSIGN_OR_RETURN(metrics::TruePoses walk_truth,
                         metrics::ReadTruePoses(walk_dir / "capture"));
-  GIST_ASSIGN_OR_RETURN(std::vector<SensorBackends> walk_sensors,
-                        SensorsPerWorker(walk_dir / "capture", ctx, workers));
+  GIST_ASSIGN_OR_RETURN(
+      std::vector<SensorBackends> walk_sensors,
+      SensorsPerWorker(walk_dir / "capture",
+                       ctx,
+                       workers,
+                       SecondWalkSensorSeed(ctx.sensor_seed)));
   std::vector<int> all_walk(walk_capture.size());
   for (int i = 0; i < walk_capture.size(); ++i) all_walk[i] = i;
   GIST_ASSIGN_OR_RETURN(Scored walk_scored,
@@ -345,6 +366,26 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
       {"top5_correct_zone_m", paper_json["top5_correct_zone_m"]},
       {"zone_accuracy", paper_json["zone_accuracy"]},
       {"paper_frames", paper_json},
+      {"headline",
+       {{"protocol",
+         StrFormat("The %zu shelf-facing frames of a second walk after "
+                   "inventory drift, labelled with another sensor seed than "
+                   "the map's (out of sample); R@k within r: the share of "
+                   "frames whose best of the top k poses is within r m (no "
+                   "labels: a miss), bootstrap 95 %% intervals over frames",
+                   walk_facing.size())},
+        {"frames", static_cast<int>(walk_facing.size())},
+        {"top1_m", metrics::ToJson(walk_table)["top1_m"]},
+        {"top5_m", metrics::ToJson(walk_table)["top5_m"]},
+        {"recall",
+         metrics::RecallWithin(walk_facing_rows,
+                               {1.0, 2.0, 5.0},
+                               1000,
+                               metrics::SeedOf("localization/headline"))}}},
+      {"reproduction_note",
+       "top1_m ... zone_accuracy above are the paper's protocol: 20 frames "
+       "of the mapping walk, whose frames and labels built the map (in "
+       "sample)"},
       {"frames_200", metrics::ToJson(many_table)},
       {"drift_walk",
        {{"frames", walk_capture.size()},

@@ -23,6 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+// Resamples of the bootstrap intervals.
+constexpr int kBootstrapDraws = 1000;
+
 constexpr const char* kTaskNames[] = {
     "mapping", "products", "search", "localization", "instructions"};
 
@@ -257,8 +260,6 @@ json GradeLocalization(const std::map<int, std::vector<SubmittedPose>>& poses,
   std::vector<std::string> zone_ids;
   for (const auto& z : truth.store.scene.zones) zone_ids.push_back(z.id);
   std::vector<metrics::LocalizedFrame> rows;
-  constexpr double kWithin[] = {1.0, 2.0, 5.0};
-  int top1_within[3] = {0, 0, 0}, top5_within[3] = {0, 0, 0};
   for (int f : facing) {
     std::vector<localize::Hypothesis> top;
     if (auto it = poses.find(f); it != poses.end()) {
@@ -283,22 +284,12 @@ json GradeLocalization(const std::map<int, std::vector<SubmittedPose>>& poses,
                                        {},
                                        {},
                                        truth.localization));
-    for (int k = 0; k < 3; ++k) {
-      if (top.empty()) continue;
-      top1_within[k] += rows.back().error_top1_m <= kWithin[k] ? 1 : 0;
-      top5_within[k] += rows.back().error_top5_m <= kWithin[k] ? 1 : 0;
-    }
   }
   json out = metrics::ToJson(metrics::SummariseOneShot(rows));
   out.erase("aliasing");
   const int n = static_cast<int>(facing.size());
-  json recall = json::object();
-  for (int k = 0; k < 3; ++k) {
-    const std::string m = StrFormat("%.0fm", kWithin[k]);
-    recall["top1_within_" + m] = Rate(top1_within[k], n);
-    recall["top5_within_" + m] = Rate(top5_within[k], n);
-  }
-  out["recall"] = std::move(recall);
+  out["recall"] = metrics::RecallWithin(
+      rows, {1.0, 2.0, 5.0}, kBootstrapDraws, metrics::SeedOf("task/recall"));
   out["walk_frames"] = truth.walk_frames;
   out["scored_frames"] = n;
   out["answered_frames"] = static_cast<int>(poses.size());

@@ -146,6 +146,16 @@ OneShotTable SummariseOneShot(const std::vector<LocalizedFrame>& frames);
 nlohmann::json ToJson(const OneShotTable& t,
                       const std::vector<LocalizedFrame>* rows = nullptr);
 
+// The text-to-position convention: the share of `frames` whose top-1 and
+// top-5 error is within each of `radii_m` (a frame the query found nothing
+// for is a miss), each with a percentile-bootstrap 95 % interval over the
+// frames (`draws` resamples, seeded): {"n", "top1_within_1m": {"rate",
+// "ci95": [lo, hi]}, "top5_within_1m": ..., ...}.
+nlohmann::json RecallWithin(const std::vector<LocalizedFrame>& frames,
+                            const std::vector<double>& radii_m,
+                            int draws,
+                            uint64_t seed);
+
 struct FilterScore {
   int frames = 0;
   std::vector<double> time_s;            // from the first frame
