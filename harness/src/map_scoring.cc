@@ -15,10 +15,144 @@
 #include "gist/metrics/trajectory_metrics.h"
 #include "gist/metrics/zone_metrics.h"
 #include "gist/reports/map_figures.h"
+#include "gist/reports/sweep_figure.h"
+#include "gist/semantic/tracks.h"
 #include "gist/scenes/scene.h"
 #include "scoring/evaluators.h"
 
 namespace gist::harness {
+namespace {
+
+// SKU recall against labeller calls for both crop strategies over the same
+// detections (issue 25): the paper's rule at 1–4 crops per keyframe and
+// pass, the tracks at a range of labeller-call budgets. Labelled by a fresh
+// simulated labeller at the run's options; each point is labelled, placed
+// and scored like the map.
+struct CurvePoint {
+  std::string strategy;
+  int setting = 0;  // crops_per_pass (paper) or max_labeler_calls (tracks)
+  int calls = 0;
+  metrics::ProductScore score;
+};
+
+Result<std::vector<CurvePoint>> RecallAgainstCalls(
+    const semantic::SemanticBuild& semantic,
+    const bundle::MapParameters& params,
+    const capture::Capture& capture,
+    const map::OccupancyGrid& built,
+    double floor_height_m,
+    const std::filesystem::path& capture_dir,
+    const nlohmann::json& sensors,
+    uint64_t sensor_seed,
+    const std::vector<int>& record_truth,
+    const scenes::Scene& scene,
+    const scenes::Catalogue& catalogue,
+    const topology::Graph& graph) {
+  const std::vector<semantic::DetectionRecord>& records =
+      semantic.crops.records;
+  const int cells = params.semantic.mosaics.grid * params.semantic.mosaics.grid;
+  GIST_ASSIGN_OR_RETURN(
+      auto labeler_options,
+      generators::SimulatedLabelerOptionsFromJson(
+          sensors.value("simulated_labeler", nlohmann::json::object()),
+          "simulated_labeler"));
+  std::vector<CurvePoint> out;
+  // Labels, places and scores crops made of records (record index each).
+  auto score = [&](const std::vector<int>& chosen,
+                   const std::vector<int>& tracks) -> Result<CurvePoint> {
+    std::vector<semantic::Crop> crops;
+    metrics::CropTruth truth;
+    for (size_t i = 0; i < chosen.size(); ++i) {
+      const semantic::DetectionRecord& d = records[chosen[i]];
+      semantic::Crop c;
+      c.frame = d.frame;
+      c.detection = d.detection;
+      c.pass = d.pass;
+      c.box = d.crop_box;
+      c.detection_box = d.box;
+      c.confidence = d.confidence;
+      c.sharpness = d.sharpness;
+      c.track = tracks.empty() ? -1 : tracks[i];
+      crops.push_back(std::move(c));
+      truth.placement.push_back(record_truth[chosen[i]]);
+    }
+    std::vector<semantic::Mosaic> mosaics;
+    for (size_t i = 0; i < crops.size(); ++i) {
+      if (i % cells == 0) {
+        mosaics.emplace_back();
+        mosaics.back().index = static_cast<int>(mosaics.size()) - 1;
+      }
+      mosaics.back().crops.push_back(static_cast<int>(i));
+      mosaics.back().cells.push_back(cv::Rect());
+    }
+    GIST_ASSIGN_OR_RETURN(auto labeler,
+                          generators::MakeSimulatedLabeler(
+                              capture_dir, labeler_options, sensor_seed));
+    GIST_ASSIGN_OR_RETURN(
+        auto labels,
+        semantic::LabelMosaics(mosaics, crops, *labeler, NullProgress()));
+    GIST_ASSIGN_OR_RETURN(auto located,
+                          semantic::LocateProducts(capture,
+                                                   built,
+                                                   floor_height_m,
+                                                   crops,
+                                                   labels,
+                                                   params.semantic.products));
+    CurvePoint p;
+    p.calls = static_cast<int>(mosaics.size());
+    p.score = metrics::ScoreProducts(located, graph, truth, scene, catalogue);
+    return p;
+  };
+  // Paper: records of one frame and pass are contiguous.
+  for (int k = 1; k <= 4; ++k) {
+    std::vector<int> chosen;
+    for (size_t a = 0; a < records.size();) {
+      size_t b = a;
+      while (b < records.size() && records[b].frame == records[a].frame &&
+             records[b].pass == records[a].pass)
+        ++b;
+      const std::vector<semantic::DetectionRecord> group(
+          records.begin() + static_cast<std::ptrdiff_t>(a),
+          records.begin() + static_cast<std::ptrdiff_t>(b));
+      for (int i : semantic::PaperCropOrder(group, k))
+        chosen.push_back(static_cast<int>(a) + i);
+      a = b;
+    }
+    std::sort(chosen.begin(), chosen.end());
+    GIST_ASSIGN_OR_RETURN(CurvePoint p, score(chosen, {}));
+    p.strategy = "paper";
+    p.setting = k;
+    out.push_back(std::move(p));
+  }
+  semantic::TrackSet tracks = semantic.crops.tracks;
+  if (semantic.crops.strategy != semantic::CropStrategy::kTracks) {
+    GIST_ASSIGN_OR_RETURN(
+        tracks, semantic::BuildTracks(records, params.semantic.tracks));
+  }
+  for (int budget : {10, 20, 40, 80, 160, 320, 0}) {
+    semantic::TrackOptions o = params.semantic.tracks;
+    o.max_labeler_calls = budget;
+    const semantic::TrackSelection sel =
+        semantic::SelectTrackViews(records, tracks, o, cells);
+    std::vector<semantic::TrackView> views = sel.views;
+    std::sort(views.begin(), views.end(), [](const auto& a, const auto& b) {
+      return a.record < b.record;
+    });
+    std::vector<int> chosen, track_of;
+    for (const auto& v : views) {
+      chosen.push_back(v.record);
+      track_of.push_back(v.track);
+    }
+    GIST_ASSIGN_OR_RETURN(CurvePoint p, score(chosen, track_of));
+    p.strategy = "tracks";
+    p.setting = budget;
+    out.push_back(std::move(p));
+    if (budget > 0 && p.calls < budget) break;  // the budget no longer binds
+  }
+  return out;
+}
+
+}  // namespace
 
 Result<generators::GeneratedStore> RegenerateStore(
     const std::filesystem::path& scene_json) {
@@ -175,8 +309,91 @@ Result<std::string> ScoreMapAgainstTruth(
       }
       products["labeler_sensitivity"] = std::move(rows_p);
     }
-    doc["products"] = std::move(products);
     lap("products_and_labeler_sensitivity");
+    // Per-level coverage and the recall-vs-calls curves, over every
+    // detection recorded (the same keyframes and detector for both
+    // strategies).
+    std::vector<semantic::Crop> detections;
+    for (const semantic::DetectionRecord& d : semantic->crops.records) {
+      semantic::Crop c;
+      c.frame = d.frame;
+      c.detection_box = d.box;
+      detections.push_back(std::move(c));
+    }
+    GIST_ASSIGN_OR_RETURN(const metrics::CropTruth record_truth,
+                          metrics::CropTruth::Load(capture_dir, detections));
+    GIST_ASSIGN_OR_RETURN(
+        const std::vector<metrics::LevelCoverage> coverage,
+        metrics::ScoreCoverage(capture_dir,
+                               semantic->keyframes.keyframes,
+                               detections,
+                               score,
+                               scene));
+    products["coverage_by_level"] = metrics::ToJson(coverage);
+    lap("coverage");
+    if (!semantic->crops.records.empty()) {
+      GIST_ASSIGN_OR_RETURN(const std::vector<CurvePoint> curve,
+                            RecallAgainstCalls(*semantic,
+                                               params,
+                                               capture,
+                                               built,
+                                               floor_height_m,
+                                               capture_dir,
+                                               sensors,
+                                               sensor_seed,
+                                               record_truth.placement,
+                                               scene,
+                                               catalogue,
+                                               topology.graph));
+      nlohmann::json rows_c = nlohmann::json::array();
+      reports::PlotSeries paper{"paper (crops per keyframe 1-4)", {}, {}, {}, {}};
+      reports::PlotSeries tracks{"tracks (call budgets)", {}, {}, {}, {}};
+      for (const CurvePoint& p : curve) {
+        const double recall =
+            static_cast<double>(p.score.distinct_skus_found) /
+            std::max(1, p.score.skus_stocked);
+        const double exact = static_cast<double>(p.score.label_exact) /
+                             std::max(1, p.score.products_true);
+        nlohmann::json levels = nlohmann::json::array();
+        for (const auto& l : p.score.by_level) {
+          levels.push_back(l.placements ? double(l.found) / l.placements : 0.0);
+        }
+        rows_c.push_back({{"strategy", p.strategy},
+                          {p.strategy == "paper" ? "crops_per_pass"
+                                                 : "max_labeler_calls",
+                           p.setting},
+                          {"labeler_calls", p.calls},
+                          {"sku_recall", recall},
+                          {"placements_found", p.score.placements_found},
+                          {"recall_by_level", std::move(levels)},
+                          {"label_exact_share", exact},
+                          {"position_error_median_m",
+                           p.score.error_snapped.median_m}});
+        reports::PlotSeries& series = p.strategy == "paper" ? paper : tracks;
+        series.x.push_back(p.calls);
+        series.mean.push_back(recall);
+        series.low.push_back(recall);
+        series.high.push_back(recall);
+      }
+      products["recall_vs_calls"] = std::move(rows_c);
+      GIST_RETURN_IF_ERROR(io::WriteImageAtomic(
+          dir / "recall_vs_calls.png",
+          reports::DrawSweepPlot(
+              {StrFormat("SKU recall vs labeller calls, %s seed %llu",
+                         scene.preset.c_str(),
+                         static_cast<unsigned long long>(scene.seed)),
+               StrFormat("map built with crop strategy '%s'; default "
+                         "simulated labeller",
+                         std::string(semantic::CropStrategyName(
+                                         semantic->crops.strategy))
+                             .c_str()),
+               "labeller calls (5x5 mosaics)",
+               "SKU recall",
+               {}},
+              {paper, tracks})));
+    }
+    doc["products"] = std::move(products);
+    lap("recall_vs_calls");
     if (!semantic->zones.zone_ids.empty()) {
       std::vector<std::string> truth_ids;
       for (const auto& z : scene.zones) truth_ids.push_back(z.id);

@@ -1,12 +1,16 @@
 #include "gist/metrics/product_metrics.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
 
 #include "gist/capture/capture.h"
+#include "gist/metrics/localization_metrics.h"
+#include "gist/semantic/crops.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
 #include "gist/routing/route.h"
@@ -254,6 +258,7 @@ ProductScore ScoreProducts(const semantic::ProductMap& map,
   }
   for (const auto& [level, l] : levels) s.by_level.push_back(l);
   s.distinct_skus_found = static_cast<int>(skus_found.size());
+  s.found_by_placement = found;
   s.error_raw = PositionStats(std::move(raw_err));
   s.error_snapped = PositionStats(std::move(snap_err));
   return s;
@@ -307,6 +312,136 @@ nlohmann::json ToJson(const ProductScore& s) {
         {"share",
          s.edge_checked ? double(s.edge_near_truth) / s.edge_checked : 0.0}}},
   };
+}
+
+Result<std::vector<LevelCoverage>> ScoreCoverage(
+    const fs::path& capture_dir,
+    const std::vector<int>& frames,
+    const std::vector<semantic::Crop>& detections,
+    const ProductScore& score,
+    const scenes::Scene& scene,
+    const CoverageOptions& options) {
+  const size_t n = scene.placements.size();
+  if (score.found_by_placement.size() != n) {
+    return InvalidArgument(
+        "ScoreCoverage: the product score is not of this scene");
+  }
+  GIST_ASSIGN_OR_RETURN(const CropTruth detected_truth,
+                        CropTruth::Load(capture_dir, detections));
+  std::vector<bool> detected(n, false);
+  for (int p : detected_truth.placement) {
+    if (p >= 0 && static_cast<size_t>(p) < n) detected[p] = true;
+  }
+  GIST_ASSIGN_OR_RETURN(const TruePoses poses, ReadTruePoses(capture_dir));
+  GIST_ASSIGN_OR_RETURN(const capture::Capture capture,
+                        capture::Capture::Open(capture_dir));
+  const fs::path truth = capture_dir / "ground_truth";
+  const fs::path table_path = truth / "instances.json";
+  GIST_ASSIGN_OR_RETURN(nlohmann::json table,
+                        ReadJsonFile(table_path.string()));
+  std::vector<int> placement_of;
+  for (const auto& e : table.value("instances", nlohmann::json::array())) {
+    const int index = e.value("index", -1);
+    if (index < 0 || index > 65535)
+      return ParseError(table_path.string() + ": bad instance index");
+    if (static_cast<int>(placement_of.size()) <= index)
+      placement_of.resize(index + 1, -1);
+    if (e.value("kind", "") == "product")
+      placement_of[index] = e.value("placement", -1);
+  }
+  const std::string folder = table.value("image_folder", "instances");
+  const double cos_max =
+      std::cos(options.max_oblique_deg * std::numbers::pi / 180.0);
+  std::vector<bool> in_view(n, false), frontal(n, false), sharp(n, false);
+  for (int f : frames) {
+    if (f < 0 || f >= static_cast<int>(poses.world_T_camera.size()))
+      return InvalidArgument(StrFormat("ScoreCoverage: frame %d has no pose", f));
+    const fs::path image = truth / folder / (capture::FrameId(f) + ".png");
+    const cv::Mat ids = cv::imread(image.string(), cv::IMREAD_UNCHANGED);
+    if (ids.empty() || ids.type() != CV_16UC1)
+      return IoError(image.string() + ": missing or not a 16-bit instance image");
+    struct Seen {
+      int pixels = 0;
+      int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
+    };
+    std::map<int, Seen> seen;
+    for (int v = 0; v < ids.rows; ++v) {
+      const uint16_t* row = ids.ptr<uint16_t>(v);
+      for (int u = 0; u < ids.cols; ++u) {
+        const int idx = row[u];
+        if (idx >= static_cast<int>(placement_of.size())) continue;
+        const int p = placement_of[idx];
+        if (p < 0 || static_cast<size_t>(p) >= n) continue;
+        Seen& s = seen[p];
+        ++s.pixels;
+        s.u0 = std::min(s.u0, u), s.u1 = std::max(s.u1, u);
+        s.v0 = std::min(s.v0, v), s.v1 = std::max(s.v1, v);
+      }
+    }
+    const Eigen::Vector3d c = poses.world_T_camera[f].translation();
+    const Vector2d camera_m(c.x(), -c.z());
+    cv::Mat rgb;
+    for (const auto& [p, s] : seen) {
+      if (s.pixels < options.min_visible_px) continue;
+      in_view[p] = true;
+      const scenes::Placement& pl = scene.placements[p];
+      const scenes::Fixture* fx = scene.FindFixture(pl.fixture_id);
+      if (fx != nullptr && pl.face >= 0 &&
+          pl.face < static_cast<int>(fx->faces.size())) {
+        const Vector2d to_camera = camera_m - pl.position_m.head<2>();
+        if (to_camera.norm() > 1e-6 &&
+            to_camera.normalized().dot(fx->faces[pl.face].normal) < cos_max)
+          continue;
+      }
+      frontal[p] = true;
+      if (sharp[p]) continue;
+      if (rgb.empty()) {
+        GIST_ASSIGN_OR_RETURN(rgb, capture.LoadRgb(f));
+      }
+      const cv::Rect box = cv::Rect(s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1) &
+                           cv::Rect(0, 0, rgb.cols, rgb.rows);
+      if (box.area() > 0 &&
+          semantic::LaplacianVariance(rgb(box).clone()) >= options.min_sharpness)
+        sharp[p] = true;
+    }
+  }
+  std::map<int, LevelCoverage> levels;
+  for (size_t p = 0; p < n; ++p) {
+    LevelCoverage& l = levels[scene.placements[p].level];
+    l.level = scene.placements[p].level;
+    ++l.placements;
+    if (score.found_by_placement[p] > 0) {
+      ++l.found;
+    } else if (detected[p]) {
+      ++l.not_labelled;
+    } else if (!in_view[p]) {
+      ++l.never_in_view;
+    } else if (!frontal[p]) {
+      ++l.too_oblique;
+    } else if (!sharp[p]) {
+      ++l.too_blurred;
+    } else {
+      ++l.not_detected;
+    }
+  }
+  std::vector<LevelCoverage> out;
+  for (const auto& [level, l] : levels) out.push_back(l);
+  return out;
+}
+
+nlohmann::json ToJson(const std::vector<LevelCoverage>& coverage) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const LevelCoverage& l : coverage) {
+    rows.push_back({{"level", l.level},
+                    {"placements", l.placements},
+                    {"found", l.found},
+                    {"not_labelled", l.not_labelled},
+                    {"never_in_view", l.never_in_view},
+                    {"too_oblique", l.too_oblique},
+                    {"too_blurred", l.too_blurred},
+                    {"not_detected", l.not_detected}});
+  }
+  return rows;
 }
 
 }  // namespace gist::metrics

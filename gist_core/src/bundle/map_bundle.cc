@@ -167,7 +167,9 @@ Status WriteMapBundle(const fs::path& dir,
                        {"back_end_options", semantic->sensors},
                        {"keyframes", b.keyframes.keyframes},
                        {"mosaics", std::move(mosaics)},
-                       {"stats", semantic::StatsToJson(b)}};
+                       {"stats", semantic::StatsToJson(b)},
+                       {"unlabelled_tracks",
+                        semantic::UnlabelledTracksToJson(b.crops)}};
     doc["products"] = semantic::ProductsToJson(b.products);
     if (b.product_zones.size() == b.products.products.size()) {
       for (size_t i = 0; i < b.product_zones.size(); ++i)

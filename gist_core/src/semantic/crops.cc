@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -60,10 +61,15 @@ double LaplacianVariance(const cv::Mat& bgr) {
   return stddev[0] * stddev[0];
 }
 
+std::string_view CropStrategyName(CropStrategy s) {
+  return s == CropStrategy::kPaper ? "paper" : "tracks";
+}
+
 Status CropOptions::Validate() const { return ValidateFields("crops", *this); }
 
 nlohmann::json ToJson(const CropOptions& o) {
   return nlohmann::json{
+      {"strategy", CropStrategyName(o.strategy)},
       {"min_box_side_px", o.min_box_side_px},
       {"crops_per_pass", o.crops_per_pass},
       {"padding", o.padding},
@@ -77,6 +83,15 @@ Result<CropOptions> CropOptionsFromJson(const nlohmann::json& j,
     return InvalidArgument(std::string(source) + ": must be an object");
   }
   JsonReader r(j, std::string(source));
+  std::string strategy(CropStrategyName(o.strategy));
+  r.Optional("strategy", strategy);
+  if (strategy == "paper") {
+    o.strategy = CropStrategy::kPaper;
+  } else if (strategy == "tracks") {
+    o.strategy = CropStrategy::kTracks;
+  } else {
+    r.Fail("strategy", "must be \"paper\" or \"tracks\"");
+  }
   r.Optional("min_box_side_px", o.min_box_side_px);
   int64_t crops_per_pass = o.crops_per_pass;
   r.Optional("crops_per_pass", crops_per_pass);
@@ -86,6 +101,50 @@ Result<CropOptions> CropOptionsFromJson(const nlohmann::json& j,
   o.crops_per_pass = static_cast<int>(crops_per_pass);
   GIST_RETURN_IF_ERROR(ValidateFields(source, o));
   return o;
+}
+
+std::vector<int> PaperCropOrder(const std::vector<DetectionRecord>& records,
+                                int crops_per_pass) {
+  std::vector<int> order(records.size());
+  std::iota(order.begin(), order.end(), 0);
+  // Sharpest first; stable on detection index for ties.
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    if (records[a].sharpness != records[b].sharpness)
+      return records[a].sharpness > records[b].sharpness;
+    return records[a].detection < records[b].detection;
+  });
+  const size_t want =
+      std::min(order.size(), static_cast<size_t>(std::max(0, crops_per_pass)));
+  if (want <= 1) {
+    order.resize(want);
+    return order;
+  }
+  // Farthest-point order from the sharpest: each next crop maximises its
+  // smallest cosine distance to those kept; ties go to the lower detection
+  // index.
+  std::vector<int> kept = {order[0]};
+  std::vector<double> min_distance(order.size(),
+                                   std::numeric_limits<double>::infinity());
+  std::vector<bool> taken(order.size(), false);
+  taken[0] = true;
+  while (kept.size() < want) {
+    const Embedding& last = records[kept.back()].appearance;
+    size_t best = order.size();
+    for (size_t i = 0; i < order.size(); ++i) {
+      if (taken[i]) continue;
+      const DetectionRecord& r = records[order[i]];
+      min_distance[i] =
+          std::min(min_distance[i], 1.0 - CosineSimilarity(r.appearance, last));
+      if (best == order.size() || min_distance[i] > min_distance[best] ||
+          (min_distance[i] == min_distance[best] &&
+           r.detection < records[order[best]].detection)) {
+        best = i;
+      }
+    }
+    taken[best] = true;
+    kept.push_back(order[best]);
+  }
+  return kept;
 }
 
 Result<std::vector<Crop>> SelectCrops(int frame,
@@ -100,74 +159,69 @@ Result<std::vector<Crop>> SelectCrops(int frame,
   }
   std::vector<Crop> out;
   for (DetectionPass pass : {DetectionPass::kShelf, DetectionPass::kProduce}) {
-    std::vector<Crop> candidates;
-    for (size_t d = 0; d < detections.size(); ++d) {
-      const Detection& det = detections[d];
-      if (det.pass != pass) continue;
-      if (!(det.box.width >= options.min_box_side_px &&
-            det.box.height >= options.min_box_side_px)) {
-        continue;
-      }
-      const cv::Rect box = PaddedBox(det.box, options.padding, bgr.size());
-      if (box.area() <= 0) continue;
+    GIST_ASSIGN_OR_RETURN(
+        std::vector<DetectionRecord> records,
+        RecordDetections(frame,
+                         bgr,
+                         detections,
+                         pass,
+                         options,
+                         options.crops_per_pass > 1 ? &embedder : nullptr));
+    for (int i : PaperCropOrder(records, options.crops_per_pass)) {
+      const DetectionRecord& r = records[i];
       Crop c;
       c.frame = frame;
-      c.detection = static_cast<int>(d);
+      c.detection = r.detection;
       c.pass = pass;
-      c.box = box;
-      c.detection_box = det.box;
-      c.confidence = det.confidence;
-      c.image = bgr(box).clone();
-      c.sharpness = LaplacianVariance(c.image);
-      candidates.push_back(std::move(c));
+      c.box = r.crop_box;
+      c.detection_box = r.box;
+      c.confidence = r.confidence;
+      c.image = bgr(r.crop_box).clone();
+      c.sharpness = r.sharpness;
+      out.push_back(std::move(c));
     }
-    if (candidates.empty()) continue;
-    // Sharpest first; stable on detection index for ties.
-    std::stable_sort(
-        candidates.begin(), candidates.end(), [](const Crop& a, const Crop& b) {
-          return a.sharpness > b.sharpness;
-        });
-    const size_t want = std::min(candidates.size(),
-                                 static_cast<size_t>(options.crops_per_pass));
-    if (want == 1) {
-      out.push_back(std::move(candidates[0]));
+  }
+  return out;
+}
+
+Result<std::vector<DetectionRecord>> RecordDetections(
+    int frame,
+    const cv::Mat& bgr,
+    const std::vector<Detection>& detections,
+    DetectionPass pass,
+    const CropOptions& options,
+    const FrameEmbedder* embedder) {
+  std::vector<DetectionRecord> out;
+  for (size_t d = 0; d < detections.size(); ++d) {
+    const Detection& det = detections[d];
+    if (det.pass != pass) continue;
+    if (!(det.box.width >= options.min_box_side_px &&
+          det.box.height >= options.min_box_side_px)) {
       continue;
     }
-    std::vector<Embedding> embeddings;
-    embeddings.reserve(candidates.size());
-    for (const Crop& c : candidates) {
-      Result<Embedding> e = embedder.Embed(c.image);
+    const cv::Rect box = PaddedBox(det.box, options.padding, bgr.size());
+    if (box.area() <= 0) continue;
+    DetectionRecord r;
+    r.frame = frame;
+    r.detection = static_cast<int>(d);
+    r.pass = pass;
+    r.box = det.box;
+    r.crop_box = box;
+    r.confidence = det.confidence;
+    const cv::Mat crop = bgr(box).clone();  // filters see no pixels around it
+    r.sharpness = LaplacianVariance(crop);
+    r.touches_border = det.box.x <= 1 || det.box.y <= 1 ||
+                       det.box.x + det.box.width >= bgr.cols - 1 ||
+                       det.box.y + det.box.height >= bgr.rows - 1;
+    if (embedder != nullptr) {
+      Result<Embedding> e = embedder->Embed(crop);
       if (!e) {
-        return std::unexpected(e.error().WithContext(StrFormat(
-            "SelectCrops: frame %d, detection %d", frame, c.detection)));
+        return std::unexpected(e.error().WithContext(
+            StrFormat("frame %d, detection %d", frame, r.detection)));
       }
-      embeddings.push_back(std::move(*e));
+      r.appearance = std::move(*e);
     }
-    // Farthest-point order from the sharpest: each next crop maximises its
-    // smallest cosine distance to those kept; ties go to the lower detection
-    // index.
-    std::vector<size_t> kept = {0};
-    std::vector<double> min_distance(candidates.size(),
-                                     std::numeric_limits<double>::infinity());
-    std::vector<bool> taken(candidates.size(), false);
-    taken[0] = true;
-    while (kept.size() < want) {
-      const Embedding& last = embeddings[kept.back()];
-      size_t best = candidates.size();
-      for (size_t i = 0; i < candidates.size(); ++i) {
-        if (taken[i]) continue;
-        min_distance[i] = std::min(min_distance[i],
-                                   1.0 - CosineSimilarity(embeddings[i], last));
-        if (best == candidates.size() || min_distance[i] > min_distance[best] ||
-            (min_distance[i] == min_distance[best] &&
-             candidates[i].detection < candidates[best].detection)) {
-          best = i;
-        }
-      }
-      taken[best] = true;
-      kept.push_back(best);
-    }
-    for (size_t i : kept) out.push_back(std::move(candidates[i]));
+    out.push_back(std::move(r));
   }
   return out;
 }

@@ -1,10 +1,12 @@
 // Range checks shared by the semantic option structs' Validate() and
-// *FromJson(): "crops.padding = 2: must be in [0, 1]"; and the stages' wall
-// clock. Private to gist_core/src/semantic.
+// *FromJson(): "crops.padding = 2: must be in [0, 1]"; the median; and the
+// stages' wall clock. Private to gist_core/src/semantic.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <vector>
 #include <string>
 #include <string_view>
 
@@ -36,6 +38,19 @@ inline void OptionalInt(
   r.Optional(key, v);
   r.CheckRange(key, static_cast<double>(v), lo, hi);
   if (r.ok()) out = static_cast<int>(v);
+}
+
+// Median of a non-empty list (the mean of the two middle values for an even
+// count).
+inline double Median(std::vector<double> v) {
+  GIST_CHECK(!v.empty(), "median of nothing");
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) {
+    m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  }
+  return m;
 }
 
 // Seconds of wall clock since `start`, for the stage timings.

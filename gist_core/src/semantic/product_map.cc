@@ -11,6 +11,7 @@
 #include "gist/common/option_checks.h"
 #include "gist/common/strings.h"
 #include "gist/map/line_cells.h"
+#include "option_checks.h"
 
 namespace gist::semantic {
 namespace {
@@ -18,6 +19,7 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector2i;
 using Eigen::Vector3d;
+using internal::Median;
 
 Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
   auto range =
@@ -40,17 +42,6 @@ Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
 }
 
 Vector2d ToMap(const Vector3d& world) { return {world.x(), -world.z()}; }
-
-double Median(std::vector<double> v) {
-  GIST_CHECK(!v.empty(), "median of nothing");
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  double m = v[mid];
-  if (v.size() % 2 == 0) {
-    m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
-  }
-  return m;
-}
 
 Vector2d MedianPoint(const std::vector<Vector2d>& points) {
   std::vector<double> xs, ys;
@@ -151,6 +142,86 @@ Result<ProductMapOptions> ProductMapOptionsFromJson(const nlohmann::json& j,
   return o;
 }
 
+std::optional<double> MedianBoxDepth(const cv::Mat& depth,
+                                     const cv::Mat& confidence,
+                                     const capture::Intrinsics& rgb_k,
+                                     const cv::Rect2d& b,
+                                     double centre_x,
+                                     double width_fraction,
+                                     const ProductMapOptions& options) {
+  // At depth resolution.
+  const double sx = static_cast<double>(depth.cols) / rgb_k.width;
+  const double sy = static_cast<double>(depth.rows) / rgb_k.height;
+  const double f = options.box_core_fraction;
+  const double cu = b.x + centre_x * b.width, cv_ = b.y + 0.5 * b.height;
+  const int u0 = std::max(
+      0,
+      static_cast<int>(std::floor((cu - 0.5 * width_fraction * b.width) * sx)));
+  const int u1 = std::min(
+      depth.cols - 1,
+      static_cast<int>(std::floor((cu + 0.5 * width_fraction * b.width) * sx)));
+  const int v0 = std::max(
+      0, static_cast<int>(std::floor((cv_ - 0.5 * f * b.height) * sy)));
+  const int v1 =
+      std::min(depth.rows - 1,
+               static_cast<int>(std::floor((cv_ + 0.5 * f * b.height) * sy)));
+  std::vector<double> zs;
+  for (int v = v0; v <= v1; ++v) {
+    const uint16_t* dz = depth.ptr<uint16_t>(v);
+    const uint8_t* cf = confidence.ptr<uint8_t>(v);
+    for (int u = u0; u <= u1; ++u) {
+      if (dz[u] > 0 && cf[u] >= options.min_confidence)
+        zs.push_back(dz[u] * 1e-3);
+    }
+  }
+  if (static_cast<int>(zs.size()) < options.min_depth_pixels)
+    return std::nullopt;
+  return Median(std::move(zs));
+}
+
+void LocateDetection(const capture::Capture& capture,
+                     const cv::Mat& depth,
+                     const cv::Mat& confidence,
+                     double floor_height_m,
+                     const ProductMapOptions& options,
+                     DetectionRecord* record) {
+  const capture::Frame& frame = capture.frame(record->frame);
+  const capture::Intrinsics rgb_k =
+      frame.rgb_intrinsics.value_or(capture.rgb_intrinsics());
+  const cv::Rect2d& b = record->box;
+  const Eigen::Isometry3d& T = frame.world_T_camera;
+  const std::optional<double> z = MedianBoxDepth(
+      depth, confidence, rgb_k, b, 0.5, options.box_core_fraction, options);
+  record->located = z.has_value();
+  if (!z) return;
+  const double v = b.y + 0.5 * b.height;
+  auto unproject = [&](double u, double depth_m) {
+    const Vector3d ray((u - rgb_k.cx) / rgb_k.fx, (v - rgb_k.cy) / rgb_k.fy, 1);
+    return Vector3d(T.translation() + depth_m * (T.linear() * ray));
+  };
+  const Vector3d centre = unproject(b.x + 0.5 * b.width, *z);
+  record->depth_m = *z;
+  record->centre_m = ToMap(centre);
+  record->height_m = centre.y() - floor_height_m;
+  const std::optional<double> zl =
+      MedianBoxDepth(depth, confidence, rgb_k, b, 0.2, 0.2, options);
+  const std::optional<double> zr =
+      MedianBoxDepth(depth, confidence, rgb_k, b, 0.8, 0.2, options);
+  const Vector2d l = ToMap(unproject(b.x + 0.2 * b.width, zl.value_or(*z)));
+  const Vector2d r = ToMap(unproject(b.x + 0.8 * b.width, zr.value_or(*z)));
+  // Extended from 20 % and 80 % of the width to the box edges.
+  record->left_m = l + (l - r) / 3.0;
+  record->right_m = r + (r - l) / 3.0;
+  record->frontality = 1;
+  const Vector2d face = r - l;
+  const Vector2d view = record->centre_m - ToMap(T.translation());
+  if (zl && zr && face.norm() > 1e-6 && view.norm() > 1e-6) {
+    const Vector2d normal(-face.y(), face.x());
+    record->frontality =
+        std::abs(normal.normalized().dot(view.normalized()));
+  }
+}
+
 std::string NormaliseLabelText(std::string_view text) {
   std::string out;
   bool pending_space = false;
@@ -205,39 +276,24 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
     o.pass = crop.pass;
     o.box = crop.detection_box;
     o.label = labels[c];
+    o.track = crop.track;
 
-    // Median depth over the box core, at depth resolution.
-    const double sx = static_cast<double>(depth.cols) / rgb_k.width;
-    const double sy = static_cast<double>(depth.rows) / rgb_k.height;
-    const double f = options.box_core_fraction;
     const cv::Rect2d& b = crop.detection_box;
     const double cu = b.x + 0.5 * b.width, cv_ = b.y + 0.5 * b.height;
-    const int u0 = std::max(
-        0, static_cast<int>(std::floor((cu - 0.5 * f * b.width) * sx)));
-    const int u1 =
-        std::min(depth.cols - 1,
-                 static_cast<int>(std::floor((cu + 0.5 * f * b.width) * sx)));
-    const int v0 = std::max(
-        0, static_cast<int>(std::floor((cv_ - 0.5 * f * b.height) * sy)));
-    const int v1 =
-        std::min(depth.rows - 1,
-                 static_cast<int>(std::floor((cv_ + 0.5 * f * b.height) * sy)));
-    std::vector<double> zs;
-    for (int v = v0; v <= v1; ++v) {
-      const uint16_t* dz = depth.ptr<uint16_t>(v);
-      const uint8_t* cf = confidence.ptr<uint8_t>(v);
-      for (int u = u0; u <= u1; ++u) {
-        if (dz[u] > 0 && cf[u] >= options.min_confidence)
-          zs.push_back(dz[u] * 1e-3);
-      }
-    }
+    const std::optional<double> z = MedianBoxDepth(depth,
+                                                   confidence,
+                                                   rgb_k,
+                                                   b,
+                                                   0.5,
+                                                   options.box_core_fraction,
+                                                   options);
     // X = t + Z · R · K⁻¹ · ũ at the box centre (RGB intrinsics).
     const Vector3d ray(
         (cu - rgb_k.cx) / rgb_k.fx, (cv_ - rgb_k.cy) / rgb_k.fy, 1.0);
     const Eigen::Isometry3d& T = frame.world_T_camera;
     const Vector3d ray_world = T.linear() * ray;
     o.camera_m = ToMap(T.translation());
-    if (static_cast<int>(zs.size()) < options.min_depth_pixels) {
+    if (!z) {
       // No depth: walk the ray's floor projection on the grid.
       const Vector2d dir = ToMap(ray_world);
       const double horizontal = dir.norm();
@@ -265,7 +321,7 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
       continue;
     }
     o.has_depth = true;
-    o.depth_m = Median(std::move(zs));
+    o.depth_m = *z;
     const Vector3d world = T.translation() + o.depth_m * ray_world;
     o.raw_m = ToMap(world);
     o.height_m = world.y() - floor_height_m;
@@ -288,42 +344,51 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
   }
 
   // Merge: group by key (ordered map → deterministic), then single-linkage
-  // clusters within merge_radius_m, in observation order.
+  // clusters within merge_radius_m; the views of one track are one product
+  // whatever their labels. One union-find over all observations.
+  std::vector<int> parent(out.observations.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto unite = [&](int a, int b) {
+    const int ra = find(a), rb = find(b);
+    if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+  };
   std::map<std::string, std::vector<int>> by_key;
+  std::map<int, int> first_of_track;
   for (size_t i = 0; i < out.observations.size(); ++i) {
     const Observation& o = out.observations[i];
     if (!o.has_depth) continue;
     by_key[MergeKey(o.label)].push_back(static_cast<int>(i));
+    if (o.track >= 0) {
+      const auto [it, fresh] =
+          first_of_track.emplace(o.track, static_cast<int>(i));
+      if (!fresh) unite(it->second, static_cast<int>(i));
+    }
   }
-  struct Cluster {
-    std::string key;
-    std::vector<int> members;
-  };
-  std::vector<Cluster> clusters;
   for (const auto& [key, members] : by_key) {
-    std::vector<int> parent(members.size());
-    std::iota(parent.begin(), parent.end(), 0);
-    auto find = [&](int x) {
-      while (parent[x] != x) x = parent[x] = parent[parent[x]];
-      return x;
-    };
     for (size_t i = 0; i < members.size(); ++i) {
       for (size_t k = i + 1; k < members.size(); ++k) {
         const double d = (out.observations[members[i]].position_m -
                           out.observations[members[k]].position_m)
                              .norm();
-        if (d <= options.merge_radius_m) {
-          const int ri = find(static_cast<int>(i));
-          const int rk = find(static_cast<int>(k));
-          if (ri != rk) parent[std::max(ri, rk)] = std::min(ri, rk);
-        }
+        if (d <= options.merge_radius_m) unite(members[i], members[k]);
       }
     }
-    std::map<int, std::vector<int>> groups;  // root → members, root order
-    for (size_t i = 0; i < members.size(); ++i)
-      groups[find(static_cast<int>(i))].push_back(members[i]);
-    for (auto& [root, group] : groups) clusters.push_back({key, group});
   }
+  struct Cluster {
+    std::string key;
+    std::vector<int> members;
+  };
+  std::map<int, std::vector<int>> groups;  // root → members, ascending
+  for (size_t i = 0; i < out.observations.size(); ++i) {
+    if (out.observations[i].has_depth)
+      groups[find(static_cast<int>(i))].push_back(static_cast<int>(i));
+  }
+  std::vector<Cluster> clusters;
+  for (auto& [root, group] : groups) clusters.push_back({"", group});
   // Products in order of their first observation (stable across runs).
   std::sort(
       clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) {
@@ -332,7 +397,6 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
   for (const Cluster& cl : clusters) {
     Product p;
     p.id = static_cast<int>(out.products.size());
-    p.key = cl.key;
     p.count = static_cast<int>(cl.members.size());
     std::vector<Vector2d> pos, raw, access;
     std::vector<double> heights;
@@ -360,6 +424,7 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
       }
     }
     p.label.blurry = !p.sharp;
+    p.key = MergeKey(p.label);
     p.position_m = MedianPoint(pos);
     p.raw_position_m = MedianPoint(raw);
     p.access_m = MedianPoint(access);

@@ -5,6 +5,7 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/parallel.h"
+#include "gist/common/json_eigen.h"
 #include "gist/common/strings.h"
 #include "option_checks.h"
 
@@ -19,6 +20,7 @@ nlohmann::json ToJson(const SemanticOptions& o) {
   return {{"embedder", ToJson(o.embedder)},
           {"keyframes", ToJson(o.keyframes)},
           {"crops", ToJson(o.crops)},
+          {"tracks", ToJson(o.tracks)},
           {"mosaics", ToJson(o.mosaics)},
           {"products", ToJson(o.products)},
           {"zones", ToJson(o.zones)}};
@@ -32,6 +34,7 @@ Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
   const nlohmann::json& embedder = r.Object("embedder");
   const nlohmann::json& keyframes = r.Object("keyframes");
   const nlohmann::json& crops = r.Object("crops");
+  const nlohmann::json& tracks = r.Object("tracks");
   const nlohmann::json& mosaics = r.Object("mosaics");
   const nlohmann::json& products = r.Object("products");
   const nlohmann::json& zones = r.Object("zones");
@@ -42,6 +45,8 @@ Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
   GIST_ASSIGN_OR_RETURN(
       o.keyframes, KeyframeOptionsFromJson(keyframes, prefix + "keyframes"));
   GIST_ASSIGN_OR_RETURN(o.crops, CropOptionsFromJson(crops, prefix + "crops"));
+  GIST_ASSIGN_OR_RETURN(o.tracks,
+                        TrackOptionsFromJson(tracks, prefix + "tracks"));
   GIST_ASSIGN_OR_RETURN(o.mosaics,
                         MosaicOptionsFromJson(mosaics, prefix + "mosaics"));
   GIST_ASSIGN_OR_RETURN(
@@ -52,42 +57,132 @@ Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
 
 Result<CropStage> DetectAndCrop(const capture::Capture& capture,
                                 const std::vector<int>& keyframes,
+                                double floor_height_m,
                                 const FrameEmbedder& embedder,
                                 const Detector& detector,
-                                const CropOptions& options,
-                                int threads,
+                                const SemanticOptions& options,
+                                int cells_per_call,
                                 Progress& progress) {
-  GIST_RETURN_IF_ERROR(options.Validate());
+  const CropOptions& crop_options = options.crops;
+  GIST_RETURN_IF_ERROR(crop_options.Validate());
+  GIST_RETURN_IF_ERROR(options.tracks.Validate());
+  GIST_RETURN_IF_ERROR(options.products.Validate());
   const auto start = std::chrono::steady_clock::now();
   const int n = static_cast<int>(keyframes.size());
+  const bool paper = crop_options.strategy == CropStrategy::kPaper;
   struct PerFrame {
     int shelf = 0, produce = 0;
-    std::vector<Crop> crops;
+    std::vector<DetectionRecord> records;
+    std::vector<Crop> crops;  // kPaper
   };
   std::vector<PerFrame> results(keyframes.size());
   progress.Begin("detect", n);
-  const Status done = ParallelFor(n, threads, [&](int, int k) -> Status {
+  const Status done = ParallelFor(n, options.keyframes.threads, [&](int, int k)
+                                                                    -> Status {
     const int frame = keyframes[k];
     GIST_ASSIGN_OR_RETURN(cv::Mat rgb, capture.LoadRgb(frame));
     GIST_ASSIGN_OR_RETURN(auto detections, detector.Detect(frame, rgb));
+    GIST_ASSIGN_OR_RETURN(cv::Mat depth, capture.LoadDepth(frame));
+    GIST_ASSIGN_OR_RETURN(cv::Mat confidence, capture.LoadConfidence(frame));
     PerFrame& r = results[k];
     for (const Detection& d : detections)
       (d.pass == DetectionPass::kShelf ? r.shelf : r.produce) += 1;
-    GIST_ASSIGN_OR_RETURN(
-        r.crops, SelectCrops(frame, rgb, detections, embedder, options));
+    for (DetectionPass pass : {DetectionPass::kShelf, DetectionPass::kProduce}) {
+      GIST_ASSIGN_OR_RETURN(
+          std::vector<DetectionRecord> records,
+          RecordDetections(frame, rgb, detections, pass, crop_options, &embedder));
+      for (DetectionRecord& d : records) {
+        LocateDetection(
+            capture, depth, confidence, floor_height_m, options.products, &d);
+      }
+      if (paper) {
+        for (int i : PaperCropOrder(records, crop_options.crops_per_pass)) {
+          const DetectionRecord& d = records[i];
+          Crop c;
+          c.frame = frame;
+          c.detection = d.detection;
+          c.pass = pass;
+          c.box = d.crop_box;
+          c.detection_box = d.box;
+          c.confidence = d.confidence;
+          c.sharpness = d.sharpness;
+          c.image = rgb(d.crop_box).clone();
+          r.crops.push_back(std::move(c));
+        }
+      }
+      for (DetectionRecord& d : records) r.records.push_back(std::move(d));
+    }
     progress.Advance();
     return Ok();
   });
   progress.End();
   GIST_RETURN_IF_ERROR(done);
   CropStage out;
+  out.strategy = crop_options.strategy;
   for (PerFrame& r : results) {
     out.detections_shelf += r.shelf;
     out.detections_produce += r.produce;
+    for (DetectionRecord& d : r.records) out.records.push_back(std::move(d));
     for (Crop& c : r.crops) out.crops.push_back(std::move(c));
+  }
+  if (!paper) {
+    GIST_ASSIGN_OR_RETURN(out.tracks, BuildTracks(out.records, options.tracks));
+    out.selection = SelectTrackViews(
+        out.records, out.tracks, options.tracks, cells_per_call);
+    GIST_ASSIGN_OR_RETURN(out.crops,
+                          CropsOfSelection(capture,
+                                           out.records,
+                                           out.selection,
+                                           /*with_images=*/true,
+                                           options.keyframes.threads));
   }
   out.seconds = SecondsSince(start);
   return out;
+}
+
+Result<std::vector<Crop>> CropsOfSelection(
+    const capture::Capture& capture,
+    const std::vector<DetectionRecord>& records,
+    const TrackSelection& selection,
+    bool with_images,
+    int threads) {
+  std::vector<TrackView> views = selection.views;
+  std::sort(views.begin(), views.end(), [](const auto& a, const auto& b) {
+    return a.record < b.record;
+  });
+  std::vector<Crop> crops;
+  for (const TrackView& v : views) {
+    GIST_CHECK(v.record >= 0 && v.record < static_cast<int>(records.size()),
+               "track view of a missing record");
+    const DetectionRecord& d = records[v.record];
+    Crop c;
+    c.frame = d.frame;
+    c.detection = d.detection;
+    c.pass = d.pass;
+    c.box = d.crop_box;
+    c.detection_box = d.box;
+    c.confidence = d.confidence;
+    c.sharpness = d.sharpness;
+    c.track = v.track;
+    crops.push_back(std::move(c));
+  }
+  if (!with_images) return crops;
+  // Runs of crops of one frame: decode each frame once.
+  std::vector<std::pair<size_t, size_t>> runs;
+  for (size_t i = 0; i < crops.size(); ++i) {
+    if (i == 0 || crops[i].frame != crops[i - 1].frame)
+      runs.push_back({i, i});
+    runs.back().second = i + 1;
+  }
+  GIST_RETURN_IF_ERROR(ParallelFor(
+      static_cast<int>(runs.size()), threads, [&](int, int k) -> Status {
+        const auto [first, last] = runs[k];
+        GIST_ASSIGN_OR_RETURN(cv::Mat rgb, capture.LoadRgb(crops[first].frame));
+        for (size_t i = first; i < last; ++i)
+          crops[i].image = rgb(crops[i].box).clone();
+        return Ok();
+      }));
+  return crops;
 }
 
 Result<std::vector<ProductLabel>> LabelMosaics(
@@ -181,10 +276,11 @@ Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
   GIST_ASSIGN_OR_RETURN(b.crops,
                         DetectAndCrop(capture,
                                       b.keyframes.keyframes,
+                                      floor_height_m,
                                       *backends.embedder,
                                       *backends.detector,
-                                      options.crops,
-                                      options.keyframes.threads,
+                                      options,
+                                      options.mosaics.grid * options.mosaics.grid,
                                       progress));
   b.crop_seconds = b.crops.seconds;
 
@@ -231,13 +327,26 @@ nlohmann::json StatsToJson(const SemanticBuild& b) {
   int located = 0;
   for (const Observation& o : b.products.observations)
     located += o.has_depth ? 1 : 0;
+  int blurred = 0, budget = 0;
+  for (const auto& u : b.crops.selection.unlabelled)
+    (u.reason == UnlabelledReason::kBlurred ? blurred : budget) += 1;
+  int records_located = 0;
+  for (const DetectionRecord& r : b.crops.records)
+    records_located += r.located ? 1 : 0;
   return {
+      {"crop_strategy", CropStrategyName(b.crops.strategy)},
       {"frames_considered", considered},
       {"keyframes", kept},
       {"keyframe_reduction",
        considered > 0 ? 1.0 - static_cast<double>(kept) / considered : 0.0},
       {"detections_shelf", b.crops.detections_shelf},
       {"detections_produce", b.crops.detections_produce},
+      {"detections_recorded", b.crops.records.size()},
+      {"detections_located", records_located},
+      {"tracks", b.crops.tracks.tracks.size()},
+      {"tracks_doubtful", b.crops.selection.doubtful},
+      {"tracks_unlabelled_blurred", blurred},
+      {"tracks_unlabelled_budget", budget},
       {"crops", b.crops.crops.size()},
       {"mosaics", b.mosaics.size()},
       {"labeler_calls", b.labeler_calls},
@@ -250,6 +359,23 @@ nlohmann::json StatsToJson(const SemanticBuild& b) {
       {"products_sharp", sharp},
       {"products_produce", produce},
   };
+}
+
+nlohmann::json UnlabelledTracksToJson(const CropStage& stage) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& u : stage.selection.unlabelled) {
+    const ProductTrack& t = stage.tracks.tracks[u.track];
+    nlohmann::json frames = nlohmann::json::array();
+    for (int v : t.views) frames.push_back(stage.records[v].frame);
+    list.push_back({{"track", t.id},
+                    {"reason", UnlabelledReasonName(u.reason)},
+                    {"pass", DetectionPassName(t.pass)},
+                    {"position_m", t.position_m},
+                    {"height_m", t.height_m},
+                    {"views", t.views.size()},
+                    {"frames", std::move(frames)}});
+  }
+  return list;
 }
 
 }  // namespace gist::semantic

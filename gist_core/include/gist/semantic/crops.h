@@ -12,6 +12,7 @@
 #include "gist/common/status.h"
 #include "gist/semantic/detector.h"
 #include "gist/semantic/frame_embedder.h"
+#include "gist/semantic/tracks.h"
 
 namespace gist::semantic {
 
@@ -20,7 +21,20 @@ namespace gist::semantic {
 // for an empty image. 1- and 4-channel images are accepted too.
 double LaplacianVariance(const cv::Mat& bgr);
 
+// Which detections become crops for the labeller.
+enum class CropStrategy {
+  // The paper's rule, per keyframe and pass: the sharpest + the most
+  // distant in feature space (crops_per_pass of them).
+  kPaper,
+  // One best view per product track, a second where it is doubtful
+  // (tracks.h; beyond the paper, issue 25).
+  kTracks,
+};
+std::string_view CropStrategyName(CropStrategy s);  // "paper", "tracks"
+
 struct CropOptions {
+  // "paper" or "tracks" (JSON "strategy").
+  CropStrategy strategy = CropStrategy::kPaper;
   // Detections whose box is smaller than this on either side are skipped
   // (nothing legible). Pixels of the RGB frame, range [1, 1000].
   double min_box_side_px = 24;
@@ -47,7 +61,16 @@ struct Crop {
   double confidence = 0;
   double sharpness = 0;  // LaplacianVariance of the crop
   cv::Mat image;         // CV_8UC3, owned (a clone)
+  int track = -1;        // the product track it views; -1 under kPaper
 };
+
+// The paper's order over one frame's records of one pass (tracks.h's
+// DetectionRecord, with sharpness and appearance): the sharpest first, then
+// farthest-point order in cosine distance of the appearances, up to
+// crops_per_pass indices into `records`. Ties go to the lower detection
+// index.
+std::vector<int> PaperCropOrder(const std::vector<DetectionRecord>& records,
+                                int crops_per_pass);
 
 // The crops selected from one frame's detections, sharpest first. The
 // embedder gives the feature space (the frame embedder, as the paper uses
@@ -57,5 +80,18 @@ Result<std::vector<Crop>> SelectCrops(int frame,
                                       const std::vector<Detection>& detections,
                                       const FrameEmbedder& embedder,
                                       const CropOptions& options);
+
+// The records of one frame's detections of `pass` (tracks.h): boxes at least
+// min_box_side_px on each side, padded crop box, sharpness, whether the box
+// touches the frame border, and the embedder's appearance of the crop (none
+// when `embedder` is null). Not located (product_map.h's LocateDetection).
+// Errors: the embedder fails (naming frame and detection).
+Result<std::vector<DetectionRecord>> RecordDetections(
+    int frame,
+    const cv::Mat& bgr,
+    const std::vector<Detection>& detections,
+    DetectionPass pass,
+    const CropOptions& options,
+    const FrameEmbedder* embedder);
 
 }  // namespace gist::semantic

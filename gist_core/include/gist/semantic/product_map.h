@@ -2,7 +2,8 @@
 // median-depth unprojection of its box centre, X = t + Z·R·K⁻¹·ũ, snapped
 // along the camera's line of sight to the shelf boundary (Bresenham on the
 // occupancy grid), and repeated observations of one product across keyframes
-// are merged into one map entry with a count. Each entry is then bound to its
+// are merged into one map entry with a count (and, with the tracks crop
+// strategy, the views of one track are one entry whatever their labels). Each entry is then bound to its
 // nearest visible graph edge and aisle side.
 //
 //   GIST_ASSIGN_OR_RETURN(ProductMap products,
@@ -27,6 +28,7 @@
 #include "gist/routing/route.h"
 #include "gist/semantic/crops.h"
 #include "gist/semantic/labeler.h"
+#include "gist/semantic/tracks.h"
 #include "gist/topology/graph.h"
 
 namespace gist::semantic {
@@ -74,6 +76,35 @@ nlohmann::json ToJson(const ProductMapOptions& o);
 Result<ProductMapOptions> ProductMapOptionsFromJson(const nlohmann::json& j,
                                                     std::string_view source);
 
+// Median z-depth (metres) of the valid depth pixels (non-zero, confidence ≥
+// options.min_confidence) in the part of `box` (RGB pixels) centred at
+// fraction `centre_x` of its width and its vertical centre, spanning
+// `width_fraction` × box_core_fraction of it, read at depth resolution;
+// nullopt with fewer than options.min_depth_pixels. The box core of the
+// paper's unprojection is centre_x = 0.5, width_fraction =
+// box_core_fraction.
+std::optional<double> MedianBoxDepth(const cv::Mat& depth,
+                                     const cv::Mat& confidence,
+                                     const capture::Intrinsics& rgb_k,
+                                     const cv::Rect2d& box,
+                                     double centre_x,
+                                     double width_fraction,
+                                     const ProductMapOptions& options);
+
+// Locates a detection on the shelf face for the tracks (tracks.h): the
+// centre strip's median depth unprojected at the box centre, the strips at
+// 20 % and 80 % of the width (each 20 % wide) unprojected at their own depth
+// and extended to the box edges (the face segment; at the centre depth when a
+// strip has too little depth, frontality then 1). Sets `record`'s located,
+// centre_m, left_m, right_m, height_m, depth_m, frontality; `depth` and
+// `confidence` are frame `record->frame`'s.
+void LocateDetection(const capture::Capture& capture,
+                     const cv::Mat& depth,
+                     const cv::Mat& confidence,
+                     double floor_height_m,
+                     const ProductMapOptions& options,
+                     DetectionRecord* record);
+
 // Lower case, ASCII letters and digits only, words separated by one space:
 // "Laxmi  Chana-Dal" → "laxmi chana dal". The key labels are merged on.
 std::string NormaliseLabelText(std::string_view text);
@@ -99,6 +130,7 @@ struct Observation {
   // shopper stands to see it); raw_m when the ray met no obstacle.
   Eigen::Vector2d access_m = Eigen::Vector2d::Zero();
   int product = -1;  // the map entry it was merged into; -1 when dropped
+  int track = -1;    // the crop's product track; -1 under the paper rule
 };
 
 // One map entry: a product seen in one or more keyframes.

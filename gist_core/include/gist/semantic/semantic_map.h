@@ -3,7 +3,10 @@
 //
 //   keyframes  every frame embedded, sequential cosine filter
 //   detect     the Detector on each keyframe (shelf pass + produce pass)
-//   crops      per keyframe and pass: sharpest + most distant in feature space
+//   crops      paper: per keyframe and pass, sharpest + most distant in
+//              feature space; tracks: detections associated into product
+//              tracks, one best view each (+ one where doubtful), within the
+//              labeller-call budget (tracks.h)
 //   mosaics    5 × 5 tiles of the crops
 //   label      one Labeler call per mosaic
 //   locate     median-depth unprojection, Bresenham snap, merge, bind
@@ -40,13 +43,15 @@ struct SemanticOptions {
   ClassicalEmbedderOptions embedder;
   KeyframeOptions keyframes;
   CropOptions crops;
+  TrackOptions tracks;  // used when crops.strategy is kTracks
   MosaicOptions mosaics;
   ProductMapOptions products;
   ZoneOptions zones;
 };
 nlohmann::json ToJson(const SemanticOptions& o);
-// {"embedder": {...}, "keyframes": {...}, "crops": {...}, "mosaics": {...},
-// "products": {...}, "zones": {...}}; strict, absent groups keep defaults.
+// {"embedder": {...}, "keyframes": {...}, "crops": {...}, "tracks": {...},
+// "mosaics": {...}, "products": {...}, "zones": {...}}; strict, absent
+// groups keep defaults.
 Result<SemanticOptions> SemanticOptionsFromJson(const nlohmann::json& j,
                                                 std::string_view source);
 
@@ -61,9 +66,18 @@ struct SemanticBackends {
 
 // What the detect + crop stage made.
 struct CropStage {
+  CropStrategy strategy = CropStrategy::kPaper;
   int detections_shelf = 0;
   int detections_produce = 0;
-  std::vector<Crop> crops;  // in keyframe order, sharpest first per frame
+  // Every detection kept for cropping (large enough), in keyframe order,
+  // located on the shelf face, with their appearances.
+  std::vector<DetectionRecord> records;
+  // kTracks only: the tracks over `records` and the views chosen.
+  TrackSet tracks;
+  TrackSelection selection;
+  // In keyframe order; kPaper: sharpest first per frame and pass; kTracks:
+  // by detection (Crop::track names the track).
+  std::vector<Crop> crops;
   double seconds = 0;
 };
 
@@ -83,15 +97,28 @@ struct SemanticBuild {
          label_seconds = 0, locate_seconds = 0, zone_seconds = 0;
 };
 
-// Detects on every keyframe and selects its crops, `threads` frames at a time
-// (0 = hardware concurrency). Progress step "detect".
+// Detects on every keyframe, records and locates its detections, and
+// selects the crops by options.crops.strategy, `threads` frames at a time (0
+// = hardware concurrency). Progress steps "detect" and, for kTracks, "crop".
+// `floor_height_m` as BuildSemanticMap; options.products gives the depth
+// rule.
 Result<CropStage> DetectAndCrop(const capture::Capture& capture,
                                 const std::vector<int>& keyframes,
+                                double floor_height_m,
                                 const FrameEmbedder& embedder,
                                 const Detector& detector,
-                                const CropOptions& options,
-                                int threads,
+                                const SemanticOptions& options,
+                                int cells_per_call,
                                 Progress& progress);
+
+// The crops of a track selection (kTracks), images cut from `capture`'s RGB
+// when `with_images` (the simulated labeller needs none). Sorted by record.
+Result<std::vector<Crop>> CropsOfSelection(
+    const capture::Capture& capture,
+    const std::vector<DetectionRecord>& records,
+    const TrackSelection& selection,
+    bool with_images,
+    int threads);
 
 // One labeller call per mosaic; labels parallel to `crops`. Errors: the
 // labeller fails or answers with the wrong number of cells (naming the
@@ -119,8 +146,14 @@ Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
                                        const SemanticBackends& backends,
                                        Progress& progress);
 
-// Counts for map.json: keyframes, reduction, detections by pass, crops,
-// mosaics, labeller calls, observations, products, sharp products.
+// Counts for map.json: strategy, keyframes, reduction, detections by pass,
+// tracks, crops, mosaics, labeller calls, observations, products, sharp
+// products, tracks seen but unlabelled.
 nlohmann::json StatsToJson(const SemanticBuild& build);
+
+// map.json's "unlabelled_tracks": the tracks seen but not labelled (all views
+// blurred, or beyond the budget), [{track, reason, position_m, height_m,
+// views, frames}] — positions unsnapped, map frame.
+nlohmann::json UnlabelledTracksToJson(const CropStage& stage);
 
 }  // namespace gist::semantic

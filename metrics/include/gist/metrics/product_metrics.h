@@ -88,6 +88,9 @@ struct ProductScore {
   // Bound to an edge within 1.5 m of the placement's shelf face's aisle
   // point (true front centre + 0.5 m along the face normal).
   int edge_checked = 0, edge_near_truth = 0;
+  // Per placement: 0 not found, 1 seen by some entry, 2 by an exact one
+  // (not in JSON; the coverage table below reads it).
+  std::vector<int> found_by_placement;
 };
 
 ProductScore ScoreProducts(const semantic::ProductMap& products,
@@ -96,5 +99,43 @@ ProductScore ScoreProducts(const semantic::ProductMap& products,
                            const scenes::Scene& scene,
                            const scenes::Catalogue& catalogue);
 nlohmann::json ToJson(const ProductScore& score);
+
+// Where the stocked placements of each shelf level are lost (issue 25), from
+// the simulated sensors' ground truth over the frames the detector ran on.
+// Each placement lands in one bin:
+//   found          some map entry saw it (ProductScore::found_by_placement)
+//   not_labelled   some detection's box saw it (CropTruth's rule), but no
+//                  map entry: not selected, no depth, called "no product",
+//                  beyond the budget, blurred-only track
+//   never_in_view  in no frame with at least min_visible_px pixels of it in
+//                  the instance image
+//   too_oblique    in view, but only where the true camera looks at its face
+//                  more than max_oblique_deg off the face normal
+//   too_blurred    in view and frontal enough, but the RGB inside its visible
+//                  box never reaches min_sharpness (Laplacian variance)
+//   not_detected   in view, frontal and sharp somewhere, never detected
+struct CoverageOptions {
+  int min_visible_px = 50;        // pixels of 960×720, range [1, 1e6]
+  double max_oblique_deg = 70;    // range (0, 90]
+  double min_sharpness = 20;      // the simulated detector's blur midpoint
+};
+struct LevelCoverage {
+  int level = 0;
+  int placements = 0;
+  int found = 0, not_labelled = 0, never_in_view = 0, too_oblique = 0,
+      too_blurred = 0, not_detected = 0;
+};
+// `frames`: the frames the detector ran on (keyframes); `detections`:
+// crops (frame, detection_box) of every detection made on them. Reads
+// ground_truth/{instances.json, poses.csv, instances/NNNNNN.png} and the RGB
+// frames; errors name the file.
+Result<std::vector<LevelCoverage>> ScoreCoverage(
+    const std::filesystem::path& capture_dir,
+    const std::vector<int>& frames,
+    const std::vector<semantic::Crop>& detections,
+    const ProductScore& score,
+    const scenes::Scene& scene,
+    const CoverageOptions& options = {});
+nlohmann::json ToJson(const std::vector<LevelCoverage>& coverage);
 
 }  // namespace gist::metrics
