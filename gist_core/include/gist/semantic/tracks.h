@@ -47,15 +47,23 @@ namespace gist::semantic {
 struct TrackOptions {
   // Largest distance between two detections' face centres (map frame) that
   // may be one product. Metres, range (0, 5].
+  //
+  // The association is single linkage, so every threshold errs on the side
+  // of splitting: on ci-small seed 1 (the tuning capture for these values)
+  // overlap 0.4 / height gap 0.12 m / appearance 0.6 merged neighbouring
+  // products into 392 tracks for 560 detected placements (341 of 700
+  // found); 0.8 / 0.06 m / 0.95 gives 1,345 tracks, 565 found, 58 labeller
+  // calls (paper rule: 29 calls, 166 found). A split product costs a cell;
+  // a merged one loses a product.
   double link_radius_m = 0.3;
   // Largest difference of their centre heights. Metres, range (0, 2].
-  double max_height_gap_m = 0.12;
+  double max_height_gap_m = 0.06;
   // Smallest overlap of their face segments, as a fraction of the shorter
   // (a truncated view is a part of the whole). Range [0, 1].
-  double min_overlap = 0.4;
+  double min_overlap = 0.8;
   // Smallest cosine similarity of their crops' embeddings (the frame
   // embedder on the crop); 0 ignores appearance. Range [0, 1].
-  double min_appearance_similarity = 0.6;
+  double min_appearance_similarity = 0.95;
   // Laplacian variance at which the sharpness factor S is 0.5. Range
   // (0, 1e6].
   double sharpness_scale = 60;
