@@ -58,8 +58,19 @@ Result<std::vector<CurvePoint>> RecallAgainstCalls(
           "simulated_labeler"));
   std::vector<CurvePoint> out;
   // Labels, places and scores crops made of records (record index each).
+  // The tracks over the records (the map's own under kTracks), as a stage
+  // for the second labelling round.
+  semantic::CropStage stage;
+  stage.strategy = semantic::CropStrategy::kTracks;
+  stage.records = records;
+  stage.tracks = semantic.crops.tracks;
+  if (semantic.crops.strategy != semantic::CropStrategy::kTracks) {
+    GIST_ASSIGN_OR_RETURN(
+        stage.tracks, semantic::BuildTracks(records, params.semantic.tracks));
+  }
   auto score = [&](const std::vector<int>& chosen,
-                   const std::vector<int>& tracks) -> Result<CurvePoint> {
+                   const std::vector<int>& tracks,
+                   int budget) -> Result<CurvePoint> {
     std::vector<semantic::Crop> crops;
     metrics::CropTruth truth;
     for (size_t i = 0; i < chosen.size(); ++i) {
@@ -73,8 +84,8 @@ Result<std::vector<CurvePoint>> RecallAgainstCalls(
       c.confidence = d.confidence;
       c.sharpness = d.sharpness;
       c.track = tracks.empty() ? -1 : tracks[i];
+      c.record = chosen[i];  // for the truth below
       crops.push_back(std::move(c));
-      truth.placement.push_back(record_truth[chosen[i]]);
     }
     std::vector<semantic::Mosaic> mosaics;
     for (size_t i = 0; i < crops.size(); ++i) {
@@ -91,6 +102,21 @@ Result<std::vector<CurvePoint>> RecallAgainstCalls(
     GIST_ASSIGN_OR_RETURN(
         auto labels,
         semantic::LabelMosaics(mosaics, crops, *labeler, NullProgress()));
+    if (!tracks.empty()) {
+      semantic::SemanticOptions o = params.semantic;
+      o.tracks.max_labeler_calls = budget;
+      GIST_RETURN_IF_ERROR(semantic::LabelDoubtfulAnswersAgain(capture,
+                                                               stage,
+                                                               o,
+                                                               false,
+                                                               *labeler,
+                                                               &crops,
+                                                               &mosaics,
+                                                               &labels,
+                                                               NullProgress()));
+    }
+    for (const semantic::Crop& c : crops)
+      truth.placement.push_back(record_truth[static_cast<size_t>(c.record)]);
     GIST_ASSIGN_OR_RETURN(auto located,
                           semantic::LocateProducts(capture,
                                                    built,
@@ -119,16 +145,12 @@ Result<std::vector<CurvePoint>> RecallAgainstCalls(
       a = b;
     }
     std::sort(chosen.begin(), chosen.end());
-    GIST_ASSIGN_OR_RETURN(CurvePoint p, score(chosen, {}));
+    GIST_ASSIGN_OR_RETURN(CurvePoint p, score(chosen, {}, 0));
     p.strategy = "paper";
     p.setting = k;
     out.push_back(std::move(p));
   }
-  semantic::TrackSet tracks = semantic.crops.tracks;
-  if (semantic.crops.strategy != semantic::CropStrategy::kTracks) {
-    GIST_ASSIGN_OR_RETURN(
-        tracks, semantic::BuildTracks(records, params.semantic.tracks));
-  }
+  const semantic::TrackSet& tracks = stage.tracks;
   for (int budget : {10, 20, 40, 80, 160, 320, 0}) {
     semantic::TrackOptions o = params.semantic.tracks;
     o.max_labeler_calls = budget;
@@ -143,7 +165,7 @@ Result<std::vector<CurvePoint>> RecallAgainstCalls(
       chosen.push_back(v.record);
       track_of.push_back(v.track);
     }
-    GIST_ASSIGN_OR_RETURN(CurvePoint p, score(chosen, track_of));
+    GIST_ASSIGN_OR_RETURN(CurvePoint p, score(chosen, track_of, budget));
     p.strategy = "tracks";
     p.setting = budget;
     out.push_back(std::move(p));

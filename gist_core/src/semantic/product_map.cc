@@ -408,8 +408,11 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
       raw.push_back(o.raw_m);
       access.push_back(o.access_m);
       heights.push_back(o.height_m);
-      // Sharp observations' labels outvote blurry ones.
-      votes[LabelIdentity(o.label)] += o.label.blurry ? 1 : 3;
+      // Sharp observations' labels outvote blurry ones; within a track a
+      // complete answer (name and brand) outvotes a partial one.
+      const bool complete = !o.label.name.empty() && !o.label.brand.empty();
+      votes[LabelIdentity(o.label)] +=
+          (o.label.blurry ? 1 : 3) + (o.track >= 0 && complete ? 3 : 0);
       p.sharp = p.sharp || !o.label.blurry;
       p.observations.push_back(m);
     }

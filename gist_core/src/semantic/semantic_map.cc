@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "gist/common/json_reader.h"
 #include "gist/common/parallel.h"
@@ -164,6 +165,7 @@ Result<std::vector<Crop>> CropsOfSelection(
     c.confidence = d.confidence;
     c.sharpness = d.sharpness;
     c.track = v.track;
+    c.record = v.record;
     crops.push_back(std::move(c));
   }
   if (!with_images) return crops;
@@ -226,6 +228,63 @@ Result<std::vector<ProductLabel>> LabelMosaics(
     if (!labelled[c]) labels[c].is_product = false;  // in no mosaic
   }
   return labels;
+}
+
+Status LabelDoubtfulAnswersAgain(const capture::Capture& capture,
+                                 const CropStage& stage,
+                                 const SemanticOptions& options,
+                                 bool with_images,
+                                 Labeler& labeler,
+                                 std::vector<Crop>* crops,
+                                 std::vector<Mosaic>* mosaics,
+                                 std::vector<ProductLabel>* labels,
+                                 Progress& progress) {
+  if (stage.strategy != CropStrategy::kTracks ||
+      !options.tracks.relabel_doubtful_answers) {
+    return Ok();
+  }
+  GIST_CHECK(crops->size() == labels->size(), "crops and labels differ");
+  std::vector<TrackView> labelled;
+  std::vector<ProductLabel> answers;
+  for (size_t i = 0; i < crops->size(); ++i) {
+    const Crop& c = (*crops)[i];
+    if (c.track < 0 || c.record < 0) continue;
+    labelled.push_back({c.track, c.record, false});
+    answers.push_back((*labels)[i]);
+  }
+  const size_t cells_per_call =
+      static_cast<size_t>(options.mosaics.grid * options.mosaics.grid);
+  size_t room = std::numeric_limits<size_t>::max();
+  if (options.tracks.max_labeler_calls > 0) {
+    const size_t calls = mosaics->size();
+    const size_t budget = static_cast<size_t>(options.tracks.max_labeler_calls);
+    room = calls >= budget ? 0 : (budget - calls) * cells_per_call;
+  }
+  TrackSelection again;
+  again.views = DoubtfulAnswerViews(
+      stage.records, stage.tracks, labelled, answers, options.tracks, room);
+  if (again.views.empty()) return Ok();
+  GIST_ASSIGN_OR_RETURN(std::vector<Crop> more,
+                        CropsOfSelection(capture,
+                                         stage.records,
+                                         again,
+                                         with_images,
+                                         options.keyframes.threads));
+  GIST_ASSIGN_OR_RETURN(std::vector<Mosaic> tiles,
+                        BuildMosaics(more, options.mosaics));
+  for (Crop& c : more) c.image.release();
+  GIST_ASSIGN_OR_RETURN(std::vector<ProductLabel> more_labels,
+                        LabelMosaics(tiles, more, labeler, progress));
+  const int offset = static_cast<int>(crops->size());
+  const int first_index = static_cast<int>(mosaics->size());
+  for (Mosaic& m : tiles) {
+    m.index += first_index;
+    for (int& c : m.crops) c += offset;
+    mosaics->push_back(std::move(m));
+  }
+  for (Crop& c : more) crops->push_back(std::move(c));
+  for (ProductLabel& l : more_labels) labels->push_back(std::move(l));
+  return Ok();
 }
 
 Status AssignZones(const map::OccupancyGrid& grid,
@@ -295,6 +354,15 @@ Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
   GIST_ASSIGN_OR_RETURN(
       b.labels,
       LabelMosaics(b.mosaics, b.crops.crops, *backends.labeler, progress));
+  GIST_RETURN_IF_ERROR(LabelDoubtfulAnswersAgain(capture,
+                                                 b.crops,
+                                                 options,
+                                                 /*with_images=*/true,
+                                                 *backends.labeler,
+                                                 &b.crops.crops,
+                                                 &b.mosaics,
+                                                 &b.labels,
+                                                 progress));
   b.labeler_calls = backends.labeler->calls() - calls_before;
   b.label_seconds = SecondsSince(start);
 

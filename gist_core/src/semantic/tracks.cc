@@ -7,6 +7,7 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/kd_tree_2d.h"
+#include "gist/semantic/labeler.h"
 #include "option_checks.h"
 
 namespace gist::semantic {
@@ -89,7 +90,8 @@ nlohmann::json ToJson(const TrackOptions& o) {
           {"doubtful_sharpness", o.doubtful_sharpness},
           {"doubtful_frontality", o.doubtful_frontality},
           {"doubtful_completeness", o.doubtful_completeness},
-          {"max_labeler_calls", o.max_labeler_calls}};
+          {"max_labeler_calls", o.max_labeler_calls},
+          {"relabel_doubtful_answers", o.relabel_doubtful_answers}};
 }
 
 Result<TrackOptions> TrackOptionsFromJson(const nlohmann::json& j,
@@ -110,6 +112,7 @@ Result<TrackOptions> TrackOptionsFromJson(const nlohmann::json& j,
   r.Optional("doubtful_completeness", o.doubtful_completeness);
   internal::OptionalInt(
       r, "max_labeler_calls", o.max_labeler_calls, 0, 1000000);
+  r.Optional("relabel_doubtful_answers", o.relabel_doubtful_answers);
   GIST_RETURN_IF_ERROR(r.Finish());
   GIST_RETURN_IF_ERROR(ValidateFields(source, o));
   return o;
@@ -267,6 +270,72 @@ TrackSelection SelectTrackViews(const std::vector<DetectionRecord>& records,
     } else if (!labelled[t.id]) {
       out.unlabelled.push_back({t.id, UnlabelledReason::kBudget});
     }
+  }
+  return out;
+}
+
+bool DoubtfulAnswer(const ProductLabel& label) {
+  return label.is_product &&
+         (label.name.empty() || label.brand.empty() || label.blurry);
+}
+
+std::vector<TrackView> DoubtfulAnswerViews(
+    const std::vector<DetectionRecord>& records,
+    const TrackSet& tracks,
+    const std::vector<TrackView>& labelled,
+    const std::vector<ProductLabel>& labels,
+    const TrackOptions& options,
+    size_t max_views) {
+  GIST_CHECK(labelled.size() == labels.size(), "views and labels differ");
+  // Per track: answered at all, any sure answer, the frames used.
+  std::vector<int> answered(tracks.tracks.size(), 0);
+  std::vector<bool> sure(tracks.tracks.size(), false);
+  std::vector<std::vector<int>> frames(tracks.tracks.size());
+  for (size_t i = 0; i < labelled.size(); ++i) {
+    const int t = labelled[i].track;
+    GIST_CHECK(t >= 0 && t < static_cast<int>(tracks.tracks.size()),
+               "view of a missing track");
+    frames[t].push_back(records[labelled[i].record].frame);
+    if (!labels[i].is_product) continue;
+    ++answered[t];
+    if (!DoubtfulAnswer(labels[i])) sure[t] = true;
+  }
+  struct Candidate {
+    TrackView view;
+    double score = 0;
+  };
+  std::vector<Candidate> candidates;
+  for (const ProductTrack& t : tracks.tracks) {
+    if (answered[t.id] == 0 || sure[t.id]) continue;
+    double largest = 0;
+    for (int v : t.views) largest = std::max(largest, records[v].box.area());
+    int best = -1;
+    double best_score = -1;
+    for (int v : t.views) {
+      const DetectionRecord& r = records[v];
+      if (r.sharpness < options.min_view_sharpness ||
+          std::find(frames[t.id].begin(), frames[t.id].end(), r.frame) !=
+              frames[t.id].end()) {
+        continue;
+      }
+      const double s = ViewScore(r, largest, options);
+      if (s > best_score) {
+        best = v;
+        best_score = s;
+      }
+    }
+    if (best >= 0) candidates.push_back({{t.id, best, true}, best_score});
+  }
+  std::sort(candidates.begin(),
+            candidates.end(),
+            [](const Candidate& a, const Candidate& b) {
+              if (a.score != b.score) return a.score > b.score;
+              return a.view.track < b.view.track;
+            });
+  std::vector<TrackView> out;
+  for (const Candidate& c : candidates) {
+    if (out.size() >= max_views) break;
+    out.push_back(c.view);
   }
   return out;
 }

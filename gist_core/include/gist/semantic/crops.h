@@ -62,6 +62,7 @@ struct Crop {
   double sharpness = 0;  // LaplacianVariance of the crop
   cv::Mat image;         // CV_8UC3, owned (a clone)
   int track = -1;        // the product track it views; -1 under kPaper
+  int record = -1;       // its DetectionRecord (kTracks); -1 under kPaper
 };
 
 // The paper's order over one frame's records of one pass (tracks.h's

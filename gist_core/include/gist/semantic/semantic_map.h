@@ -129,6 +129,21 @@ Result<std::vector<ProductLabel>> LabelMosaics(
     Labeler& labeler,
     Progress& progress);
 
+// The tracks' second labelling round (TrackOptions::relabel_doubtful_answers):
+// the DoubtfulAnswerViews of the tracks labelled so far (`crops`, parallel
+// `labels`; Crop::record set), within options.tracks.max_labeler_calls,
+// appended to `crops` (images cut when `with_images`), `mosaics` (in new
+// mosaics) and `labels`. No-op under kPaper or with the option off.
+Status LabelDoubtfulAnswersAgain(const capture::Capture& capture,
+                                 const CropStage& stage,
+                                 const SemanticOptions& options,
+                                 bool with_images,
+                                 Labeler& labeler,
+                                 std::vector<Crop>* crops,
+                                 std::vector<Mosaic>* mosaics,
+                                 std::vector<ProductLabel>* labels,
+                                 Progress& progress);
+
 // Zones of the products and the zone raster (only sharp products vote, paper
 // §3.3).
 Status AssignZones(const map::OccupancyGrid& grid,

@@ -20,6 +20,9 @@
 //                    frame border: occluded, truncated or far views score low)
 //   second view      only when the best one is doubtful (sharpness, frontality
 //                    or completeness under the doubtful_* thresholds)
+//   second round   after labelling, a track whose only answer is doubtful
+//                  (no name or no brand, or called blurry) gets its next best
+//                  view labelled too (relabel_doubtful_answers)
 //   seen, unlabelled tracks whose views are all below min_view_sharpness, or
 //                    beyond the labeller-call budget, are kept with their
 //                    position instead of being labelled
@@ -43,6 +46,8 @@
 #include "gist/semantic/frame_embedder.h"
 
 namespace gist::semantic {
+
+struct ProductLabel;  // labeler.h (which includes this header via crops.h)
 
 struct TrackOptions {
   // Largest distance between two detections' face centres (map frame) that
@@ -80,6 +85,11 @@ struct TrackOptions {
   // beyond it, lowest best-view score first (second views go before any
   // first view), are "seen, unlabelled". 0 = no budget. Range [0, 1e6].
   int max_labeler_calls = 0;
+  // After the first labelling round, tracks whose answers are all doubtful
+  // (a partial answer: no name or no brand; or called blurry) get their next
+  // best view (another keyframe) labelled in a second round, within the
+  // budget. false: one round (views chosen on image quality only).
+  bool relabel_doubtful_answers = true;
 
   // InvalidArgument naming the field: "tracks.min_overlap = 2: must be in
   // [0, 1]".
@@ -162,5 +172,22 @@ TrackSelection SelectTrackViews(const std::vector<DetectionRecord>& records,
                                 const TrackSet& tracks,
                                 const TrackOptions& options,
                                 int cells_per_call);
+
+// A doubtful answer (second round): a product cell without a name or a brand,
+// or called blurry.
+bool DoubtfulAnswer(const ProductLabel& label);
+
+// The second round: for every track all of whose labelled views (`labelled`
+// = record indices already labelled, parallel `labels`) gave doubtful
+// answers, its best view from a keyframe not yet labelled for it, sharper
+// than min_view_sharpness; at most `max_views`, best tracks first (by the
+// new view's score, ties by track id).
+std::vector<TrackView> DoubtfulAnswerViews(
+    const std::vector<DetectionRecord>& records,
+    const TrackSet& tracks,
+    const std::vector<TrackView>& labelled,
+    const std::vector<ProductLabel>& labels,
+    const TrackOptions& options,
+    size_t max_views);
 
 }  // namespace gist::semantic
