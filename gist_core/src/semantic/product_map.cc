@@ -8,6 +8,7 @@
 
 #include "gist/common/json_eigen.h"
 #include "gist/common/json_reader.h"
+#include "gist/common/kd_tree_2d.h"
 #include "gist/common/option_checks.h"
 #include "gist/common/strings.h"
 #include "gist/map/line_cells.h"
@@ -38,6 +39,10 @@ Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
       range("snap_tolerance_m", o.snap_tolerance_m, 0, 1, false));
   GIST_RETURN_IF_ERROR(range("grid_ray_max_m", o.grid_ray_max_m, 0, 50, true));
   GIST_RETURN_IF_ERROR(range("merge_radius_m", o.merge_radius_m, 0, 10, false));
+  GIST_RETURN_IF_ERROR(range(
+      "partial_merge_radius_m", o.partial_merge_radius_m, 0, 2, false));
+  GIST_RETURN_IF_ERROR(range(
+      "partial_max_height_gap_m", o.partial_max_height_gap_m, 0, 2, false));
   return Ok();
 }
 
@@ -120,7 +125,9 @@ nlohmann::json ToJson(const ProductMapOptions& o) {
           {"snap_tolerance_m", o.snap_tolerance_m},
           {"grid_ray_without_depth", o.grid_ray_without_depth},
           {"grid_ray_max_m", o.grid_ray_max_m},
-          {"merge_radius_m", o.merge_radius_m}};
+          {"merge_radius_m", o.merge_radius_m},
+          {"partial_merge_radius_m", o.partial_merge_radius_m},
+          {"partial_max_height_gap_m", o.partial_max_height_gap_m}};
 }
 
 Result<ProductMapOptions> ProductMapOptionsFromJson(const nlohmann::json& j,
@@ -137,6 +144,8 @@ Result<ProductMapOptions> ProductMapOptionsFromJson(const nlohmann::json& j,
   r.Optional("grid_ray_without_depth", o.grid_ray_without_depth);
   r.Optional("grid_ray_max_m", o.grid_ray_max_m);
   r.Optional("merge_radius_m", o.merge_radius_m);
+  r.Optional("partial_merge_radius_m", o.partial_merge_radius_m);
+  r.Optional("partial_max_height_gap_m", o.partial_max_height_gap_m);
   GIST_RETURN_IF_ERROR(r.Finish());
   GIST_RETURN_IF_ERROR(ValidateFields(source, o));
   return o;
@@ -378,8 +387,39 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
       }
     }
   }
+  // Partial answers of tracks join the nearest complete answer at their spot.
+  if (options.partial_merge_radius_m > 0) {
+    std::vector<int> complete;
+    std::vector<Vector2d> points;
+    for (size_t i = 0; i < out.observations.size(); ++i) {
+      const Observation& o = out.observations[i];
+      if (o.has_depth && o.track >= 0 && !o.label.name.empty() &&
+          !o.label.brand.empty()) {
+        complete.push_back(static_cast<int>(i));
+        points.push_back(o.position_m);
+      }
+    }
+    const KdTree2d tree(points);
+    const double r2 =
+        options.partial_merge_radius_m * options.partial_merge_radius_m;
+    for (size_t i = 0; i < out.observations.size(); ++i) {
+      const Observation& o = out.observations[i];
+      if (!o.has_depth || o.track < 0 ||
+          (!o.label.name.empty() && !o.label.brand.empty())) {
+        continue;
+      }
+      for (const KdTree2d::Neighbor& n :
+           tree.Knn(o.position_m, KdTree2d::kMaxK, r2)) {
+        const Observation& c = out.observations[complete[n.index]];
+        if (std::abs(c.height_m - o.height_m) <=
+            options.partial_max_height_gap_m) {
+          unite(static_cast<int>(i), complete[n.index]);
+          break;
+        }
+      }
+    }
+  }
   struct Cluster {
-    std::string key;
     std::vector<int> members;
   };
   std::map<int, std::vector<int>> groups;  // root → members, ascending
@@ -388,7 +428,7 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
       groups[find(static_cast<int>(i))].push_back(static_cast<int>(i));
   }
   std::vector<Cluster> clusters;
-  for (auto& [root, group] : groups) clusters.push_back({"", group});
+  for (auto& [root, group] : groups) clusters.push_back({group});
   // Products in order of their first observation (stable across runs).
   std::sort(
       clusters.begin(), clusters.end(), [](const Cluster& a, const Cluster& b) {

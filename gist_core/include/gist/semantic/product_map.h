@@ -69,6 +69,14 @@ struct ProductMapOptions {
   // brand and category for partial answers) and lie within this distance of
   // each other (single linkage) are one product. Metres, range [0, 10].
   double merge_radius_m = 0.75;
+  // Tracks only (observations with a track): an observation with a partial
+  // answer (no name or no brand) joins the nearest observation with a
+  // complete answer within this distance and partial_max_height_gap_m of
+  // its height — one spot of a shelf face is one product, so it is the same
+  // product split into two tracks, not a neighbour. 0 = off. Metres, ranges
+  // [0, 2] and [0, 2].
+  double partial_merge_radius_m = 0.15;
+  double partial_max_height_gap_m = 0.06;
 
   Status Validate() const;
 };
