@@ -33,8 +33,12 @@ enum class CropStrategy {
 std::string_view CropStrategyName(CropStrategy s);  // "paper", "tracks"
 
 struct CropOptions {
-  // "paper" or "tracks" (JSON "strategy").
-  CropStrategy strategy = CropStrategy::kPaper;
+  // "paper" or "tracks" (JSON "strategy"). Default kTracks, beyond the
+  // paper: on paper-grocery seed 11 (the tuning seed) it finds 2,464 of
+  // 3,055 placements (SKU recall 0.807, every level >= 0.60) with 343
+  // labeller calls, where the paper's rule finds 599 (0.196) with 55; "paper"
+  // reproduces the paper.
+  CropStrategy strategy = CropStrategy::kTracks;
   // Detections whose box is smaller than this on either side are skipped
   // (nothing legible). Pixels of the RGB frame, range [1, 1000].
   double min_box_side_px = 24;
