@@ -50,6 +50,25 @@ TEST(LaplacianVariance, MatchesADirectComputation) {
   EXPECT_NEAR(LaplacianVariance(img), var, 1e-6);
 }
 
+TEST(CropOptions, StrategyIsPaperOrTracksByName) {
+  CropOptions o;
+  EXPECT_EQ(o.strategy, CropStrategy::kTracks);
+  o.strategy = CropStrategy::kPaper;
+  EXPECT_EQ(ToJson(o)["strategy"], "paper");
+  auto back = CropOptionsFromJson(ToJson(o), "semantic.crops");
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->strategy, CropStrategy::kPaper);
+  auto tracks = CropOptionsFromJson({{"strategy", "tracks"}}, "semantic.crops");
+  ASSERT_TRUE(tracks);
+  EXPECT_EQ(tracks->strategy, CropStrategy::kTracks);
+  auto bad = CropOptionsFromJson({{"strategy", "best"}}, "semantic.crops");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("semantic.crops.strategy"),
+            std::string::npos);
+  EXPECT_NE(bad.error().message.find("\"paper\" or \"tracks\""),
+            std::string::npos);
+}
+
 TEST(CropOptions, DefaultsValidateAndJsonRoundTrips) {
   EXPECT_TRUE(CropOptions{}.Validate());
   CropOptions o;

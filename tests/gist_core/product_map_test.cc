@@ -186,6 +186,103 @@ TEST(LocateProducts, MergesRepeatedObservationsOfOneProductOnly) {
   fs::remove_all(dir);
 }
 
+TEST(LocateProducts, ViewsOfOneTrackAreOneProductWhateverTheirLabels) {
+  const fs::path dir = TempDir("track");
+  // The same spot seen from two frames 1.5 m apart along the aisle would be
+  // two products by label; as views of one track they are one.
+  auto capture = MakeCapture(dir / "cap", {{0, 0}, {0, 0.3}}, 2000);
+  std::vector<Crop> crops = {CentreCrop(0), CentreCrop(1)};
+  crops[0].track = crops[1].track = 7;
+  const std::vector<ProductLabel> labels = {Label("Laxmi Chana Dal", "Laxmi"),
+                                            Label("", "")};
+  auto map = LocateProducts(capture,
+                            MakeGrid(0, 0),
+                            0.0,
+                            crops,
+                            labels,
+                            {.snap = false, .merge_radius_m = 0.0});
+  ASSERT_TRUE(map.has_value()) << map.error().message;
+  ASSERT_EQ(map->products.size(), 1u);
+  EXPECT_EQ(map->products[0].count, 2);
+  EXPECT_EQ(map->products[0].label.name, "Laxmi Chana Dal");  // complete wins
+  EXPECT_EQ(map->observations[1].track, 7);
+  // Without tracks the two labels are two products.
+  crops[0].track = crops[1].track = -1;
+  auto paper = LocateProducts(capture,
+                              MakeGrid(0, 0),
+                              0.0,
+                              crops,
+                              labels,
+                              {.snap = false, .merge_radius_m = 0.0});
+  ASSERT_TRUE(paper.has_value());
+  EXPECT_EQ(paper->products.size(), 2u);
+  fs::remove_all(dir);
+}
+
+TEST(LocateProducts, APartialAnswerOfATrackJoinsTheCompleteAnswerAtItsSpot) {
+  const fs::path dir = TempDir("partial");
+  // Frames 0 and 1 at the same spot (same point on the wall), frame 2 0.5 m
+  // to the side: only the partial answer at the complete one's spot joins.
+  auto capture = MakeCapture(dir / "cap", {{0, 0}, {0, 0}, {0, 0.5}}, 2000);
+  std::vector<Crop> crops = {CentreCrop(0), CentreCrop(1), CentreCrop(2)};
+  crops[0].track = 1;
+  crops[1].track = 2;
+  crops[2].track = 3;
+  std::vector<ProductLabel> labels = {
+      Label("Laxmi Chana Dal", "Laxmi"), Label("", ""), Label("", "")};
+  auto map = LocateProducts(capture,
+                            MakeGrid(0, 0),
+                            0.0,
+                            crops,
+                            labels,
+                            {.snap = false, .merge_radius_m = 0.3});
+  ASSERT_TRUE(map.has_value()) << map.error().message;
+  ASSERT_EQ(map->products.size(), 2u);
+  EXPECT_EQ(map->products[0].count, 2);
+  EXPECT_EQ(map->products[0].label.name, "Laxmi Chana Dal");
+  EXPECT_EQ(map->products[1].count, 1);
+  // Off: three products.
+  auto off = LocateProducts(capture,
+                            MakeGrid(0, 0),
+                            0.0,
+                            crops,
+                            labels,
+                            {.snap = false,
+                             .merge_radius_m = 0.3,
+                             .partial_merge_radius_m = 0.0});
+  ASSERT_TRUE(off.has_value());
+  EXPECT_EQ(off->products.size(), 3u);
+  fs::remove_all(dir);
+}
+
+TEST(LocateDetection, PutsTheFaceSegmentOnTheWallAndAFrontalViewScoresOne) {
+  const fs::path dir = TempDir("locate_detection");
+  // A level camera at the origin looking along map +x at a wall 2 m ahead.
+  auto capture = MakeCapture(dir / "cap", {{0, 0}}, 2000);
+  auto depth = capture.LoadDepth(0);
+  auto confidence = capture.LoadConfidence(0);
+  ASSERT_TRUE(depth && confidence);
+  DetectionRecord r;
+  r.frame = 0;
+  r.box = cv::Rect2d(410, 310, 140, 100);  // centred on (480, 360)
+  LocateDetection(capture, *depth, *confidence, 0.0, {}, &r);
+  ASSERT_TRUE(r.located);
+  EXPECT_NEAR(r.depth_m, 2.0, 1e-9);
+  EXPECT_NEAR(r.centre_m.x(), 2.0, 1e-9);
+  EXPECT_NEAR(r.centre_m.y(), 0.0, 1e-9);
+  EXPECT_NEAR(r.height_m, 1.4, 1e-9);
+  // 140 px at f = 700 and 2 m: 0.4 m wide, on the wall (x = 2).
+  EXPECT_NEAR((r.right_m - r.left_m).norm(), 0.4, 1e-9);
+  EXPECT_NEAR(r.left_m.x(), 2.0, 1e-9);
+  EXPECT_NEAR(r.frontality, 1.0, 1e-9);
+  // No depth at all: not located.
+  cv::Mat none = cv::Mat::zeros(depth->size(), depth->type());
+  DetectionRecord far = r;
+  LocateDetection(capture, none, *confidence, 0.0, {}, &far);
+  EXPECT_FALSE(far.located);
+  fs::remove_all(dir);
+}
+
 TEST(LocateProducts, DropsCellsWithoutProductOrDepth) {
   const fs::path dir = TempDir("drop");
   auto capture = MakeCapture(dir / "cap", {{0, 0}}, 0);  // no returns
