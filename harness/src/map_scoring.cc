@@ -16,8 +16,8 @@
 #include "gist/metrics/zone_metrics.h"
 #include "gist/reports/map_figures.h"
 #include "gist/reports/sweep_figure.h"
-#include "gist/semantic/tracks.h"
 #include "gist/scenes/scene.h"
+#include "gist/semantic/tracks.h"
 #include "scoring/evaluators.h"
 
 namespace gist::harness {
@@ -344,13 +344,12 @@ Result<std::string> ScoreMapAgainstTruth(
     }
     GIST_ASSIGN_OR_RETURN(const metrics::CropTruth record_truth,
                           metrics::CropTruth::Load(capture_dir, detections));
-    GIST_ASSIGN_OR_RETURN(
-        const std::vector<metrics::LevelCoverage> coverage,
-        metrics::ScoreCoverage(capture_dir,
-                               semantic->keyframes.keyframes,
-                               detections,
-                               score,
-                               scene));
+    GIST_ASSIGN_OR_RETURN(const std::vector<metrics::LevelCoverage> coverage,
+                          metrics::ScoreCoverage(capture_dir,
+                                                 semantic->keyframes.keyframes,
+                                                 detections,
+                                                 score,
+                                                 scene));
     products["coverage_by_level"] = metrics::ToJson(coverage);
     lap("coverage");
     if (!semantic->crops.records.empty()) {
@@ -368,29 +367,28 @@ Result<std::string> ScoreMapAgainstTruth(
                                                catalogue,
                                                topology.graph));
       nlohmann::json rows_c = nlohmann::json::array();
-      reports::PlotSeries paper{"paper (crops per keyframe 1-4)", {}, {}, {}, {}};
+      reports::PlotSeries paper{
+          "paper (crops per keyframe 1-4)", {}, {}, {}, {}};
       reports::PlotSeries tracks{"tracks (call budgets)", {}, {}, {}, {}};
       for (const CurvePoint& p : curve) {
-        const double recall =
-            static_cast<double>(p.score.distinct_skus_found) /
-            std::max(1, p.score.skus_stocked);
+        const double recall = static_cast<double>(p.score.distinct_skus_found) /
+                              std::max(1, p.score.skus_stocked);
         const double exact = static_cast<double>(p.score.label_exact) /
                              std::max(1, p.score.products_true);
         nlohmann::json levels = nlohmann::json::array();
         for (const auto& l : p.score.by_level) {
           levels.push_back(l.placements ? double(l.found) / l.placements : 0.0);
         }
-        rows_c.push_back({{"strategy", p.strategy},
-                          {p.strategy == "paper" ? "crops_per_pass"
-                                                 : "max_labeler_calls",
-                           p.setting},
-                          {"labeler_calls", p.calls},
-                          {"sku_recall", recall},
-                          {"placements_found", p.score.placements_found},
-                          {"recall_by_level", std::move(levels)},
-                          {"label_exact_share", exact},
-                          {"position_error_median_m",
-                           p.score.error_snapped.median_m}});
+        rows_c.push_back(
+            {{"strategy", p.strategy},
+             {p.strategy == "paper" ? "crops_per_pass" : "max_labeler_calls",
+              p.setting},
+             {"labeler_calls", p.calls},
+             {"sku_recall", recall},
+             {"placements_found", p.score.placements_found},
+             {"recall_by_level", std::move(levels)},
+             {"label_exact_share", exact},
+             {"position_error_median_m", p.score.error_snapped.median_m}});
         reports::PlotSeries& series = p.strategy == "paper" ? paper : tracks;
         series.x.push_back(p.calls);
         series.mean.push_back(recall);

@@ -9,11 +9,11 @@
 #include <sstream>
 
 #include "gist/capture/capture.h"
-#include "gist/metrics/localization_metrics.h"
-#include "gist/semantic/crops.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "gist/metrics/localization_metrics.h"
 #include "gist/routing/route.h"
+#include "gist/semantic/crops.h"
 
 namespace gist::metrics {
 namespace {
@@ -355,11 +355,13 @@ Result<std::vector<LevelCoverage>> ScoreCoverage(
   std::vector<bool> in_view(n, false), frontal(n, false), sharp(n, false);
   for (int f : frames) {
     if (f < 0 || f >= static_cast<int>(poses.world_T_camera.size()))
-      return InvalidArgument(StrFormat("ScoreCoverage: frame %d has no pose", f));
+      return InvalidArgument(
+          StrFormat("ScoreCoverage: frame %d has no pose", f));
     const fs::path image = truth / folder / (capture::FrameId(f) + ".png");
     const cv::Mat ids = cv::imread(image.string(), cv::IMREAD_UNCHANGED);
     if (ids.empty() || ids.type() != CV_16UC1)
-      return IoError(image.string() + ": missing or not a 16-bit instance image");
+      return IoError(image.string() +
+                     ": missing or not a 16-bit instance image");
     struct Seen {
       int pixels = 0;
       int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;
@@ -398,10 +400,11 @@ Result<std::vector<LevelCoverage>> ScoreCoverage(
       if (rgb.empty()) {
         GIST_ASSIGN_OR_RETURN(rgb, capture.LoadRgb(f));
       }
-      const cv::Rect box = cv::Rect(s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1) &
-                           cv::Rect(0, 0, rgb.cols, rgb.rows);
-      if (box.area() > 0 &&
-          semantic::LaplacianVariance(rgb(box).clone()) >= options.min_sharpness)
+      const cv::Rect box =
+          cv::Rect(s.u0, s.v0, s.u1 - s.u0 + 1, s.v1 - s.v0 + 1) &
+          cv::Rect(0, 0, rgb.cols, rgb.rows);
+      if (box.area() > 0 && semantic::LaplacianVariance(rgb(box).clone()) >=
+                                options.min_sharpness)
         sharp[p] = true;
     }
   }

@@ -363,6 +363,73 @@ std::optional<ReportTable> Sensitivity(const json& r) {
   return t;
 }
 
+std::optional<ReportTable> CoverageByLevel(const json& r) {
+  const json rows = ArrayOr(At(r, "semantic_map.coverage_by_level"));
+  if (rows.empty()) return std::nullopt;
+  ReportTable t{
+      "coverage_by_level",
+      "Where placements are lost, by shelf level",
+      "From the simulated sensors' ground truth over the keyframes: each "
+      "stocked placement in one bin. Found: some map entry saw it. Not "
+      "labelled: detected, but in no map entry (the pipeline). Never in "
+      "view: under 50 pixels in every keyframe; too oblique: only seen more "
+      "than 70 degrees off its face normal; too blurred: Laplacian variance "
+      "under 20 wherever frontal enough (the camera path); not detected: "
+      "seen well somewhere, never detected (the detector).",
+      {"Level",
+       "Placements",
+       "Found",
+       "Not labelled",
+       "Never in view",
+       "Too oblique",
+       "Too blurred",
+       "Not detected"},
+      {}};
+  for (const json& l : rows)
+    t.rows.push_back({Num(l["level"]),
+                      Count(l["placements"]),
+                      Count(l["found"]),
+                      Count(l["not_labelled"]),
+                      Count(l["never_in_view"]),
+                      Count(l["too_oblique"]),
+                      Count(l["too_blurred"]),
+                      Count(l["not_detected"])});
+  return t;
+}
+
+std::optional<ReportTable> RecallAgainstCalls(const json& r) {
+  const json rows = ArrayOr(At(r, "semantic_map.recall_vs_calls"));
+  if (rows.empty()) return std::nullopt;
+  ReportTable t{
+      "recall_vs_calls",
+      "SKU recall against labeller calls, both crop strategies",
+      "The same keyframes and detections, selected by the paper's rule (1-4 "
+      "crops per keyframe and pass) and by the product tracks (labeller-call "
+      "budgets; 0 = none), labelled by a fresh default simulated labeller "
+      "and placed like the map (figure: recall_vs_calls.png in the map "
+      "bundle). The map itself ran the strategy in the keyframes table.",
+      {"Strategy",
+       "Setting",
+       "Labeller calls",
+       "SKU recall",
+       "Exact labels",
+       "Position error, median (m)"},
+      {}};
+  for (const json& p : rows) {
+    const bool paper = p.value("strategy", "") == "paper";
+    t.rows.push_back({p.value("strategy", ""),
+                      paper ? Num(p["crops_per_pass"]) + " per keyframe"
+                            : (p.value("max_labeler_calls", 0) == 0
+                                   ? std::string("no budget")
+                                   : "budget " + Num(p["max_labeler_calls"])),
+                      Count(p["labeler_calls"]),
+                      Pct(p["sku_recall"]),
+                      Pct(p["label_exact_share"]),
+                      Num(p["position_error_median_m"], 2)});
+  }
+  return t;
+}
+
 std::optional<ReportTable> Zones(const json& r) {
   const json z = At(r, "zones");
   if (!z.is_object() || !At(z, "pixel_accuracy").is_number())
@@ -702,6 +769,20 @@ ReportTable Keyframes(const json& r, const PaperFigures& paper) {
                     Pct(At(k, "reduction"))});
   t.rows.push_back(
       {"Shelf detections", kNone, Count(At(k, "detections_shelf"))});
+  const json strategy = At(k, "crop_strategy");
+  t.rows.push_back({"Crop strategy",
+                    "paper",
+                    strategy.is_string() ? strategy.get<std::string>()
+                                         : std::string(kNone)});
+  if (strategy == "tracks") {
+    t.rows.push_back({"Product tracks", kNone, Count(At(k, "tracks"))});
+    t.rows.push_back(
+        {"Tracks given a second view", kNone, Count(At(k, "tracks_doubtful"))});
+    t.rows.push_back({"Tracks seen, unlabelled (blurred / budget)",
+                      kNone,
+                      Count(At(k, "tracks_unlabelled_blurred")) + " / " +
+                          Count(At(k, "tracks_unlabelled_budget"))});
+  }
   t.rows.push_back({"Crops", kNone, Count(At(k, "crops"))});
   t.rows.push_back(
       {"Mosaics", std::to_string(paper.mosaics), Count(At(k, "mosaics"))});
@@ -826,6 +907,8 @@ const std::vector<Section>& Sections() {
         "t:labels",
         "t:position_error",
         "t:labeler_sensitivity",
+        "t:coverage_by_level",
+        "t:recall_vs_calls",
         "t:keyframes"}},
       {"Zones and search", {"f:zones", "t:zones", "t:search"}},
       {"Localization",
@@ -898,6 +981,8 @@ std::vector<ReportTable> BenchTablesOrThrow(const nlohmann::json& r) {
   if (auto x = Labels(r)) t.push_back(*std::move(x));
   if (auto x = PositionError(r)) t.push_back(*std::move(x));
   if (auto x = Sensitivity(r)) t.push_back(*std::move(x));
+  if (auto x = CoverageByLevel(r)) t.push_back(*std::move(x));
+  if (auto x = RecallAgainstCalls(r)) t.push_back(*std::move(x));
   t.push_back(Keyframes(r, paper));
   if (auto x = Zones(r)) t.push_back(*std::move(x));
   if (auto x = Search(r)) t.push_back(*std::move(x));

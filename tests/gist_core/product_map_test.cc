@@ -242,14 +242,13 @@ TEST(LocateProducts, APartialAnswerOfATrackJoinsTheCompleteAnswerAtItsSpot) {
   EXPECT_EQ(map->products[0].label.name, "Laxmi Chana Dal");
   EXPECT_EQ(map->products[1].count, 1);
   // Off: three products.
-  auto off = LocateProducts(capture,
-                            MakeGrid(0, 0),
-                            0.0,
-                            crops,
-                            labels,
-                            {.snap = false,
-                             .merge_radius_m = 0.3,
-                             .partial_merge_radius_m = 0.0});
+  auto off = LocateProducts(
+      capture,
+      MakeGrid(0, 0),
+      0.0,
+      crops,
+      labels,
+      {.snap = false, .merge_radius_m = 0.3, .partial_merge_radius_m = 0.0});
   ASSERT_TRUE(off.has_value());
   EXPECT_EQ(off->products.size(), 3u);
   fs::remove_all(dir);

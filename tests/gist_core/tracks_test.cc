@@ -42,7 +42,8 @@ TEST(TrackOptions, DefaultsValidateJsonRoundTripsAndUnknownKeysFail) {
   auto back = TrackOptionsFromJson(ToJson(o), "semantic.tracks");
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(ToJson(*back), ToJson(o));
-  auto unknown = TrackOptionsFromJson({{"min_overlapp", 0.5}}, "semantic.tracks");
+  auto unknown =
+      TrackOptionsFromJson({{"min_overlapp", 0.5}}, "semantic.tracks");
   ASSERT_FALSE(unknown);
   EXPECT_NE(unknown.error().message.find("min_overlapp"), std::string::npos);
   auto bad = TrackOptionsFromJson({{"min_overlap", 2}}, "semantic.tracks");
@@ -96,11 +97,13 @@ TEST(SelectTrackViews, BestViewSecondWhereDoubtfulBlurredListedBudgetKept) {
   // Track 0: a sharp frontal whole view (frame 1) beats a truncated one and
   // a blurry one. Track 1: its best view is blurry-ish (doubtful) → a second
   // view from another frame. Track 2: every view blurred → unlabelled.
-  std::vector<DetectionRecord> records = {
-      FaceView(0, 0, 0.0, 0.3, 1.0, 300), FaceView(0, 1, 1.0, 1.3, 1.0, 40),
-      FaceView(0, 2, 2.0, 2.3, 1.0, 5),   FaceView(1, 0, 0.0, 0.3, 1.0, 900),
-      FaceView(1, 1, 1.0, 1.3, 1.0, 30),  FaceView(2, 0, 0.0, 0.3, 1.0, 20),
-      FaceView(2, 1, 2.0, 2.3, 1.0, 8)};
+  std::vector<DetectionRecord> records = {FaceView(0, 0, 0.0, 0.3, 1.0, 300),
+                                          FaceView(0, 1, 1.0, 1.3, 1.0, 40),
+                                          FaceView(0, 2, 2.0, 2.3, 1.0, 5),
+                                          FaceView(1, 0, 0.0, 0.3, 1.0, 900),
+                                          FaceView(1, 1, 1.0, 1.3, 1.0, 30),
+                                          FaceView(2, 0, 0.0, 0.3, 1.0, 20),
+                                          FaceView(2, 1, 2.0, 2.3, 1.0, 8)};
   records[0].touches_border = true;
   auto tracks = BuildTracks(records, TrackOptions{});
   ASSERT_TRUE(tracks);

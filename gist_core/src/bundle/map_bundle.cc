@@ -161,15 +161,15 @@ Status WriteMapBundle(const fs::path& dir,
       GIST_RETURN_IF_ERROR(io::WriteImageAtomic(dir / name, m.image));
       mosaics.push_back(name);
     }
-    doc["semantic"] = {{"embedder", semantic->embedder},
-                       {"detector", semantic->detector},
-                       {"labeler", semantic->labeler},
-                       {"back_end_options", semantic->sensors},
-                       {"keyframes", b.keyframes.keyframes},
-                       {"mosaics", std::move(mosaics)},
-                       {"stats", semantic::StatsToJson(b)},
-                       {"unlabelled_tracks",
-                        semantic::UnlabelledTracksToJson(b.crops)}};
+    doc["semantic"] = {
+        {"embedder", semantic->embedder},
+        {"detector", semantic->detector},
+        {"labeler", semantic->labeler},
+        {"back_end_options", semantic->sensors},
+        {"keyframes", b.keyframes.keyframes},
+        {"mosaics", std::move(mosaics)},
+        {"stats", semantic::StatsToJson(b)},
+        {"unlabelled_tracks", semantic::UnlabelledTracksToJson(b.crops)}};
     doc["products"] = semantic::ProductsToJson(b.products);
     if (b.product_zones.size() == b.products.products.size()) {
       for (size_t i = 0; i < b.product_zones.size(); ++i)

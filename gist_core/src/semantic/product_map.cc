@@ -39,8 +39,8 @@ Status ValidateFields(std::string_view prefix, const ProductMapOptions& o) {
       range("snap_tolerance_m", o.snap_tolerance_m, 0, 1, false));
   GIST_RETURN_IF_ERROR(range("grid_ray_max_m", o.grid_ray_max_m, 0, 50, true));
   GIST_RETURN_IF_ERROR(range("merge_radius_m", o.merge_radius_m, 0, 10, false));
-  GIST_RETURN_IF_ERROR(range(
-      "partial_merge_radius_m", o.partial_merge_radius_m, 0, 2, false));
+  GIST_RETURN_IF_ERROR(
+      range("partial_merge_radius_m", o.partial_merge_radius_m, 0, 2, false));
   GIST_RETURN_IF_ERROR(range(
       "partial_max_height_gap_m", o.partial_max_height_gap_m, 0, 2, false));
   return Ok();
@@ -226,8 +226,7 @@ void LocateDetection(const capture::Capture& capture,
   const Vector2d view = record->centre_m - ToMap(T.translation());
   if (zl && zr && face.norm() > 1e-6 && view.norm() > 1e-6) {
     const Vector2d normal(-face.y(), face.x());
-    record->frontality =
-        std::abs(normal.normalized().dot(view.normalized()));
+    record->frontality = std::abs(normal.normalized().dot(view.normalized()));
   }
 }
 
@@ -289,13 +288,8 @@ Result<ProductMap> LocateProducts(const capture::Capture& capture,
 
     const cv::Rect2d& b = crop.detection_box;
     const double cu = b.x + 0.5 * b.width, cv_ = b.y + 0.5 * b.height;
-    const std::optional<double> z = MedianBoxDepth(depth,
-                                                   confidence,
-                                                   rgb_k,
-                                                   b,
-                                                   0.5,
-                                                   options.box_core_fraction,
-                                                   options);
+    const std::optional<double> z = MedianBoxDepth(
+        depth, confidence, rgb_k, b, 0.5, options.box_core_fraction, options);
     // X = t + Z · R · K⁻¹ · ũ at the box centre (RGB intrinsics).
     const Vector3d ray(
         (cu - rgb_k.cx) / rgb_k.fx, (cv_ - rgb_k.cy) / rgb_k.fy, 1.0);

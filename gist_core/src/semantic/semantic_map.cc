@@ -4,9 +4,9 @@
 #include <chrono>
 #include <limits>
 
+#include "gist/common/json_eigen.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/parallel.h"
-#include "gist/common/json_eigen.h"
 #include "gist/common/strings.h"
 #include "option_checks.h"
 
@@ -78,44 +78,51 @@ Result<CropStage> DetectAndCrop(const capture::Capture& capture,
   };
   std::vector<PerFrame> results(keyframes.size());
   progress.Begin("detect", n);
-  const Status done = ParallelFor(n, options.keyframes.threads, [&](int, int k)
-                                                                    -> Status {
-    const int frame = keyframes[k];
-    GIST_ASSIGN_OR_RETURN(cv::Mat rgb, capture.LoadRgb(frame));
-    GIST_ASSIGN_OR_RETURN(auto detections, detector.Detect(frame, rgb));
-    GIST_ASSIGN_OR_RETURN(cv::Mat depth, capture.LoadDepth(frame));
-    GIST_ASSIGN_OR_RETURN(cv::Mat confidence, capture.LoadConfidence(frame));
-    PerFrame& r = results[k];
-    for (const Detection& d : detections)
-      (d.pass == DetectionPass::kShelf ? r.shelf : r.produce) += 1;
-    for (DetectionPass pass : {DetectionPass::kShelf, DetectionPass::kProduce}) {
-      GIST_ASSIGN_OR_RETURN(
-          std::vector<DetectionRecord> records,
-          RecordDetections(frame, rgb, detections, pass, crop_options, &embedder));
-      for (DetectionRecord& d : records) {
-        LocateDetection(
-            capture, depth, confidence, floor_height_m, options.products, &d);
-      }
-      if (paper) {
-        for (int i : PaperCropOrder(records, crop_options.crops_per_pass)) {
-          const DetectionRecord& d = records[i];
-          Crop c;
-          c.frame = frame;
-          c.detection = d.detection;
-          c.pass = pass;
-          c.box = d.crop_box;
-          c.detection_box = d.box;
-          c.confidence = d.confidence;
-          c.sharpness = d.sharpness;
-          c.image = rgb(d.crop_box).clone();
-          r.crops.push_back(std::move(c));
+  const Status done =
+      ParallelFor(n, options.keyframes.threads, [&](int, int k) -> Status {
+        const int frame = keyframes[k];
+        GIST_ASSIGN_OR_RETURN(cv::Mat rgb, capture.LoadRgb(frame));
+        GIST_ASSIGN_OR_RETURN(auto detections, detector.Detect(frame, rgb));
+        GIST_ASSIGN_OR_RETURN(cv::Mat depth, capture.LoadDepth(frame));
+        GIST_ASSIGN_OR_RETURN(cv::Mat confidence,
+                              capture.LoadConfidence(frame));
+        PerFrame& r = results[k];
+        for (const Detection& d : detections)
+          (d.pass == DetectionPass::kShelf ? r.shelf : r.produce) += 1;
+        for (DetectionPass pass :
+             {DetectionPass::kShelf, DetectionPass::kProduce}) {
+          GIST_ASSIGN_OR_RETURN(
+              std::vector<DetectionRecord> records,
+              RecordDetections(
+                  frame, rgb, detections, pass, crop_options, &embedder));
+          for (DetectionRecord& d : records) {
+            LocateDetection(capture,
+                            depth,
+                            confidence,
+                            floor_height_m,
+                            options.products,
+                            &d);
+          }
+          if (paper) {
+            for (int i : PaperCropOrder(records, crop_options.crops_per_pass)) {
+              const DetectionRecord& d = records[i];
+              Crop c;
+              c.frame = frame;
+              c.detection = d.detection;
+              c.pass = pass;
+              c.box = d.crop_box;
+              c.detection_box = d.box;
+              c.confidence = d.confidence;
+              c.sharpness = d.sharpness;
+              c.image = rgb(d.crop_box).clone();
+              r.crops.push_back(std::move(c));
+            }
+          }
+          for (DetectionRecord& d : records) r.records.push_back(std::move(d));
         }
-      }
-      for (DetectionRecord& d : records) r.records.push_back(std::move(d));
-    }
-    progress.Advance();
-    return Ok();
-  });
+        progress.Advance();
+        return Ok();
+      });
   progress.End();
   GIST_RETURN_IF_ERROR(done);
   CropStage out;
@@ -172,8 +179,7 @@ Result<std::vector<Crop>> CropsOfSelection(
   // Runs of crops of one frame: decode each frame once.
   std::vector<std::pair<size_t, size_t>> runs;
   for (size_t i = 0; i < crops.size(); ++i) {
-    if (i == 0 || crops[i].frame != crops[i - 1].frame)
-      runs.push_back({i, i});
+    if (i == 0 || crops[i].frame != crops[i - 1].frame) runs.push_back({i, i});
     runs.back().second = i + 1;
   }
   GIST_RETURN_IF_ERROR(ParallelFor(
@@ -332,15 +338,16 @@ Result<SemanticBuild> BuildSemanticMap(const capture::Capture& capture,
           capture, *backends.embedder, options.keyframes, progress));
   b.keyframe_seconds = SecondsSince(start);
 
-  GIST_ASSIGN_OR_RETURN(b.crops,
-                        DetectAndCrop(capture,
-                                      b.keyframes.keyframes,
-                                      floor_height_m,
-                                      *backends.embedder,
-                                      *backends.detector,
-                                      options,
-                                      options.mosaics.grid * options.mosaics.grid,
-                                      progress));
+  GIST_ASSIGN_OR_RETURN(
+      b.crops,
+      DetectAndCrop(capture,
+                    b.keyframes.keyframes,
+                    floor_height_m,
+                    *backends.embedder,
+                    *backends.detector,
+                    options,
+                    options.mosaics.grid * options.mosaics.grid,
+                    progress));
   b.crop_seconds = b.crops.seconds;
 
   start = std::chrono::steady_clock::now();

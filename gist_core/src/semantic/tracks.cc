@@ -78,7 +78,9 @@ bool SameProduct(const DetectionRecord& a,
 
 }  // namespace
 
-Status TrackOptions::Validate() const { return ValidateFields("tracks", *this); }
+Status TrackOptions::Validate() const {
+  return ValidateFields("tracks", *this);
+}
 
 nlohmann::json ToJson(const TrackOptions& o) {
   return {{"link_radius_m", o.link_radius_m},

@@ -468,6 +468,11 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"crops", At(stats, "crops")},
       {"mosaics", At(stats, "mosaics")},
       {"labeler_calls", At(stats, "labeler_calls")},
+      {"crop_strategy", At(stats, "crop_strategy")},
+      {"tracks", At(stats, "tracks")},
+      {"tracks_doubtful", At(stats, "tracks_doubtful")},
+      {"tracks_unlabelled_blurred", At(stats, "tracks_unlabelled_blurred")},
+      {"tracks_unlabelled_budget", At(stats, "tracks_unlabelled_budget")},
   };
 
   // The product map.
@@ -512,7 +517,9 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"side_accuracy", At(p, "side.accuracy")},
       {"edge_near_truth_share", At(p, "edge_near_truth.share")},
       {"recall_by_level", std::move(levels)},
-      {"labeler_sensitivity", std::move(sensitivity)}};
+      {"labeler_sensitivity", std::move(sensitivity)},
+      {"coverage_by_level", At(p, "coverage_by_level")},
+      {"recall_vs_calls", At(p, "recall_vs_calls")}};
 
   // Zones (metrics.json "zones", when the map has a zone raster).
   json z = At(metrics, "zones");

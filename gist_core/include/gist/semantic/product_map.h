@@ -3,8 +3,8 @@
 // along the camera's line of sight to the shelf boundary (Bresenham on the
 // occupancy grid), and repeated observations of one product across keyframes
 // are merged into one map entry with a count (and, with the tracks crop
-// strategy, the views of one track are one entry whatever their labels). Each entry is then bound to its
-// nearest visible graph edge and aisle side.
+// strategy, the views of one track are one entry whatever their labels). Each
+// entry is then bound to its nearest visible graph edge and aisle side.
 //
 //   GIST_ASSIGN_OR_RETURN(ProductMap products,
 //                         LocateProducts(capture, grid, floor_y, crops, labels,

@@ -104,10 +104,10 @@ struct DetectionRecord {
   int frame = 0;      // capture frame
   int detection = 0;  // index into that frame's detections
   DetectionPass pass = DetectionPass::kShelf;
-  cv::Rect2d box;  // detector box, RGB pixels
+  cv::Rect2d box;     // detector box, RGB pixels
   cv::Rect crop_box;  // padded, clipped
   double confidence = 0;
-  double sharpness = 0;  // LaplacianVariance of the crop
+  double sharpness = 0;         // LaplacianVariance of the crop
   bool touches_border = false;  // the box reaches the frame's edge
   Embedding appearance;         // frame embedder on the crop; may be empty
   // Located on the shelf face by depth; false: too little depth in the box.

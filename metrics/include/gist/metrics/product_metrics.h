@@ -115,9 +115,9 @@ nlohmann::json ToJson(const ProductScore& score);
 //                  box never reaches min_sharpness (Laplacian variance)
 //   not_detected   in view, frontal and sharp somewhere, never detected
 struct CoverageOptions {
-  int min_visible_px = 50;        // pixels of 960×720, range [1, 1e6]
-  double max_oblique_deg = 70;    // range (0, 90]
-  double min_sharpness = 20;      // the simulated detector's blur midpoint
+  int min_visible_px = 50;      // pixels of 960×720, range [1, 1e6]
+  double max_oblique_deg = 70;  // range (0, 90]
+  double min_sharpness = 20;    // the simulated detector's blur midpoint
 };
 struct LevelCoverage {
   int level = 0;
