@@ -74,15 +74,7 @@ Result<std::vector<CurvePoint>> RecallAgainstCalls(
     std::vector<semantic::Crop> crops;
     metrics::CropTruth truth;
     for (size_t i = 0; i < chosen.size(); ++i) {
-      const semantic::DetectionRecord& d = records[chosen[i]];
-      semantic::Crop c;
-      c.frame = d.frame;
-      c.detection = d.detection;
-      c.pass = d.pass;
-      c.box = d.crop_box;
-      c.detection_box = d.box;
-      c.confidence = d.confidence;
-      c.sharpness = d.sharpness;
+      semantic::Crop c = semantic::CropOfRecord(records[chosen[i]]);
       c.track = tracks.empty() ? -1 : tracks[i];
       c.record = chosen[i];  // for the truth below
       crops.push_back(std::move(c));
@@ -336,12 +328,8 @@ Result<std::string> ScoreMapAgainstTruth(
     // detection recorded (the same keyframes and detector for both
     // strategies).
     std::vector<semantic::Crop> detections;
-    for (const semantic::DetectionRecord& d : semantic->crops.records) {
-      semantic::Crop c;
-      c.frame = d.frame;
-      c.detection_box = d.box;
-      detections.push_back(std::move(c));
-    }
+    for (const semantic::DetectionRecord& d : semantic->crops.records)
+      detections.push_back(semantic::CropOfRecord(d));
     GIST_ASSIGN_OR_RETURN(const metrics::CropTruth record_truth,
                           metrics::CropTruth::Load(capture_dir, detections));
     GIST_ASSIGN_OR_RETURN(const std::vector<metrics::LevelCoverage> coverage,
@@ -367,9 +355,8 @@ Result<std::string> ScoreMapAgainstTruth(
                                                catalogue,
                                                topology.graph));
       nlohmann::json rows_c = nlohmann::json::array();
-      reports::PlotSeries paper{
-          "paper (crops per keyframe 1-4)", {}, {}, {}, {}};
-      reports::PlotSeries tracks{"tracks (call budgets)", {}, {}, {}, {}};
+      reports::PlotSeries paper{"paper", {}, {}, {}, {}};
+      reports::PlotSeries tracks{"tracks", {}, {}, {}, {}};
       for (const CurvePoint& p : curve) {
         const double recall = static_cast<double>(p.score.distinct_skus_found) /
                               std::max(1, p.score.skus_stocked);
@@ -402,8 +389,8 @@ Result<std::string> ScoreMapAgainstTruth(
               {StrFormat("SKU recall vs labeller calls, %s seed %llu",
                          scene.preset.c_str(),
                          static_cast<unsigned long long>(scene.seed)),
-               StrFormat("map built with crop strategy '%s'; default "
-                         "simulated labeller",
+               StrFormat("paper: 1-4 crops per keyframe; tracks: call "
+                         "budgets; the map ran '%s'",
                          std::string(semantic::CropStrategyName(
                                          semantic->crops.strategy))
                              .c_str()),

@@ -64,6 +64,32 @@ nlohmann::json ToJson(const PositionErrorStats& s) {
           {"mean_m", s.mean_m}};
 }
 
+// ground_truth/instances.json: the placement behind each instance index (-1
+// for what is no product) and the instance images' folder.
+struct InstanceTable {
+  std::vector<int> placement_of;
+  std::string image_folder;
+};
+Result<InstanceTable> ReadInstanceTable(const fs::path& truth) {
+  const fs::path table_path = truth / "instances.json";
+  GIST_ASSIGN_OR_RETURN(nlohmann::json table,
+                        ReadJsonFile(table_path.string()));
+  InstanceTable out;
+  if (!table.contains("instances") || !table["instances"].is_array())
+    return ParseError(table_path.string() + ": needs an \"instances\" array");
+  for (const auto& e : table["instances"]) {
+    const int index = e.value("index", -1);
+    if (index < 0 || index > 65535)
+      return ParseError(table_path.string() + ": bad instance index");
+    if (static_cast<int>(out.placement_of.size()) <= index)
+      out.placement_of.resize(index + 1, -1);
+    if (e.value("kind", "") == "product")
+      out.placement_of[index] = e.value("placement", -1);
+  }
+  out.image_folder = table.value("image_folder", "instances");
+  return out;
+}
+
 double Cross(const Vector2d& a, const Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
 }
@@ -73,22 +99,9 @@ double Cross(const Vector2d& a, const Vector2d& b) {
 Result<CropTruth> CropTruth::Load(const fs::path& capture_dir,
                                   const std::vector<semantic::Crop>& crops) {
   const fs::path truth = capture_dir / "ground_truth";
-  const fs::path table_path = truth / "instances.json";
-  GIST_ASSIGN_OR_RETURN(nlohmann::json table,
-                        ReadJsonFile(table_path.string()));
-  std::vector<int> placement_of;  // compact index → placement or -1
-  if (!table.contains("instances") || !table["instances"].is_array())
-    return ParseError(table_path.string() + ": needs an \"instances\" array");
-  for (const auto& e : table["instances"]) {
-    const int index = e.value("index", -1);
-    if (index < 0 || index > 65535)
-      return ParseError(table_path.string() + ": bad instance index");
-    if (static_cast<int>(placement_of.size()) <= index)
-      placement_of.resize(index + 1, -1);
-    if (e.value("kind", "") == "product")
-      placement_of[index] = e.value("placement", -1);
-  }
-  const std::string folder = table.value("image_folder", "instances");
+  GIST_ASSIGN_OR_RETURN(const InstanceTable table, ReadInstanceTable(truth));
+  const std::vector<int>& placement_of = table.placement_of;
+  const std::string& folder = table.image_folder;
   CropTruth out;
   out.placement.assign(crops.size(), -1);
   int loaded = -1;
@@ -336,20 +349,9 @@ Result<std::vector<LevelCoverage>> ScoreCoverage(
   GIST_ASSIGN_OR_RETURN(const capture::Capture capture,
                         capture::Capture::Open(capture_dir));
   const fs::path truth = capture_dir / "ground_truth";
-  const fs::path table_path = truth / "instances.json";
-  GIST_ASSIGN_OR_RETURN(nlohmann::json table,
-                        ReadJsonFile(table_path.string()));
-  std::vector<int> placement_of;
-  for (const auto& e : table.value("instances", nlohmann::json::array())) {
-    const int index = e.value("index", -1);
-    if (index < 0 || index > 65535)
-      return ParseError(table_path.string() + ": bad instance index");
-    if (static_cast<int>(placement_of.size()) <= index)
-      placement_of.resize(index + 1, -1);
-    if (e.value("kind", "") == "product")
-      placement_of[index] = e.value("placement", -1);
-  }
-  const std::string folder = table.value("image_folder", "instances");
+  GIST_ASSIGN_OR_RETURN(const InstanceTable table, ReadInstanceTable(truth));
+  const std::vector<int>& placement_of = table.placement_of;
+  const std::string& folder = table.image_folder;
   const double cos_max =
       std::cos(options.max_oblique_deg * std::numbers::pi / 180.0);
   std::vector<bool> in_view(n, false), frontal(n, false), sharp(n, false);

@@ -103,6 +103,18 @@ Result<CropOptions> CropOptionsFromJson(const nlohmann::json& j,
   return o;
 }
 
+Crop CropOfRecord(const DetectionRecord& r) {
+  Crop c;
+  c.frame = r.frame;
+  c.detection = r.detection;
+  c.pass = r.pass;
+  c.box = r.crop_box;
+  c.detection_box = r.box;
+  c.confidence = r.confidence;
+  c.sharpness = r.sharpness;
+  return c;
+}
+
 std::vector<int> PaperCropOrder(const std::vector<DetectionRecord>& records,
                                 int crops_per_pass) {
   std::vector<int> order(records.size());
@@ -168,16 +180,8 @@ Result<std::vector<Crop>> SelectCrops(int frame,
                          options,
                          options.crops_per_pass > 1 ? &embedder : nullptr));
     for (int i : PaperCropOrder(records, options.crops_per_pass)) {
-      const DetectionRecord& r = records[i];
-      Crop c;
-      c.frame = frame;
-      c.detection = r.detection;
-      c.pass = pass;
-      c.box = r.crop_box;
-      c.detection_box = r.box;
-      c.confidence = r.confidence;
-      c.image = bgr(r.crop_box).clone();
-      c.sharpness = r.sharpness;
+      Crop c = CropOfRecord(records[i]);
+      c.image = bgr(c.box).clone();
       out.push_back(std::move(c));
     }
   }

@@ -105,16 +105,8 @@ Result<CropStage> DetectAndCrop(const capture::Capture& capture,
           }
           if (paper) {
             for (int i : PaperCropOrder(records, crop_options.crops_per_pass)) {
-              const DetectionRecord& d = records[i];
-              Crop c;
-              c.frame = frame;
-              c.detection = d.detection;
-              c.pass = pass;
-              c.box = d.crop_box;
-              c.detection_box = d.box;
-              c.confidence = d.confidence;
-              c.sharpness = d.sharpness;
-              c.image = rgb(d.crop_box).clone();
+              Crop c = CropOfRecord(records[i]);
+              c.image = rgb(c.box).clone();
               r.crops.push_back(std::move(c));
             }
           }
@@ -162,15 +154,7 @@ Result<std::vector<Crop>> CropsOfSelection(
   for (const TrackView& v : views) {
     GIST_CHECK(v.record >= 0 && v.record < static_cast<int>(records.size()),
                "track view of a missing record");
-    const DetectionRecord& d = records[v.record];
-    Crop c;
-    c.frame = d.frame;
-    c.detection = d.detection;
-    c.pass = d.pass;
-    c.box = d.crop_box;
-    c.detection_box = d.box;
-    c.confidence = d.confidence;
-    c.sharpness = d.sharpness;
+    Crop c = CropOfRecord(records[v.record]);
     c.track = v.track;
     c.record = v.record;
     crops.push_back(std::move(c));

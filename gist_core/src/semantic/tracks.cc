@@ -76,6 +76,34 @@ bool SameProduct(const DetectionRecord& a,
   return true;
 }
 
+// The track's view of highest ViewScore among those sharper than
+// min_view_sharpness and not from a frame in `used_frames` (ties: the lower
+// record); -1 when there is none. `score` receives its score.
+int BestView(const std::vector<DetectionRecord>& records,
+             const ProductTrack& t,
+             const TrackOptions& options,
+             const std::vector<int>& used_frames,
+             double* score) {
+  double largest = 0;
+  for (int v : t.views) largest = std::max(largest, records[v].box.area());
+  int best = -1;
+  *score = -1;
+  for (int v : t.views) {
+    const DetectionRecord& r = records[v];
+    if (r.sharpness < options.min_view_sharpness ||
+        std::find(used_frames.begin(), used_frames.end(), r.frame) !=
+            used_frames.end()) {
+      continue;
+    }
+    const double s = ViewScore(r, largest, options);
+    if (s > *score) {
+      best = v;
+      *score = s;
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 Status TrackOptions::Validate() const {
@@ -210,16 +238,8 @@ TrackSelection SelectTrackViews(const std::vector<DetectionRecord>& records,
       blurred[t.id] = true;
       continue;
     }
-    int best = -1;
-    double best_score = -1;
-    for (int v : t.views) {
-      if (records[v].sharpness < options.min_view_sharpness) continue;
-      const double s = ViewScore(records[v], largest, options);
-      if (s > best_score) {
-        best = v;
-        best_score = s;
-      }
-    }
+    double best_score = 0;
+    const int best = BestView(records, t, options, {}, &best_score);
     first.push_back({{t.id, best, false}, best_score});
     const DetectionRecord& b = records[best];
     double completeness = largest > 0 ? b.box.area() / largest : 1.0;
@@ -228,19 +248,8 @@ TrackSelection SelectTrackViews(const std::vector<DetectionRecord>& records,
                           b.frontality < options.doubtful_frontality ||
                           completeness < options.doubtful_completeness;
     if (!doubtful) continue;
-    int next = -1;
-    double next_score = -1;
-    for (int v : t.views) {
-      if (records[v].frame == b.frame ||
-          records[v].sharpness < options.min_view_sharpness) {
-        continue;
-      }
-      const double s = ViewScore(records[v], largest, options);
-      if (s > next_score) {
-        next = v;
-        next_score = s;
-      }
-    }
+    double next_score = 0;
+    const int next = BestView(records, t, options, {b.frame}, &next_score);
     if (next >= 0) second.push_back({{t.id, next, true}, next_score});
   }
   const auto by_score = [](const Candidate& a, const Candidate& b) {
@@ -309,23 +318,8 @@ std::vector<TrackView> DoubtfulAnswerViews(
   std::vector<Candidate> candidates;
   for (const ProductTrack& t : tracks.tracks) {
     if (answered[t.id] == 0 || sure[t.id]) continue;
-    double largest = 0;
-    for (int v : t.views) largest = std::max(largest, records[v].box.area());
-    int best = -1;
-    double best_score = -1;
-    for (int v : t.views) {
-      const DetectionRecord& r = records[v];
-      if (r.sharpness < options.min_view_sharpness ||
-          std::find(frames[t.id].begin(), frames[t.id].end(), r.frame) !=
-              frames[t.id].end()) {
-        continue;
-      }
-      const double s = ViewScore(r, largest, options);
-      if (s > best_score) {
-        best = v;
-        best_score = s;
-      }
-    }
+    double best_score = 0;
+    const int best = BestView(records, t, options, frames[t.id], &best_score);
     if (best >= 0) candidates.push_back({{t.id, best, true}, best_score});
   }
   std::sort(candidates.begin(),

@@ -69,6 +69,10 @@ struct Crop {
   int record = -1;       // its DetectionRecord (kTracks); -1 under kPaper
 };
 
+// The crop of a record (frame, detection, pass, boxes, confidence,
+// sharpness; no image, track or record index).
+Crop CropOfRecord(const DetectionRecord& record);
+
 // The paper's order over one frame's records of one pass (tracks.h's
 // DetectionRecord, with sharpness and appearance): the sharpest first, then
 // farthest-point order in cosine distance of the appearances, up to
