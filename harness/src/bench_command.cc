@@ -350,6 +350,12 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
        "Semantic topology: the product map over the graph",
        "The navigation graph with every product of the product map as a "
        "dot; sharp and blurred entries distinguished"},
+      {"recall_vs_calls",
+       map_dir / "recall_vs_calls.png",
+       "SKU recall against labeller calls: the paper's crop rule and "
+       "product tracks over the same detections",
+       "A line chart of SKU recall against the number of labeller calls, one "
+       "line for the paper's crop rule and one for product tracks"},
       {"zones",
        map_dir / "zones.png",
        "Zones voted by the mapped products (k = 5 nearest), with the "

@@ -443,7 +443,8 @@ std::optional<ReportTable> RecallAgainstCalls(const json& r) {
       "The same keyframes and detections, selected by the paper's rule (1-4 "
       "crops per keyframe and pass) and by the product tracks (labeller-call "
       "budgets; 0 = none), labelled by a fresh default simulated labeller "
-      "and placed like the map (figure: recall_vs_calls.png in the map "
+      "and placed like the map (the figure above; recall_vs_calls.png in the "
+      "map "
       "bundle). The map itself ran the strategy in the keyframes table.",
       {"Strategy",
        "Setting",
@@ -998,6 +999,7 @@ const std::vector<Section>& Sections() {
       {"Reach", {"t:reach"}},
       {"Product map",
        {"f:products",
+        "f:recall_vs_calls",
         "t:recall_by_level",
         "t:labels",
         "t:position_error",

@@ -73,7 +73,7 @@ if r.get("format_version") != 1:
 # Calibrations: named, with whether ci-small seed 1 is their own store.
 cal = {c["id"]: c for c in r.get("calibrations", [])}
 expect = {"keyframe_threshold": False, "scenario_fit": False, "probe_failures": False,
-          "labeler_accuracy": True, "pose_refinement": True}
+          "labeler_accuracy": True, "pose_refinement": True, "product_tracks": True}
 for cid, in_sample in expect.items():
     if cid not in cal:
         bad.append("calibrations: no " + cid)

@@ -711,6 +711,22 @@ void LabelCalibrations(nlohmann::json& results) {
             {"paper-grocery", 11},
             {"ci-small", 1},
             {"ci-small", 3}})}});
+  list.push_back(
+      {{"id", "product_tracks"},
+       {"kind", "tuned"},
+       {"parameter", "map.semantic.tracks"},
+       {"value", value_at("map.semantic.crops.strategy")},
+       {"calibrated_on", "ci-small seed 1, paper-grocery seed 11"},
+       {"how",
+        "the association thresholds (box overlap 0.8, height gap 0.06 m, "
+        "appearance 0.95), the view score and the partial-answer merge were "
+        "chosen on these captures; paper-grocery seeds 1-3 were held out"},
+       {"figures",
+        {"semantic_map.sku_recall",
+         "semantic_map.placement_recall",
+         "semantic_map.recall_by_level",
+         "keyframes.labeler_calls"}},
+       {"in_sample", on({{"ci-small", 1}, {"paper-grocery", 11}})}});
   results["calibrations"] = std::move(list);
 }
 
