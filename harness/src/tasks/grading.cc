@@ -29,13 +29,6 @@ constexpr int kBootstrapDraws = 1000;
 constexpr const char* kTaskNames[] = {
     "mapping", "products", "search", "localization", "instructions"};
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 json Rate(int k, int n) { return n > 0 ? json(double(k) / n) : json(nullptr); }
 
 json NumberOrNull(double v) { return std::isfinite(v) ? json(v) : json(); }
@@ -194,7 +187,7 @@ json GradeProducts(const std::vector<SubmittedProduct>& products,
       {"sku_recall",
        Rate(static_cast<int>(skus_found.size()),
             static_cast<int>(stocked.size()))},
-      {"position_error_median_m", NumberOrNull(Median(errors))},
+      {"position_error_median_m", NumberOrNull(metrics::Stats(errors).median)},
       {"recall_by_level", std::move(by_level)}};
 }
 

@@ -281,6 +281,15 @@ Result<std::map<std::string, std::string>> ReadInstructions(
 
 json Point(const Eigen::Vector2d& p) { return json::array({p.x(), p.y()}); }
 
+// DIR/file as {"format_version", key: list}, the shape ReadArrayDoc reads.
+Status WriteArrayDoc(const fs::path& path, const char* key, json list) {
+  return io::WriteFileAtomic(
+      path,
+      json{{"format_version", kSubmissionFormatVersion}, {key, std::move(list)}}
+              .dump(1) +
+          "\n");
+}
+
 }  // namespace
 
 Result<Submission> ReadSubmission(const fs::path& dir, const TaskIds& ids) {
@@ -350,11 +359,7 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
       list.push_back(std::move(e));
     }
     GIST_RETURN_IF_ERROR(
-        io::WriteFileAtomic(dir / "products.json",
-                            json{{"format_version", kSubmissionFormatVersion},
-                                 {"products", std::move(list)}}
-                                    .dump(1) +
-                                "\n"));
+        WriteArrayDoc(dir / "products.json", "products", std::move(list)));
   }
   if (s.search) {
     json list = json::array();
@@ -373,11 +378,7 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
       list.push_back(std::move(e));
     }
     GIST_RETURN_IF_ERROR(
-        io::WriteFileAtomic(dir / "search.json",
-                            json{{"format_version", kSubmissionFormatVersion},
-                                 {"answers", std::move(list)}}
-                                    .dump(1) +
-                                "\n"));
+        WriteArrayDoc(dir / "search.json", "answers", std::move(list)));
   }
   if (s.localization) {
     std::string csv = "frame,rank,x_m,y_m,yaw_deg\n";
@@ -398,12 +399,8 @@ Status WriteSubmission(const Submission& s, const fs::path& dir) {
     json list = json::array();
     for (const auto& [id, text] : *s.instructions)
       list.push_back({{"scenario", id}, {"text", text}});
-    GIST_RETURN_IF_ERROR(
-        io::WriteFileAtomic(dir / "instructions.json",
-                            json{{"format_version", kSubmissionFormatVersion},
-                                 {"instructions", std::move(list)}}
-                                    .dump(1) +
-                                "\n"));
+    GIST_RETURN_IF_ERROR(WriteArrayDoc(
+        dir / "instructions.json", "instructions", std::move(list)));
   }
   return Ok();
 }
