@@ -160,12 +160,13 @@ std::string Markdown(const json& doc) {
 int RunScore(const ScoreArgs& args, CliContext& ctx) {
   RemoveStagingOnInterrupt();
   auto fail = [&](const Error& e) { return ctx.Fail("score", e); };
+  // Every folder the command reads, submissions too: --out may be none of
+  // them, even with --force.
+  io::OutputOptions options{
+      .kind = "score", .inputs = {args.pack, args.truth}, .force = args.force};
+  for (const std::string& dir : args.submissions) options.inputs.push_back(dir);
   if (!args.out.empty()) {
-    if (auto s = io::ClaimOutputFolder(args.out,
-                                       {.kind = "score",
-                                        .inputs = {args.pack, args.truth},
-                                        .force = args.force});
-        !s)
+    if (auto s = io::ClaimOutputFolder(args.out, options); !s)
       return fail(s.error());
   }
   auto pack = tasks::ReadTaskPack(args.pack);
@@ -208,9 +209,6 @@ int RunScore(const ScoreArgs& args, CliContext& ctx) {
                     {"rows", std::move(rows)}};
   const std::string md = Markdown(doc);
   if (!args.out.empty()) {
-    const io::OutputOptions options{.kind = "score",
-                                    .inputs = {args.pack, args.truth},
-                                    .force = args.force};
     auto stage = io::StagedDirectory::Create(args.out, options);
     if (!stage) return fail(stage.error());
     if (auto s = io::WriteFileAtomic(stage->path() / "score.json",

@@ -135,6 +135,9 @@ python3 -c "import json; d=json.load(open('$work/tasks.json')); d['store']['id']
 [ $? -eq 1 ] && grep -q 'exported from another store (ci-small, id 0123456789abcdef)' "$work/err.txt" || fail "a foreign pack: $(cat "$work/err.txt")"
 "$gist" score "$work/pack" --truth "$bench" --submission "$work/gist" --out "$work/gist" >/dev/null 2>"$work/err.txt"
 [ $? -ne 0 ] || fail "score --out over its submission was not refused"
+"$gist" score "$work/pack" --truth "$bench" --submission "$work/gist" --out "$work/gist" --force \
+  >/dev/null 2>"$work/err.txt"
+[ $? -ne 0 ] && [ -s "$work/gist/submission.json" ] || fail "score --out --force replaced its submission"
 "$gist" tasks export "$bench" --out "$bench" --force >/dev/null 2>"$work/err.txt"
 [ $? -ne 0 ] || fail "export over the bench folder was not refused"
 "$gist" tasks export "$work/nowhere" --out "$work/p3" >/dev/null 2>"$work/err.txt"
