@@ -336,6 +336,27 @@ TEST(PoseRefinement, TheStructureAxisHoldsTheHeading) {
   EXPECT_LT(on->axis_error_mean_deg, 0.5);
 }
 
+TEST(PoseRefinement, EstimatesTheOdometrysYawRateBias) {
+  // A steady yaw drift of 6° over the two laps: the closures of the second
+  // lap observe it.
+  const std::vector<Eigen::Isometry3d> truth = TrueWalk();
+  const capture::Capture capture = DriftedCapture(Drifted(truth, 6.0, 0.0));
+  PoseRefinementOptions o;
+  o.estimate_yaw_rate_bias = true;
+  auto on = RefinePoses(capture, o, OccupancyOptions{});
+  ASSERT_TRUE(on.has_value()) << on.error().message;
+  const double minutes = 0.25 * static_cast<double>(truth.size() - 1) / 60;
+  EXPECT_GT(on->loops_accepted, 0);
+  EXPECT_NEAR(
+      on->yaw_rate_bias_deg_per_min, 6.0 / minutes, 0.3 * 6.0 / minutes);
+  EXPECT_LT(HeadingRmseDeg(on->refined), 0.5 * HeadingRmseDeg(on->raw));
+  EXPECT_EQ(ToJson(*on)["yaw_rate_bias_deg_per_min"],
+            on->yaw_rate_bias_deg_per_min);
+  auto off = RefinePoses(capture, PoseRefinementOptions{}, OccupancyOptions{});
+  ASSERT_TRUE(off.has_value()) << off.error().message;
+  EXPECT_EQ(off->yaw_rate_bias_deg_per_min, 0.0);
+}
+
 TEST(PoseRefinement, NoDriftStaysPut) {
   auto r =
       RefinePoses(TrueCapture(), PoseRefinementOptions{}, OccupancyOptions{});

@@ -245,6 +245,73 @@ TEST(PoseGraph2d, AxisConstraintsRemoveAHeadingDrift) {
   EXPECT_NEAR(g.pose(0).yaw, truth[0].yaw, 1e-12);  // node 0 is held
 }
 
+// A walk whose odometry turns 0.1°/s too far: 30 s down a corridor no
+// closure reaches, then two laps of a circle, the second closing on the
+// first. Returns the corridor's end heading error (rad) after optimising,
+// with or without the yaw-rate bias estimated.
+double CorridorHeadingErrorAfterLaps(bool estimate_bias, double* bias) {
+  const double rate = 0.1 * kPi / 180;  // rad/s, one node a second
+  std::vector<Pose2> truth;
+  for (int i = 0; i < 30; ++i) truth.push_back({0.5 * i, 0, 0});
+  const Pose2 centre{15, 5, 0};
+  for (int i = 0; i < 80; ++i) {
+    const double a = -kPi / 2 + 2 * kPi * (i % 40) / 40;
+    truth.push_back({centre.x + 5 * std::cos(a),
+                     centre.y + 5 * std::sin(a),
+                     WrapAngle(a + kPi / 2)});
+  }
+  PoseGraph2d g;
+  if (estimate_bias) g.EnableYawRateBias(1 * kPi / 180);  // a loose prior
+  g.AddNode(truth[0]);
+  const int n = static_cast<int>(truth.size());
+  for (int i = 1; i < n; ++i) {
+    Pose2 rel = truth[static_cast<size_t>(i) - 1].Inverse() *
+                truth[static_cast<size_t>(i)];
+    rel.yaw += rate;
+    g.AddNode(g.pose(i - 1) * rel);
+    g.AddConstraint({i - 1, i, rel, 0.02, 0.003, false, true, 1.0});
+  }
+  for (int i = 70; i < n; i += 2)
+    g.AddConstraint({i - 40,
+                     i,
+                     truth[static_cast<size_t>(i) - 40].Inverse() *
+                         truth[static_cast<size_t>(i)],
+                     0.02,
+                     0.002,
+                     true});
+  g.Optimize({});
+  *bias = g.yaw_rate_bias();
+  return std::abs(WrapAngle(g.pose(29).yaw - truth[29].yaw));
+}
+
+TEST(PoseGraph2d, TheYawRateBiasTurnsBackTheWalkNoClosureReaches) {
+  double bias = 0;
+  const double without = CorridorHeadingErrorAfterLaps(false, &bias);
+  EXPECT_EQ(bias, 0.0);
+  const double with = CorridorHeadingErrorAfterLaps(true, &bias);
+  EXPECT_NEAR(without, 29 * 0.1 * kPi / 180, 0.2 * kPi / 180);
+  EXPECT_LT(with, 0.3 * kPi / 180) << with * 180 / kPi << "°";
+  EXPECT_NEAR(bias, 0.1 * kPi / 180, 0.02 * kPi / 180);
+}
+
+TEST(PoseGraph2d, TheYawRateBiasCorrectsOnlyOdometryConstraints) {
+  // Odometry over 2 s says the node turned 0.05 rad, a scan match (dt 0,
+  // the heading itself) says it did not: the bias explains part of the
+  // difference, against its prior, and corrects the odometry alone.
+  PoseGraph2d g;
+  g.EnableYawRateBias(0.01);
+  g.AddNode({0, 0, 0});
+  g.AddNode({1, 0, 0});
+  g.AddConstraint({0, 1, {1, 0, 0.05}, 0.02, 0.01, false, true, 2.0});
+  g.AddConstraint({0, 1, {1, 0, 0.0}, 0.02, 0.01, false});
+  g.Optimize({});
+  const double b = g.yaw_rate_bias();
+  EXPECT_GT(b, 0.005);
+  EXPECT_LT(b, 0.025);
+  EXPECT_NEAR(g.Corrected(g.constraints()[0]).yaw, 0.05 - 2 * b, 1e-12);
+  EXPECT_EQ(g.Corrected(g.constraints()[1]).yaw, 0.0);
+}
+
 TEST(PoseGraph2d, AGraphOfAxisConstraintsAloneOptimises) {
   PoseGraph2d g;
   g.AddNode({0, 0, 0});

@@ -38,6 +38,34 @@ struct RelativePoseCost {
   }
 };
 
+// RelativePoseCost with the measured yaw corrected by the yaw-rate bias:
+// wrap(b.yaw − a.yaw − (z_yaw − bias · dt)) / σ_yaw.
+struct BiasedRelativePoseCost {
+  RelativePoseCost pose;
+  double dt_s;
+
+  template <typename T>
+  bool operator()(const T* const a,
+                  const T* const b,
+                  const T* const bias,
+                  T* r) const {
+    pose(a, b, r);
+    r[2] = Wrap(b[2] - a[2] - pose.z.yaw + bias[0] * dt_s) * pose.inv_sigma_rad;
+    return true;
+  }
+};
+
+// The bias's prior: bias / σ.
+struct BiasPriorCost {
+  double inv_sigma;
+
+  template <typename T>
+  bool operator()(const T* const bias, T* r) const {
+    r[0] = bias[0] * inv_sigma;
+    return true;
+  }
+};
+
 // a wrapped to [−π/4, π/4) (floor's derivative is zero, as Wrap's): the
 // residual's WrapQuarterTurn, for Ceres' Jets.
 template <typename T>
@@ -86,6 +114,19 @@ void PoseGraph2d::AddAxisConstraint(const AxisConstraint& c) {
   axis_constraints_.push_back(c);
 }
 
+void PoseGraph2d::EnableYawRateBias(double prior_sigma_rad_per_s) {
+  GIST_CHECK(prior_sigma_rad_per_s > 0,
+             "PoseGraph2d: the bias prior's standard deviation must be "
+             "positive");
+  bias_prior_sigma_ = prior_sigma_rad_per_s;
+}
+
+Pose2 PoseGraph2d::Corrected(const PoseGraphConstraint& c) const {
+  Pose2 z = c.relative;
+  if (yaw_rate_bias_enabled()) z.yaw = WrapAngle(z.yaw - bias_ * c.dt_s);
+  return z;
+}
+
 double PoseGraph2d::AxisError(int k) const {
   const AxisConstraint& c = axis_constraints_[static_cast<size_t>(k)];
   return WrapQuarterTurn(poses_[static_cast<size_t>(c.node)].yaw + c.local_rad -
@@ -96,7 +137,7 @@ double PoseGraph2d::Residual(int k) const {
   const PoseGraphConstraint& c = constraints_[static_cast<size_t>(k)];
   const Pose2& a = poses_[static_cast<size_t>(c.a)];
   const Pose2& b = poses_[static_cast<size_t>(c.b)];
-  const RelativePoseCost cost{c.relative, 1 / c.sigma_m, 1 / c.sigma_rad};
+  const RelativePoseCost cost{Corrected(c), 1 / c.sigma_m, 1 / c.sigma_rad};
   const double pa[3] = {a.x, a.y, a.yaw}, pb[3] = {b.x, b.y, b.yaw};
   double r[3];
   cost(pa, pb, r);
@@ -113,16 +154,36 @@ PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
   for (size_t i = 0; i < poses_.size(); ++i)
     x[i] = {poses_[i].x, poses_[i].y, poses_[i].yaw};
   ceres::Problem problem;
+  double bias = bias_;
+  const bool with_bias = yaw_rate_bias_enabled();
   for (const PoseGraphConstraint& c : constraints_) {
     if (!c.active) continue;
-    auto* cost = new ceres::AutoDiffCostFunction<RelativePoseCost, 3, 3, 3>(
-        new RelativePoseCost{c.relative, 1 / c.sigma_m, 1 / c.sigma_rad});
+    const RelativePoseCost relative{c.relative, 1 / c.sigma_m, 1 / c.sigma_rad};
     ceres::LossFunction* loss =
         c.robust ? new ceres::CauchyLoss(o.robust_loss_scale) : nullptr;
-    problem.AddResidualBlock(cost,
-                             loss,
-                             x[static_cast<size_t>(c.a)].data(),
-                             x[static_cast<size_t>(c.b)].data());
+    if (with_bias && c.dt_s != 0) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<BiasedRelativePoseCost, 3, 3, 3, 1>(
+              new BiasedRelativePoseCost{relative, c.dt_s}),
+          loss,
+          x[static_cast<size_t>(c.a)].data(),
+          x[static_cast<size_t>(c.b)].data(),
+          &bias);
+    } else {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RelativePoseCost, 3, 3, 3>(
+              new RelativePoseCost{relative}),
+          loss,
+          x[static_cast<size_t>(c.a)].data(),
+          x[static_cast<size_t>(c.b)].data());
+    }
+  }
+  if (with_bias && problem.HasParameterBlock(&bias)) {
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<BiasPriorCost, 1, 1>(
+            new BiasPriorCost{1 / bias_prior_sigma_}),
+        nullptr,
+        &bias);
   }
   double axis = axis_.value_or(0.0);
   for (const AxisConstraint& c : axis_constraints_) {
@@ -158,6 +219,7 @@ PoseGraphSummary PoseGraph2d::Optimize(const PoseGraphOptions& o) {
       poses_[i] = {x[i][0], x[i][1], WrapAngle(x[i][2])};
   }
   if (axis_ && std::isfinite(axis)) axis_ = WrapQuarterTurn(axis);
+  if (with_bias && std::isfinite(bias)) bias_ = bias;
   return out;
 }
 

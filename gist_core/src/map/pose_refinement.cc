@@ -88,6 +88,11 @@ std::vector<Range> Ranges(const PoseRefinementOptions& o) {
       {"match_sigma_deg", o.match_sigma_deg, 0, 45, true},
       {"loop_sigma_m", o.loop_sigma_m, 0, 10, true},
       {"loop_sigma_deg", o.loop_sigma_deg, 0, 45, true},
+      {"yaw_rate_bias_prior_deg_per_min",
+       o.yaw_rate_bias_prior_deg_per_min,
+       0,
+       60,
+       true},
       {"robust_loss_scale", o.robust_loss_scale, 0, 100, true},
       {"loop_outlier_sigma", o.loop_outlier_sigma, 0, 1000, true},
       {"consistency_passes", double(o.consistency_passes), 0, 5, false},
@@ -330,6 +335,7 @@ Status PoseRefinementOptions::Validate() const {
 nlohmann::json ToJson(const PoseRefinementOptions& o) {
   nlohmann::json j = {{"enabled", o.enabled},
                       {"local_matching", o.local_matching},
+                      {"estimate_yaw_rate_bias", o.estimate_yaw_rate_bias},
                       {"structure_axis", o.structure_axis}};
   for (const Range& r : Ranges(o)) {
     const bool integer = std::string_view(r.name) == "pixel_stride" ||
@@ -358,6 +364,7 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   JsonReader r(j, std::string(source));
   r.Optional("enabled", o.enabled);
   r.Optional("local_matching", o.local_matching);
+  r.Optional("estimate_yaw_rate_bias", o.estimate_yaw_rate_bias);
   r.Optional("structure_axis", o.structure_axis);
   // Integers are read wide and narrowed after the range check.
   int64_t pixel_stride = o.pixel_stride, frame_stride = o.frame_stride,
@@ -405,6 +412,8 @@ Result<PoseRefinementOptions> PoseRefinementOptionsFromJson(
   r.Optional("match_sigma_deg", o.match_sigma_deg);
   r.Optional("loop_sigma_m", o.loop_sigma_m);
   r.Optional("loop_sigma_deg", o.loop_sigma_deg);
+  r.Optional("yaw_rate_bias_prior_deg_per_min",
+             o.yaw_rate_bias_prior_deg_per_min);
   r.Optional("robust_loss_scale", o.robust_loss_scale);
   r.Optional("loop_outlier_sigma", o.loop_outlier_sigma);
   r.Optional("consistency_passes", consistency_passes);
@@ -494,6 +503,7 @@ nlohmann::json ToJson(const PoseRefinement& r) {
         {"error_mean_deg", r.axis_error_mean_deg}}},
       {"jumps", {{"count", r.jumps}, {"max_m", r.jump_max_m}}},
       {"odometry_residual_mean_sigma", r.odometry_residual_mean},
+      {"yaw_rate_bias_deg_per_min", r.yaw_rate_bias_deg_per_min},
       {"optimizations", r.optimizations},
       {"correction",
        {{"max_m", r.max_correction_m},
@@ -567,6 +577,9 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
   match_options.exclusion_m = o.loop_exclusion_m;
   match_options.exclusion_rad = o.loop_exclusion_deg * kDegToRad;
   PoseGraph2d graph;
+  if (o.estimate_yaw_rate_bias)
+    graph.EnableYawRateBias(o.yaw_rate_bias_prior_deg_per_min * kDegToRad /
+                            60.0);
   PoseGraphOptions graph_options;
   graph_options.max_iterations = o.optimize_iterations;
   graph_options.robust_loss_scale = o.robust_loss_scale;
@@ -775,22 +788,28 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     // Across a relocalisation jump, the step the walk would have taken.
     const Pose2 odometry =
         prev.raw.Inverse() * (node.after_jump ? node.bridged : node.raw);
-    const Pose2 predicted = graph.pose(n - 1) * odometry;
-    graph.AddNode(predicted);
     const double step = odometry.translation().norm();
     const double widen_m = node.after_jump ? o.jump_sigma_m : 0.0;
     const double widen_deg = node.after_jump ? o.jump_sigma_deg : 0.0;
+    const PoseGraphConstraint step_constraint{
+        n - 1,
+        n,
+        odometry,
+        o.odometry_sigma_fraction * step + o.odometry_sigma_min_m + widen_m,
+        (o.odometry_sigma_deg_per_m * step + o.odometry_sigma_min_deg +
+         widen_deg) *
+            kDegToRad,
+        false,
+        true,
+        capture.frames()[static_cast<size_t>(node.first)].timestamp_s -
+            capture.frames()[static_cast<size_t>(prev.first)].timestamp_s};
+    // The prediction takes the odometry with the bias estimated so far.
+    const Pose2 predicted =
+        graph.pose(n - 1) * graph.Corrected(step_constraint);
+    graph.AddNode(predicted);
     odometry_constraints.push_back(
         static_cast<int>(graph.constraints().size()));
-    graph.AddConstraint(
-        {n - 1,
-         n,
-         odometry,
-         o.odometry_sigma_fraction * step + o.odometry_sigma_min_m + widen_m,
-         (o.odometry_sigma_deg_per_m * step + o.odometry_sigma_min_deg +
-          widen_deg) *
-             kDegToRad,
-         false});
+    graph.AddConstraint(step_constraint);
 
     // The structure axis, gated at the estimate (once the first nodes that
     // see one have settled it).
@@ -946,6 +965,7 @@ Result<PoseRefinement> RefinePoses(const capture::Capture& capture,
     }
     if (active > 0) out.axis_error_mean_deg /= active;
   }
+  out.yaw_rate_bias_deg_per_min = graph.yaw_rate_bias() * kRadToDeg * 60.0;
   for (int k : odometry_constraints)
     out.odometry_residual_mean += graph.Residual(k);
   if (!odometry_constraints.empty())

@@ -20,6 +20,15 @@
 // the first axis constraint), so the constraints agree among themselves
 // without fixing where the axis lies; node 0 still anchors the map frame.
 // They are robust (Cauchy, robust_loss_scale).
+//
+// A yaw-rate bias (EnableYawRateBias) is one more free parameter: the
+// odometry's heading drifts at a steady rate (a gyro bias the visual-inertial
+// filter has not fully estimated), so a constraint that spans dt_s seconds
+// of odometry measured its relative yaw high by bias · dt_s. Closures
+// observe the bias through the loops they close, and correcting it turns
+// back the heading drift of the walk before the first closure too, which no
+// closure reaches (without it the whole map keeps that turn). A Gaussian
+// prior (zero mean, prior σ) holds it until closures observe it.
 #pragma once
 
 #include <optional>
@@ -38,6 +47,10 @@ struct PoseGraphConstraint {
   // Inactive constraints stay in the graph but are left out of Optimize
   // (outlier rejection).
   bool active = true;
+  // Seconds of odometry the constraint spans (odometry constraints): with
+  // the yaw-rate bias enabled its yaw is corrected by bias · dt_s. 0 for
+  // scan matches and closures, which measure the heading itself.
+  double dt_s = 0;
 };
 
 struct AxisConstraint {
@@ -68,6 +81,14 @@ class PoseGraph2d {
   int AddNode(const Pose2& initial);
   void AddConstraint(const PoseGraphConstraint& c);
   void AddAxisConstraint(const AxisConstraint& c);
+  // Estimates the odometry's yaw-rate bias (rad/s) with the graph, its prior
+  // N(0, prior_sigma_rad_per_s²). Before the first call the bias is 0.
+  void EnableYawRateBias(double prior_sigma_rad_per_s);
+  bool yaw_rate_bias_enabled() const { return bias_prior_sigma_ > 0; }
+  // The estimate (rad/s), and a constraint's measured relative pose with its
+  // yaw corrected by it.
+  double yaw_rate_bias() const { return bias_; }
+  Pose2 Corrected(const PoseGraphConstraint& c) const;
 
   PoseGraphSummary Optimize(const PoseGraphOptions& options);
 
@@ -101,6 +122,8 @@ class PoseGraph2d {
   std::vector<PoseGraphConstraint> constraints_;
   std::vector<AxisConstraint> axis_constraints_;
   std::optional<double> axis_;
+  double bias_prior_sigma_ = 0;  // 0: no bias estimated
+  double bias_ = 0;
 };
 
 }  // namespace gist::map

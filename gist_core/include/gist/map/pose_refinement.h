@@ -183,6 +183,23 @@ struct PoseRefinementOptions {
   double match_sigma_deg = 1.0;
   double loop_sigma_m = 0.05;
   double loop_sigma_deg = 0.5;
+  // The odometry's yaw-rate bias estimated with the graph
+  // (PoseGraph2d::EnableYawRateBias): a steady heading drift, which the
+  // closures observe and whose correction also turns back the walk before
+  // the first closure (the turn the whole map otherwise keeps). Prior σ in
+  // °/min. Range (0, 60].
+  // Off by default. On the tuning capture (paper-grocery seed 11, default
+  // drift) the estimate is right (−0.53°/min against the simulated
+  // −0.51°/min; the odometry corrected by the true rate keeps its heading
+  // within 0.2° over the whole walk), but the map is no better: occupied IoU
+  // in the map's frame 0.643 → 0.594 (0.611 with a 5× stiffer odometry
+  // heading model, whose turn falls from +0.29° to −0.21°), aligned
+  // 0.685 → 0.683. With the heading right, the graph turns the headings to
+  // absorb the walk's translation drift instead, and what is left of the
+  // map-frame error is that translation (0.1–0.25 m on seed 11), which
+  // nothing in the scan observes.
+  bool estimate_yaw_rate_bias = false;
+  double yaw_rate_bias_prior_deg_per_min = 2.0;
   // Consistency passes after the walk: every loop_every_nodes-th node is
   // matched again against all the walk at least loop_min_separation_m away
   // from it (earlier and later), in a window of ±consistency_window_m (at
@@ -337,6 +354,8 @@ struct PoseRefinement {
   double loop_residual_max = 0;
   int loops_discounted = 0;
   double odometry_residual_mean = 0;
+  // The estimated yaw-rate bias (°/min; 0 when not estimated).
+  double yaw_rate_bias_deg_per_min = 0;
   // How far the refinement moved the frames: the largest and the final
   // frame's translation change (m) and yaw change (deg).
   double max_correction_m = 0;
