@@ -276,6 +276,12 @@ Result<std::string> ScoreMapAgainstTruth(
         {"yaw_deg", yaw * 180.0 / std::numbers::pi},
         {"floor_translation_m", {a.translation().x(), -a.translation().z()}}};
     doc["occupancy_aligned"] = std::move(aligned_score);
+    // The same graph moved by the alignment: aisle coverage and edges
+    // through shelving with the gauge removed.
+    doc["topology_aligned"] = metrics::ToJson(
+        metrics::ScoreTopology(metrics::MovedGraph(topology.graph, gauge),
+                               scene.aisle_graph,
+                               store.occupancy));
   }
   lap("store_and_geometry");
   std::string product_summary, zone_summary;

@@ -133,6 +133,18 @@ TopologyScore ScoreTopology(const topology::Graph& graph,
   return s;
 }
 
+topology::Graph MovedGraph(const topology::Graph& graph,
+                           const Eigen::Isometry3d& world_gauge) {
+  topology::Graph moved;
+  for (const topology::Node& n : graph.nodes()) {
+    const Eigen::Vector3d w =
+        world_gauge * Eigen::Vector3d(n.position_m.x(), 0, -n.position_m.y());
+    moved.AddNode({w.x(), -w.z()}, n.kind);
+  }
+  for (const topology::Edge& e : graph.edges()) moved.AddEdge(e.a, e.b);
+  return moved;
+}
+
 nlohmann::json ToJson(const TopologyScore& s) {
   return {
       {"coverage_tolerance_m", s.options.coverage_tolerance_m},

@@ -264,6 +264,8 @@ ReportTable MapQuality(const json& r) {
   add("Map coverage of the store", Pct(At(r, "occupancy.coverage")));
   add("Frames used", Count(At(r, "occupancy.frames_used")));
   add("Aisle-graph coverage", Pct(At(r, "topology.gt_aisle_coverage")));
+  add("Aisle-graph coverage, map frame aligned to the truth",
+      Pct(At(r, "topology.gt_aisle_coverage_aligned")));
   add("Coverage tolerance (m)", Num(At(r, "topology.coverage_tolerance_m"), 2));
   add("Graph nodes", Count(At(r, "topology.graph_nodes")));
   add("Graph edges", Count(At(r, "topology.graph_edges")));
@@ -271,6 +273,8 @@ ReportTable MapQuality(const json& r) {
   add("Spurious edges", Count(At(r, "topology.spurious_edges")));
   add("Edges through obstacles",
       Count(At(r, "topology.edges_through_obstacles")));
+  add("Edges through obstacles, map frame aligned to the truth",
+      Count(At(r, "topology.edges_through_obstacles_aligned")));
   return t;
 }
 

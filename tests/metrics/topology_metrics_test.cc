@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "common/cached_store.h"
 #include "gist/topology/topology_builder.h"
 
@@ -66,6 +68,39 @@ TEST(ScoreTopology, AnEdgeThroughAShelfIsCounted) {
       ScoreTopology(g, store.scene.aisle_graph, store.occupancy);
   EXPECT_EQ(s.edges_through_obstacles, 1);
   EXPECT_GT(s.obstacle_cells_crossed, 10);
+}
+
+TEST(MovedGraph, TurnsAndShiftsTheGraphOnTheFloorAndKeepsItsEdges) {
+  topology::Graph g;
+  const int a = g.AddNode({1, 0}, topology::NodeKind::kEndpoint);
+  const int b = g.AddNode({1, 2}, topology::NodeKind::kJunction);
+  g.AddEdge(a, b);
+  // A quarter turn about world +y takes world +x to −z, so map +x to +y;
+  // world (0.5, 0, −1) is map (0.5, 1).
+  Eigen::Isometry3d gauge = Eigen::Isometry3d::Identity();
+  gauge.linear() =
+      Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitY())
+          .toRotationMatrix();
+  gauge.translation() = Eigen::Vector3d(0.5, 0, -1);
+  const topology::Graph m = MovedGraph(g, gauge);
+  ASSERT_EQ(m.num_nodes(), 2);
+  ASSERT_EQ(m.num_edges(), 1);
+  EXPECT_TRUE(m.node(0).position_m.isApprox(Eigen::Vector2d(0.5, 2)));
+  EXPECT_TRUE(m.node(1).position_m.isApprox(Eigen::Vector2d(-1.5, 2)));
+  EXPECT_EQ(m.node(1).kind, topology::NodeKind::kJunction);
+  EXPECT_NEAR(m.edge(0).length_m, 2.0, 1e-12);
+  // The identity gauge moves nothing: the aligned score of a drift-free map
+  // is its score.
+  const auto& store = test_support::CachedStore("ci-small");
+  const topology::Graph& truth = TruthTopology("ci-small").graph;
+  const TopologyScore same =
+      ScoreTopology(truth, store.scene.aisle_graph, store.occupancy);
+  const TopologyScore moved =
+      ScoreTopology(MovedGraph(truth, Eigen::Isometry3d::Identity()),
+                    store.scene.aisle_graph,
+                    store.occupancy);
+  EXPECT_EQ(moved.coverage, same.coverage);
+  EXPECT_EQ(moved.edges_through_obstacles, same.edges_through_obstacles);
 }
 
 TEST(ScoreScenarios, VirtualNodesEndRoutesBesideTheProductInItsAisle) {

@@ -26,8 +26,8 @@ namespace gist::harness::bench {
 inline constexpr int kCacheVersion = 1;
 // The map stage's own: bumped when what the stage writes changes for the same
 // configuration (2: MAP/submission/, MAP/drift_walk/ and metrics.json
-// "tasks" for gist tasks and gist score).
-inline constexpr int kMapCacheVersion = 2;
+// "tasks" for gist tasks and gist score; 3: metrics.json "topology_aligned").
+inline constexpr int kMapCacheVersion = 3;
 
 // What the configuration is made of, as on bench's command line.
 struct ConfigRequest {

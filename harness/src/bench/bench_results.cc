@@ -348,6 +348,11 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"spurious_length_m", At(topo, "spurious_length_m")},
       {"edges_through_obstacles", At(topo, "edges_through_obstacles")},
       {"coverage_tolerance_m", At(topo, "coverage_tolerance_m")},
+      // The same graph moved by the trajectory's alignment to the truth
+      // (map_scoring.cc), as occupancy.iou_occupied_aligned.
+      {"gt_aisle_coverage_aligned", At(metrics, "topology_aligned.coverage")},
+      {"edges_through_obstacles_aligned",
+       At(metrics, "topology_aligned.edges_through_obstacles")},
   };
 
   // Pose refinement: what it did (map.json) and the trajectories' errors

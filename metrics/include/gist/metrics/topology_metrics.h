@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -51,6 +52,13 @@ TopologyScore ScoreTopology(const topology::Graph& graph,
                             const map::OccupancyGrid& truth_occupancy,
                             const TopologyScoreOptions& options = {});
 nlohmann::json ToJson(const TopologyScore& score);
+
+// The graph moved by a floor gauge — a rotation about world +y and a floor
+// translation, as the trajectory's alignment to the truth gives it — into
+// the truth's frame (map (x, y) is world (x, −z)): the graph scored with the
+// gauge of the walk's first pose removed.
+topology::Graph MovedGraph(const topology::Graph& graph,
+                           const Eigen::Isometry3d& world_gauge);
 
 // One of the paper's scenarios routed on the built graph from the entrance
 // to the ground-truth position of its product.
