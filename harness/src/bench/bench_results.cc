@@ -700,19 +700,25 @@ void LabelCalibrations(nlohmann::json& results) {
        {"kind", "tuned"},
        {"parameter", "map.pose_refinement"},
        {"calibrated_on",
-        "paper-grocery seeds 1 (drift-free capture) and 11, ci-small seeds 1 "
-        "and 3"},
+        "paper-grocery seeds 1 (drift-free capture), 2, 3 and 11, ci-small "
+        "seeds 1 and 3"},
        {"how",
         "the loop-closure exclusion (0.35 m), the relocalisation-jump "
-        "thresholds and the structure-axis prior (left off) were chosen on "
-        "these captures; seeds 2-5 of paper-grocery were held out"},
+        "thresholds and the structure-axis and yaw-rate-bias options (left "
+        "off) were chosen on paper-grocery seed 11 and ci-small seeds 1 and "
+        "3; local matching (on) on paper-grocery seeds 2 and 3 and its "
+        "overlap rule (local_min_overlap 0.3) on seeds 1, 2 and 11; seeds 4 "
+        "and 5 of paper-grocery were held out"},
        {"figures",
         {"occupancy.iou_occupied",
          "occupancy.iou_occupied_aligned",
          "topology.gt_aisle_coverage",
+         "topology.gt_aisle_coverage_aligned",
          "trajectory"}},
        {"in_sample",
         on({{"paper-grocery", 1},
+            {"paper-grocery", 2},
+            {"paper-grocery", 3},
             {"paper-grocery", 11},
             {"ci-small", 1},
             {"ci-small", 3}})}});
