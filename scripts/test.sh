@@ -9,11 +9,19 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 jobs=$(nproc)
+# Each phase's wall time, printed as the next begins (bash's SECONDS).
+phase_start=$SECONDS
+phase() {
+  echo "   (took $((SECONDS - phase_start)) s)"
+  phase_start=$SECONDS
+  echo "== $1"
+}
+echo "== install"
 
 bash scripts/install-deps.sh
 bash scripts/install-node-deps.sh
 
-echo "== release build (warnings as errors)"
+phase "release build (warnings as errors)"
 # One ctest test per GoogleTest suite (cmake/GistTestSuites.cmake): each suite
 # runs in one process, as `./binary` runs them all, so process start-up and
 # the shared fixtures (tests/common/cached_store.h) are paid per suite.
@@ -23,10 +31,10 @@ echo "== release build (warnings as errors)"
 cmake -S . -B build/ci -G Ninja -DCMAKE_BUILD_TYPE=Release -DGIST_WERROR=ON -DGIST_TEST_PER_SUITE=ON \
   -DGIST_PRECOMPILE_HEADERS=ON -DGIST_UNITY_TESTS=ON >/dev/null
 cmake --build build/ci -j "$jobs"
-echo "== tests"
+phase "tests"
 (cd build/ci && ctest -j "$jobs" --output-on-failure --timeout 900)
 
-echo "== unit tests under ASan + UBSan"
+phase "unit tests under ASan + UBSan"
 # -O1 with line tables only: all the sanitizers need for their reports, and a
 # faster build than -O2 with full debug info; every target a unity build.
 cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
@@ -41,6 +49,6 @@ cmake --build build/asan -j "$jobs" --target gist_unit_tests
   LSAN_OPTIONS=suppressions=$root/tests/lsan.supp \
   ctest -j "$jobs" -L unit --output-on-failure --timeout 900)
 
-echo "== formatting"
+phase "formatting"
 bash "$root/scripts/format.sh" --check
-echo "== all checks passed"
+phase "all checks passed in $SECONDS s"
