@@ -704,9 +704,10 @@ void LabelCalibrations(nlohmann::json& results) {
         "seeds 1 and 3"},
        {"how",
         "the loop-closure exclusion (0.35 m), the relocalisation-jump "
-        "thresholds and the structure-axis and yaw-rate-bias options (left "
-        "off) were chosen on paper-grocery seed 11 and ci-small seeds 1 and "
-        "3; local matching (on) on paper-grocery seeds 2 and 3 and its "
+        "thresholds and the structure-axis option (left off) were chosen on "
+        "paper-grocery seed 11 and ci-small seeds 1 and 3, the yaw-rate-bias "
+        "option (left off) on paper-grocery seed 11; local matching (on) on "
+        "paper-grocery seeds 2 and 3 and its "
         "overlap rule (local_min_overlap 0.3) on seeds 1, 2 and 11; seeds 4 "
         "and 5 of paper-grocery were held out"},
        {"figures",
