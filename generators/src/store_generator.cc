@@ -11,6 +11,7 @@
 
 #include "gist/common/json_reader.h"
 #include "gist/common/random.h"
+#include "gist/common/strings.h"
 #include "gist/io/atomic_file.h"
 #include "gist/scenes/embedded_data.h"
 #include "store_layout.h"
@@ -42,10 +43,20 @@ struct ProbeSpec {
   bool bottom_shelf = false;
   bool isolated = false;
 };
+// Scenarios drawn at random among the stocked products once the store is
+// stocked (a set's "draw"): the store is not fitted to them, unlike the
+// listed scenarios, whose targets are pinned where the route matches the
+// paper's distance and turns.
+struct ScenarioDraw {
+  int count = 0;                  // scenarios to draw; 0 = none
+  double min_distance_m = 2.0;    // of the ground-truth route from the entrance
+  double min_separation_m = 1.5;  // between two drawn targets' goals
+};
 struct ScenarioSet {
   double tolerance = 0.15;
   std::vector<ScenarioSpec> scenarios;
   std::vector<ProbeSpec> probes;
+  ScenarioDraw draw;
 };
 
 Status ReadPinned(JsonReader& r, PinnedProduct& p) {
@@ -81,11 +92,27 @@ Result<ScenarioSet> LoadScenarios(const std::string& name_or_path) {
   r.Optional("about", about);
   r.Optional("distance_tolerance", set.tolerance);
   nlohmann::json scenarios = nlohmann::json::array(),
-                 probes = nlohmann::json::array();
+                 probes = nlohmann::json::array(), draw = nlohmann::json();
   r.Optional("scenarios", scenarios);
   r.Optional("probes", probes);
+  r.Optional("draw", draw);
   if (auto s = r.Finish(); !s)
     return std::unexpected(s.error().WithContext(source));
+  if (!draw.is_null()) {
+    JsonReader d(draw, "draw");
+    d.Required("count", set.draw.count);
+    d.Optional("min_distance_m", set.draw.min_distance_m);
+    d.Optional("min_separation_m", set.draw.min_separation_m);
+    if (auto st = d.Finish(); !st)
+      return std::unexpected(st.error().WithContext(source));
+    if (set.draw.count < 0 || set.draw.count > 100 ||
+        !(set.draw.min_distance_m >= 0) || !(set.draw.min_separation_m >= 0))
+      return std::unexpected(
+          InvalidArgument("draw: count must be in [0, 100] and the distances "
+                          "≥ 0")
+              .error()
+              .WithContext(source));
+  }
   for (size_t i = 0; i < scenarios.size(); ++i) {
     JsonReader e(scenarios[i], "scenarios[" + std::to_string(i) + "]");
     ScenarioSpec s;
@@ -210,6 +237,7 @@ class Generator {
   void AssignZones();
   void Stock();
   void PlaceScenarios();
+  void DrawScenarios();
   void PlaceProbes();
   void AddClutter();
   void Rasterise();
@@ -924,6 +952,78 @@ void Generator::PlaceScenarios() {
   }
 }
 
+// Drawn scenarios: products stocked on a shelf at eye level (the level the
+// listed scenarios' targets are put on) whose SKU has this one run in the
+// store, so the target's name says where the route must end; the route is
+// the ground-truth route to the slot nearest the run's centre. Drawn from
+// their own random stream, so the rest of the store is as without them.
+void Generator::DrawScenarios() {
+  const ScenarioDraw& draw = scenario_set_.draw;
+  if (draw.count == 0) return;
+  std::map<std::string, int> runs;
+  for (const auto& p : scene_.placements) ++runs[p.sku_id];
+  std::map<std::string, int> fixture_index;
+  for (size_t f = 0; f < scene_.fixtures.size(); ++f)
+    fixture_index[scene_.fixtures[f].id] = static_cast<int>(f);
+  std::set<std::string> taken;
+  for (const auto& s : scene_.scenarios) taken.insert(s.sku_id);
+  // (placement, slot) pairs, in placement order.
+  std::vector<std::pair<int, int>> pool;
+  for (size_t i = 0; i < scene_.placements.size(); ++i) {
+    const scenes::Placement& p = scene_.placements[i];
+    if (runs[p.sku_id] != 1 || taken.contains(p.sku_id)) continue;
+    const auto f = fixture_index.find(p.fixture_id);
+    if (f == fixture_index.end()) continue;
+    const int levels =
+        static_cast<int>(scene_.fixtures[f->second].shelf_heights_m.size());
+    if (p.level != std::min(2, levels - 1)) continue;
+    const double centre = p.offset_m + p.width_m / 2;
+    int best = -1;
+    double best_gap = 1e18;
+    for (size_t k = 0; k < slots_.size(); ++k) {
+      const Unit& u = units_[slots_[k].unit];
+      if (u.kind != UnitKind::kShelf || u.fixture != f->second ||
+          u.face != p.face)
+        continue;
+      const double gap = std::abs(slots_[k].offset_m - centre);
+      if (gap < best_gap) {
+        best_gap = gap;
+        best = static_cast<int>(k);
+      }
+    }
+    if (best < 0 || best_gap > p.width_m / 2 ||
+        slots_[best].distance_m < draw.min_distance_m)
+      continue;
+    pool.emplace_back(static_cast<int>(i), best);
+  }
+  Rng r = rng_.Fork("drawn_scenarios");
+  r.Shuffle(pool);
+  int drawn = 0;
+  for (const auto& [pi, si] : pool) {
+    if (drawn == draw.count) break;
+    const Slot& slot = slots_[si];
+    const bool crowded = std::any_of(
+        scene_.scenarios.begin(), scene_.scenarios.end(), [&](const auto& o) {
+          return (o.goal_m - slot.goal_m).norm() < draw.min_separation_m;
+        });
+    if (crowded) continue;
+    const scenes::Placement& p = scene_.placements[pi];
+    const scenes::Sku* sku = out_.catalogue.Find(p.sku_id);
+    if (sku == nullptr) continue;
+    scenes::Scenario out;
+    out.id = StrFormat("d%02d", ++drawn);
+    out.target = sku->name;
+    out.sku_id = sku->id;
+    out.distance_m = slot.distance_m;
+    out.turns = slot.turns;
+    out.goal_m = slot.goal_m;
+    out.route_m = slot.route;
+    out.in_zone = p.zone == units_[slot.unit].zone;
+    out.drawn = true;
+    scene_.scenarios.push_back(std::move(out));
+  }
+}
+
 // Probe targets; the isolated ones (the paper's Ragi and Gud) go on the bottom
 // shelf of a unit far from any unit of their own zone.
 void Generator::PlaceProbes() {
@@ -1118,6 +1218,7 @@ Result<GeneratedStore> Generator::Run() {
   AssignZones();
   Stock();
   PlaceScenarios();
+  DrawScenarios();
   PlaceProbes();
   AddClutter();
   Rasterise();

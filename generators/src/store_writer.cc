@@ -25,13 +25,16 @@ std::string Fixed(double v, int digits) {
 
 std::string ScenariosCsv(const scenes::Scene& scene) {
   std::ostringstream os;
+  // drawn: picked at random after stocking (no paper reference; its
+  // paper_* columns are 0).
   os << "id,target,paper_distance_m,paper_turns,distance_m,turns,within_"
-        "tolerance,in_zone\n";
+        "tolerance,in_zone,drawn\n";
   for (const auto& s : scene.scenarios) {
     os << s.id << "," << Csv(s.target) << "," << Fixed(s.paper_distance_m, 1)
        << "," << s.paper_turns << "," << Fixed(s.distance_m, 2) << ","
        << s.turns << "," << (s.within_tolerance ? "true" : "false") << ","
-       << (s.in_zone ? "true" : "false") << "\n";
+       << (s.in_zone ? "true" : "false") << "," << (s.drawn ? "true" : "false")
+       << "\n";
   }
   return os.str();
 }

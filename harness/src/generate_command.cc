@@ -4,6 +4,7 @@
 
 #include "cli_flags.h"
 #include "commands.h"
+#include "gist/common/strings.h"
 #include "gist/generators/store_generator.h"
 #include "gist/io/atomic_file.h"
 
@@ -54,15 +55,27 @@ int RunGenerate(const GenerateArgs& args, CliContext& ctx) {
   ctx.StopStage();
 
   const auto& scene = store->scene;
-  int within = 0;
-  for (const auto& s : scene.scenarios) within += s.within_tolerance;
+  int within = 0, drawn = 0;
+  for (const auto& s : scene.scenarios) {
+    within += s.within_tolerance;
+    drawn += s.drawn;
+  }
+  // "scenarios 12/15 within tolerance" (of the paper's), "6 scenarios drawn".
+  std::string scenarios =
+      StrFormat("scenarios %d/%d within tolerance",
+                within,
+                static_cast<int>(scene.scenarios.size()) - drawn);
+  if (drawn == static_cast<int>(scene.scenarios.size()))
+    scenarios = StrFormat("%d scenarios drawn", drawn);
+  else if (drawn > 0)
+    scenarios += StrFormat(", %d drawn", drawn);
   const Eigen::Vector2d size = scene.max_m() - scene.min_m();
   char line[400];
   std::snprintf(
       line,
       sizeof line,
       "%s seed %llu: %.1f x %.1f m, %zu fixtures, %zu SKUs, %zu placements, "
-      "scenarios %d/%zu within tolerance, %.3f s → %s",
+      "%s, %.3f s → %s",
       scene.preset.c_str(),
       static_cast<unsigned long long>(scene.seed),
       size.x(),
@@ -70,8 +83,7 @@ int RunGenerate(const GenerateArgs& args, CliContext& ctx) {
       scene.fixtures.size(),
       store->catalogue.skus.size(),
       scene.placements.size(),
-      within,
-      scene.scenarios.size(),
+      scenarios.c_str(),
       store->generation_time_s,
       out.c_str());
   ctx.Info(line);

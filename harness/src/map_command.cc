@@ -19,6 +19,7 @@
 #include "gist/common/json_override.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/strings.h"
+#include "gist/generators/simulated_navcomposer.h"
 #include "gist/generators/simulated_sensors.h"
 #include "gist/io/atomic_file.h"
 #include "gist/map/occupancy_builder.h"
@@ -227,6 +228,8 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
       generators::ToJson(generators::SimulatedDetectorOptions{});
   config["simulated_labeler"] =
       generators::ToJson(generators::SimulatedLabelerOptions{});
+  config["simulated_navcomposer"] =
+      generators::ToJson(generators::SimulatedDescriberOptions{});
   if (!args.config.empty()) {
     auto file = ReadJsonFile(args.config);
     if (!file) return fail(file.error());
@@ -243,9 +246,16 @@ int RunMap(const MapArgs& args, CliContext& ctx) {
   // The simulated sensors are the harness's, not the core's parameters.
   nlohmann::json sensors = {
       {"simulated_detector", config["simulated_detector"]},
-      {"simulated_labeler", config["simulated_labeler"]}};
+      {"simulated_labeler", config["simulated_labeler"]},
+      {"simulated_navcomposer", config["simulated_navcomposer"]}};
   config.erase("simulated_detector");
   config.erase("simulated_labeler");
+  config.erase("simulated_navcomposer");
+  // Checked before the long stages (read again by the instruction scoring).
+  if (auto o = generators::SimulatedDescriberOptionsFromJson(
+          sensors["simulated_navcomposer"], "simulated_navcomposer");
+      !o)
+    return fail(o.error());
   auto params = bundle::MapParametersFromJson(
       config, args.config.empty() ? "map options" : args.config);
   if (!params) return fail(params.error());

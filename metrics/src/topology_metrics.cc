@@ -181,6 +181,7 @@ std::vector<ScenarioScore> ScoreScenarios(
     row.target = sc.target;
     row.paper_distance_m = sc.paper_distance_m;
     row.paper_turns = sc.paper_turns;
+    row.drawn = sc.drawn;
     row.truth_distance_m = sc.distance_m;
     row.truth_turns = sc.turns;
     row.goal_m = sc.goal_m;
@@ -254,12 +255,14 @@ ScenarioSummary Summarise(const std::vector<ScenarioScore>& rows) {
     s.max_reach_m = std::max(s.max_reach_m, r.reach_m);
     s.reach_within_0_5_m += r.reach_m <= 0.5;
     s.side_correct += r.side_correct;
-    s.turns_match_paper += r.turns == r.paper_turns;
-    if (r.paper_distance_m > 0 && std::abs(r.distance_m - r.paper_distance_m) <=
-                                      0.15 * r.paper_distance_m) {
+    const double reference_m =
+        r.drawn ? r.truth_distance_m : r.paper_distance_m;
+    s.turns_match_paper += r.turns == (r.drawn ? r.truth_turns : r.paper_turns);
+    if (reference_m > 0 &&
+        std::abs(r.distance_m - reference_m) <= 0.15 * reference_m) {
       ++s.distance_within_15pct;
     }
-    s.mean_abs_distance_error_m += std::abs(r.distance_m - r.paper_distance_m);
+    s.mean_abs_distance_error_m += std::abs(r.distance_m - reference_m);
   }
   if (s.routed > 0) {
     s.mean_reach_m /= s.routed;
@@ -275,6 +278,7 @@ nlohmann::json ToJson(const ScenarioScore& r) {
       {"target", r.target},
       {"paper_distance_m", r.paper_distance_m},
       {"paper_turns", r.paper_turns},
+      {"drawn", r.drawn},
       {"truth_distance_m", r.truth_distance_m},
       {"truth_turns", r.truth_turns},
       {"product_m", {r.product_m.x(), r.product_m.y()}},

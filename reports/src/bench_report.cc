@@ -143,17 +143,21 @@ ReportTable Headline(const json& r, const PaperFigures& paper) {
                 {"Figure", "Ours", "Paper"},
                 {}};
   const json sc = At(r, "scenarios");
+  const int scenario_count =
+      At(sc, "count").is_number() ? At(sc, "count").get<int>() : 0;
+  const bool all_drawn = scenario_count > 0 && At(sc, "drawn").is_number() &&
+                         At(sc, "drawn").get<int>() == scenario_count;
   t.rows.push_back(
-      {InSample(r, "scenario_fit")
+      {all_drawn ? "Scenarios within tolerance (turns equal, distance ±15 % "
+                   "of the store's true route; scenarios drawn at random)"
+       : InSample(r, "scenario_fit")
            ? "Scenarios within tolerance (turns equal, distance ±15 %; store "
              "fitted to the paper's table)"
            : "Scenarios within tolerance (turns equal, distance ±15 %)",
        StrFormat("%s of %s",
                  Num(At(sc, "within_tolerance")).c_str(),
                  Num(At(sc, "count")).c_str()),
-       At(sc, "count").is_number() && At(sc, "count").get<int>() > 0
-           ? "15 scenarios"
-           : kNone});
+       scenario_count > 0 && !all_drawn ? "15 scenarios" : kNone});
   t.rows.push_back({"Occupancy IoU (occupied)",
                     Num(At(r, "occupancy.iou_occupied")),
                     kNone});
@@ -191,10 +195,12 @@ std::optional<ReportTable> Scenarios(const json& r) {
   if (rows.empty()) return std::nullopt;
   ReportTable t{"scenarios",
                 "Navigation scenarios: paper vs ours",
-                "Paper: the distance and turns of the paper's scenario table. "
-                "Store: the ground-truth route on the generated store's aisle "
-                "graph. Ours: the route A* finds on the map built from the "
-                "capture, from the entrance. Within tolerance: " +
+                "Paper: the distance and turns of the paper's scenario table "
+                "(“—” for a scenario drawn at random among the stocked "
+                "products, d01…). Store: the ground-truth route on the "
+                "generated store's aisle graph. Ours: the route A* finds on "
+                "the map built from the capture, from the entrance. Within "
+                "tolerance: " +
                     Num(At(r, "scenarios.tolerance")) + ".",
                 {"Scenario",
                  "Target",

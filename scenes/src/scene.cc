@@ -45,18 +45,36 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(AisleGraph::Node, id, p_m, kind)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(AisleGraph::Edge, a, b, length_m)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(AisleGraph, nodes, edges)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Pose2, p_m, yaw_rad)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Scenario,
-                                   id,
-                                   target,
-                                   sku_id,
-                                   paper_distance_m,
-                                   paper_turns,
-                                   distance_m,
-                                   turns,
-                                   within_tolerance,
-                                   in_zone,
-                                   goal_m,
-                                   route_m)
+// By hand rather than by the macro: "drawn" is optional (scene.json files
+// written before it existed read as false); every other key is required.
+void to_json(nlohmann::json& j, const Scenario& s) {
+  j = {{"id", s.id},
+       {"target", s.target},
+       {"sku_id", s.sku_id},
+       {"paper_distance_m", s.paper_distance_m},
+       {"paper_turns", s.paper_turns},
+       {"distance_m", s.distance_m},
+       {"turns", s.turns},
+       {"within_tolerance", s.within_tolerance},
+       {"in_zone", s.in_zone},
+       {"drawn", s.drawn},
+       {"goal_m", s.goal_m},
+       {"route_m", s.route_m}};
+}
+void from_json(const nlohmann::json& j, Scenario& s) {
+  j.at("id").get_to(s.id);
+  j.at("target").get_to(s.target);
+  j.at("sku_id").get_to(s.sku_id);
+  j.at("paper_distance_m").get_to(s.paper_distance_m);
+  j.at("paper_turns").get_to(s.paper_turns);
+  j.at("distance_m").get_to(s.distance_m);
+  j.at("turns").get_to(s.turns);
+  j.at("within_tolerance").get_to(s.within_tolerance);
+  j.at("in_zone").get_to(s.in_zone);
+  s.drawn = j.contains("drawn") ? j.at("drawn").get<bool>() : false;
+  j.at("goal_m").get_to(s.goal_m);
+  j.at("route_m").get_to(s.route_m);
+}
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(
     Probe, target, sku_id, bottom_shelf, isolated)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Scene,

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -146,6 +148,72 @@ TEST(GenerateStore, PaperScenariosMatchTheirRoutes) {
     for (const auto& p : s.scene.placements) stocked |= p.sku_id == sc.sku_id;
     EXPECT_TRUE(stocked) << sc.target;
   }
+}
+
+// ci-small's scenarios are drawn after stocking from their own random
+// stream: the store is the one generated without them, each target is a
+// SKU with one run, at eye level, and its route is consistent.
+TEST(GenerateStore, DrawnScenariosLeaveTheStoreAsItWas) {
+  auto spec = LoadStoreSpec("ci-small");
+  ASSERT_TRUE(spec.has_value());
+  ASSERT_EQ(spec->scenarios, "drawn");
+  const GeneratedStore drawn = Small(1);
+  spec->scenarios = "";
+  auto plain = GenerateStore(*spec, 1);
+  ASSERT_TRUE(plain.has_value()) << plain.error().message;
+  ASSERT_TRUE(plain->scene.scenarios.empty());
+  scenes::Scene a = drawn.scene, b = plain->scene;
+  a.scenarios.clear();
+  a.spec = b.spec = nlohmann::json();
+  EXPECT_EQ(scenes::SceneToText(a), scenes::SceneToText(b));
+
+  const auto& scene = drawn.scene;
+  ASSERT_EQ(scene.scenarios.size(), 6u);
+  const Vector2d heading(std::cos(scene.entrance.yaw_rad),
+                         std::sin(scene.entrance.yaw_rad));
+  std::set<std::string> skus;
+  for (size_t i = 0; i < scene.scenarios.size(); ++i) {
+    const auto& sc = scene.scenarios[i];
+    EXPECT_TRUE(sc.drawn);
+    EXPECT_EQ(sc.paper_distance_m, 0.0);
+    EXPECT_EQ(sc.id, "d0" + std::to_string(i + 1));
+    EXPECT_TRUE(skus.insert(sc.sku_id).second) << sc.target;
+    EXPECT_GE(sc.distance_m, 2.0) << sc.id;
+    ASSERT_GE(sc.route_m.size(), 2u);
+    EXPECT_NEAR((sc.route_m.front() - scene.entrance.p_m).norm(), 0.0, 1e-3);
+    EXPECT_NEAR(PolylineLength(sc.route_m), sc.distance_m, 1e-6) << sc.id;
+    EXPECT_EQ(PolylineTurns(sc.route_m, heading), sc.turns) << sc.id;
+    int runs = 0;
+    for (const auto& p : scene.placements) {
+      if (p.sku_id != sc.sku_id) continue;
+      ++runs;
+      EXPECT_EQ(p.level, 2) << sc.target;
+      // The goal faces the run: within reach of its centre.
+      EXPECT_LT((p.position_m.head<2>() - sc.goal_m).norm(), 2.0) << sc.id;
+    }
+    EXPECT_EQ(runs, 1) << sc.target;
+    for (size_t j = 0; j < i; ++j)
+      EXPECT_GE((scene.scenarios[j].goal_m - sc.goal_m).norm(), 1.5);
+  }
+}
+
+TEST(GenerateStore, MalformedScenarioDrawIsANamedError) {
+  const std::string path =
+      ::testing::TempDir() + "/gist_bad_draw_scenarios.json";
+  {
+    std::ofstream f(path);
+    f << R"({"format_version": 1, "draw": {"count": -2}})";
+  }
+  auto spec = LoadStoreSpec("ci-small");
+  ASSERT_TRUE(spec.has_value());
+  spec->scenarios = path;
+  auto s = GenerateStore(*spec, 1);
+  ASSERT_FALSE(s.has_value());
+  EXPECT_NE(s.error().message.find(path), std::string::npos)
+      << s.error().message;
+  EXPECT_NE(s.error().message.find("count"), std::string::npos)
+      << s.error().message;
+  std::remove(path.c_str());
 }
 
 TEST(GenerateStore, IsolatedProbesSitOnTheBottomShelfAwayFromTheirZone) {

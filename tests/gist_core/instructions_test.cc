@@ -184,6 +184,28 @@ TEST(NavComposer, ActionFramesOnePerRunAndNoDistancesInTheText) {
       NavComposerOptionsFromJson({{"seed", -1}, {"x", 1}}, "navcomposer"));
 }
 
+TEST(NavComposer, TraceListsEachKeyFramesActionAndObjects) {
+  Fixture f;
+  NavComposerOptions o;
+  o.objects_per_frame = 1;
+  const auto frames = ActionFrames(f.route, o);
+  ASSERT_EQ(frames.size(), 5u);
+  std::vector<std::vector<SeenObject>> seen = {
+      {{"shelving unit", -0.6, 0.3, false}, {"shopping cart", 0.1, 0.2, false}},
+      {{"red crates", 0.5, 0.4, false}},
+      {{"yellow wall", 0.0, 0.5, false}},
+      {},
+      {{"Swad Blackeye Peas", 0.6, 0.1, true},
+       {"shelving unit", 0.5, 0.3, false}}};
+  EXPECT_EQ(NavComposerTrace(frames, seen, "Swad Blackeye Peas", o),
+            "Step 1: walk forward. Objects: shelving unit (on your left).\n"
+            "Step 2: walk forward. Objects: red crates (on your right).\n"
+            "Step 3: turn left. Objects: yellow wall (ahead).\n"
+            "Step 4: walk forward.\n"
+            "Step 5: stop. Objects: shelving unit (on your right). Target: "
+            "Swad Blackeye Peas (on your right).\n");
+}
+
 TEST(NavComposer, StatesTheTurnFromTheStartHeadingAsGistDoes) {
   // The first segment leaves east (0°): facing north (90°) the trace begins
   // with a right turn, as GIST's template says "Turn right and walk"; within

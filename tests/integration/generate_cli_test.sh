@@ -73,7 +73,7 @@ grep -q $'\r' "$work/stderr.txt" && fail "progress drawn while piped"
 "$gist" -q generate --preset paper-grocery --seed 1 --out "$work/paper" || fail "generate paper-grocery"
 rows=$(tail -n +2 "$work/paper/scenarios.csv" | wc -l)
 [ "$rows" -eq 15 ] || fail "scenarios.csv has $rows rows, want 15"
-bad=$(tail -n +2 "$work/paper/scenarios.csv" | awk -F, '$(NF-1) != "true"' | wc -l)
+bad=$(tail -n +2 "$work/paper/scenarios.csv" | awk -F, '$(NF-2) != "true"' | wc -l)
 [ "$bad" -eq 0 ] || fail "$bad scenarios outside tolerance for seed 1"
 
 # Bad specs.

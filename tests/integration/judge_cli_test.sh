@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `gist judge MAP --instructions FILE.json` on the ci-small fixture: a route
-# of one's own (ci-small places no scenarios) judged and followed per id, as a
-# table and as JSON keyed by the same ids, with the judge's and follower's
+# of one's own and one of ci-small's drawn scenarios (d01) judged and
+# followed per id, as a table and as JSON keyed by the same ids, with the judge's and follower's
 # versions; byte-identical between runs; errors name the file and the id.
 #   judge_cli_test.sh GIST MAP_DIR STORE_DIR
 set -uo pipefail
@@ -35,6 +35,7 @@ json.dump({
             "text": "Walk straight ahead for about 4 meters, then stop. The " + name + " is on your left."},
   "cardinal": {"from": [x, y], "to": name,
                "text": "Head north, then east. It is over there by the red crates."},
+  "drawn": {"scenario": "d01", "text": "Walk straight ahead and stop."},
 }, open(out, "w"))
 PY
 "$gist" -q judge "$map" --instructions "$work/in.json" --trials 20 >"$work/table.txt" ||
@@ -48,7 +49,7 @@ cmp -s "$work/a.json" "$work/b.json" || fail "judge --json differs between runs"
 python3 - "$work/a.json" <<'PY' || fail "judge --json content"
 import json, sys
 j = json.load(open(sys.argv[1]))
-assert sorted(j) == ["cardinal", "plain"], sorted(j)
+assert sorted(j) == ["cardinal", "drawn", "plain"], sorted(j)
 for k, v in j.items():
     assert v["judge_version"] == "judge_v2" and v["follower_version"] == "follower_v2", v
     for c in ("ego", "landmark", "cognitive", "safety", "universal"):

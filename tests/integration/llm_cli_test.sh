@@ -68,6 +68,22 @@ done
   fail "search --search llm"
 grep -q '"fake choice"' "$work/search.json" || fail "search answer: $(head -c 300 "$work/search.json")"
 
+# The instruction scoring with --instructions llm: the visual ablation's
+# writers and NavComposer's summariser answer through the server, and the
+# summariser's text is judged and followed as "navcomposer_llm" (ci-small's
+# drawn scenarios).
+"$gist" -q map "$work/cap" --out "$work/mi" --instructions llm "${llm[@]}" ||
+  fail "map --instructions llm"
+$python - "$work/mi/metrics.json" <<'PY' || fail "metrics.json llm_instructions"
+import json, sys
+ins = json.load(open(sys.argv[1]))["instructions"]
+llm = ins["llm_instructions"]
+assert llm["navcomposer_summarizer"] == "llm:fake-vlm/navcomposer_v1", llm["navcomposer_summarizer"]
+assert llm["navcomposer_llm"]["scenarios"] == ins["navcomposer"]["scenarios"] > 0, llm["navcomposer_llm"]
+texts = [r["navcomposer_llm"]["text"] for r in ins["scenarios"] if r["navcomposer"]["text"]]
+assert texts and all(t.startswith("Walk straight ahead") for t in texts), texts
+PY
+
 # The server gone: --llm-cache-only reproduces the map; a miss fails clearly.
 kill "$server_pid"
 wait "$server_pid" 2>/dev/null

@@ -36,7 +36,9 @@ pack = sys.argv[1]
 t = json.load(open(os.path.join(pack, "tasks.json")))
 assert t["format_version"] == 1 and t["store"]["preset"] == "ci-small", t["store"]
 assert "seed" not in t["store"], "the pack gives its store's seed away"
-assert {"mapping", "products", "search", "localization"} <= set(t["tasks"]), t["tasks"].keys()
+assert {"mapping", "products", "search", "localization", "instructions"} <= set(t["tasks"]), t["tasks"].keys()
+sc = json.load(open(os.path.join(pack, "instructions/scenarios.json")))
+assert len(sc) == 6 and all(x["id"].startswith("d") for x in sc), sc
 q = json.load(open(os.path.join(pack, "search/queries.json")))
 assert q and all(set(x) == {"id", "text"} for x in q), "queries carry more than id and text"
 frames = len(os.listdir(os.path.join(pack, "localization/walk/depth")))
@@ -53,7 +55,8 @@ import json, sys
 rows = json.load(open(sys.argv[1]))["rows"]
 a, b = (json.dumps(r["grade"], sort_keys=True) for r in rows[:2])
 assert a == b, "GIST (bench) and the converted submission differ"
-assert rows[1]["grade"]["covered"] == ["mapping", "products", "search", "localization"], rows[1]["grade"]["covered"]
+# ci-small's six drawn scenarios: the instruction task is graded too.
+assert rows[1]["grade"]["covered"] == ["mapping", "products", "search", "localization", "instructions"], rows[1]["grade"]["covered"]
 PY
 
 # The baseline: our own geometry-only map of the pack's capture (no ground
@@ -70,7 +73,7 @@ python3 - "$work/sc/score.json" <<'PY' || fail "baseline figures"
 import json, sys
 rows = json.load(open(sys.argv[1]))["rows"]
 gist, base = rows[0]["grade"], rows[2]["grade"]
-assert base["missing"] == ["products", "search", "instructions"], base["missing"]
+assert base["missing"] == ["products", "search"], base["missing"]
 # The same geometric pipeline on the pack's capture builds the same map.
 assert base["mapping"]["occupancy"]["occupied"]["iou"] == gist["mapping"]["occupancy"]["occupied"]["iou"]
 assert base["localization"]["top1_m"] > gist["localization"]["top1_m"], "random poses beat GIST"

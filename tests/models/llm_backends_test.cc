@@ -6,6 +6,7 @@
 #include "gist/models/llm_instructions.h"
 #include "gist/models/llm_judge.h"
 #include "gist/models/llm_labeler.h"
+#include "gist/models/llm_navcomposer.h"
 #include "gist/models/llm_search.h"
 #include "gist/models/llm_zones.h"
 #include "gist/models/prompt.h"
@@ -39,8 +40,12 @@ LoopbackServer::Handler Always(std::string content) {
 }
 
 TEST(Prompts, EveryShippedPromptLoadsWithItsVersion) {
-  for (const char* f :
-       {"labeler_v1", "zones_v1", "search_v1", "instructions_v1", "judge_v1"}) {
+  for (const char* f : {"labeler_v1",
+                        "zones_v1",
+                        "search_v1",
+                        "instructions_v1",
+                        "judge_v1",
+                        "navcomposer_v1"}) {
     auto p = LoadPrompt(f);
     ASSERT_TRUE(p) << p.error().message;
     EXPECT_EQ(p->version, 1) << f;
@@ -263,6 +268,39 @@ TEST(LlmLanguageModel, SendsSegmentsLandmarksAndTheAnnotatedImage) {
   const json body = json::parse(server.received()[0].body);
   EXPECT_EQ(body["messages"][1]["content"].size(), 2u);  // text + image
   EXPECT_EQ(writer.cardinal_replies(), 0);
+}
+
+TEST(LlmNavComposerSummarizer, SendsTheTraceAndTheTargetOnly) {
+  LoopbackServer server(Always(
+      R"({"instructions": "Walk past the cart and turn right; the Ghee is on your right."})"));
+  auto client = ClientFor(server);
+  LlmNavComposerSummarizer s(client.get());
+  EXPECT_EQ(s.name(), "llm:test-vlm/navcomposer_v1");
+  const std::string trace =
+      "Step 1: walk forward. Objects: shopping cart (on your left).\n"
+      "Step 2: stop. Target: Ghee (on your right).\n";
+  auto text = s.Summarize(trace, "Ghee");
+  ASSERT_TRUE(text) << text.error().message;
+  EXPECT_EQ(*text,
+            "Walk past the cart and turn right; the Ghee is on your right.");
+  const std::string user = UserText(server.received()[0].body);
+  EXPECT_NE(user.find(trace), std::string::npos) << user;
+  EXPECT_NE(user.find("looking for: Ghee."), std::string::npos) << user;
+  // No map image: NavComposer has none.
+  const json body = json::parse(server.received()[0].body);
+  EXPECT_EQ(body["messages"][1]["content"].size(), 1u);
+}
+
+TEST(LlmNavComposerSummarizer, AMalformedReplyIsAParseErrorNamingThePrompt) {
+  LoopbackServer server(Always(R"({"text": "Go."})"));
+  auto client = ClientFor(server);
+  LlmNavComposerSummarizer s(client.get());
+  auto text = s.Summarize("Step 1: stop.\n", "Ghee");
+  ASSERT_FALSE(text);
+  EXPECT_EQ(text.error().code, ErrorCode::kParse);
+  EXPECT_NE(text.error().message.find("navcomposer_v1"), std::string::npos)
+      << text.error().message;
+  EXPECT_FALSE(s.Summarize("", "Ghee"));
 }
 
 TEST(LlmLanguageModel, VisualAblationsChangeImageAndText) {

@@ -192,4 +192,35 @@ std::string ComposeNavComposer(const std::vector<ActionFrame>& frames,
   return text;
 }
 
+std::string NavComposerTrace(const std::vector<ActionFrame>& frames,
+                             const std::vector<std::vector<SeenObject>>& seen,
+                             const std::string& target,
+                             const NavComposerOptions& options) {
+  std::string trace;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    std::vector<std::string> objects;
+    std::string target_seen;
+    if (i < seen.size()) {
+      for (const SeenObject& o : seen[i]) {
+        if (o.is_target) {
+          if (target_seen.empty())
+            target_seen = target + " (" + SideOf(o.image_x) + ")";
+          continue;
+        }
+        if (static_cast<int>(objects.size()) < options.objects_per_frame)
+          objects.push_back(o.phrase + " (" + SideOf(o.image_x) + ")");
+      }
+    }
+    trace += StrFormat("Step %zu: %s.",
+                       i + 1,
+                       std::string(NavActionName(frames[i].action)).c_str());
+    for (size_t k = 0; k < objects.size(); ++k)
+      trace += (k == 0 ? " Objects: " : ", ") + objects[k];
+    if (!objects.empty()) trace += ".";
+    if (!target_seen.empty()) trace += " Target: " + target_seen + ".";
+    trace += "\n";
+  }
+  return trace;
+}
+
 }  // namespace gist::instructions

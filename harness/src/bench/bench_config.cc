@@ -6,6 +6,7 @@
 #include "gist/bundle/map_bundle.h"
 #include "gist/common/json_override.h"
 #include "gist/common/json_reader.h"
+#include "gist/generators/simulated_navcomposer.h"
 #include "gist/generators/simulated_sensors.h"
 #include "gist/generators/store_generator.h"
 
@@ -47,6 +48,8 @@ Result<BenchConfig> ResolveBenchConfig(const ConfigRequest& args) {
       generators::ToJson(generators::SimulatedDetectorOptions{});
   map["simulated_labeler"] =
       generators::ToJson(generators::SimulatedLabelerOptions{});
+  map["simulated_navcomposer"] =
+      generators::ToJson(generators::SimulatedDescriberOptions{});
   c.doc = {{"generate", generators::ToJson(preset)},
            {"render", generators::ToJson(generators::RenderOptions{})},
            {"map", std::move(map)}};
@@ -98,13 +101,17 @@ Result<BenchConfig> ResolveBenchConfig(const ConfigRequest& args) {
   json core = c.doc["map"];
   const json detector = core["simulated_detector"];
   const json labeler = core["simulated_labeler"];
+  const json navcomposer = core["simulated_navcomposer"];
   core.erase("simulated_detector");
   core.erase("simulated_labeler");
+  core.erase("simulated_navcomposer");
   GIST_RETURN_IF_ERROR(bundle::MapParametersFromJson(core, "map options"));
   GIST_RETURN_IF_ERROR(generators::SimulatedDetectorOptionsFromJson(
       detector, "simulated_detector"));
   GIST_RETURN_IF_ERROR(generators::SimulatedLabelerOptionsFromJson(
       labeler, "simulated_labeler"));
+  GIST_RETURN_IF_ERROR(generators::SimulatedDescriberOptionsFromJson(
+      navcomposer, "simulated_navcomposer"));
   return c;
 }
 

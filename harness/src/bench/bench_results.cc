@@ -397,39 +397,48 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
   if (!rows.is_array())
     return ParseError(metrics_path.string() + ": no scenarios.rows");
   json scene_scenarios = At(scene, "scenarios");
-  int within = 0, truth_within = 0, routed = 0;
+  int within = 0, truth_within = 0, routed = 0, drawn = 0;
   std::vector<double> reach, reach_nv;
   json out_rows = json::array();
   for (const json& row : rows) {
     const bool ok = row.value("status", "") == "ok";
     const double paper_d = row.value("paper_distance_m", 0.0);
     const double d = row.value("distance_m", 0.0);
+    // The reference: the paper's table, or the ground-truth route for a
+    // scenario drawn at random (no paper figure).
+    const bool is_drawn = row.value("drawn", false);
+    const double reference_d =
+        is_drawn ? row.value("truth_distance_m", 0.0) : paper_d;
+    const int reference_turns =
+        is_drawn ? row.value("truth_turns", -2) : row.value("paper_turns", -2);
     const bool in_tol =
-        ok && row.value("turns", -1) == row.value("paper_turns", -2) &&
-        paper_d > 0 &&
-        std::abs(d - paper_d) <= kScenarioDistanceTolerance * paper_d;
+        ok && row.value("turns", -1) == reference_turns && reference_d > 0 &&
+        std::abs(d - reference_d) <= kScenarioDistanceTolerance * reference_d;
     within += in_tol;
+    drawn += is_drawn;
     routed += ok;
     if (ok) reach.push_back(row.value("reach_m", 0.0));
     if (row.value("status_no_virtual", "") == "ok")
       reach_nv.push_back(row.value("reach_no_virtual_m", 0.0));
-    json o = {{"id", row.value("id", "")},
-              {"target", row.value("target", "")},
-              {"paper_distance_m", paper_d},
-              {"paper_turns", row.value("paper_turns", 0)},
-              {"truth_distance_m", row.value("truth_distance_m", 0.0)},
-              {"truth_turns", row.value("truth_turns", 0)},
-              {"status", row.value("status", "")},
-              {"distance_m", ok ? json(d) : json()},
-              {"turns", ok ? json(row.value("turns", 0)) : json()},
-              {"within_tolerance", in_tol},
-              {"reach_m", ok ? json(row.value("reach_m", 0.0)) : json()},
-              {"status_no_virtual", row.value("status_no_virtual", "")},
-              {"reach_no_virtual_m",
-               row.value("status_no_virtual", "") == "ok"
-                   ? json(row.value("reach_no_virtual_m", 0.0))
-                   : json()},
-              {"side_correct", row.value("side_correct", false)}};
+    json o = {
+        {"id", row.value("id", "")},
+        {"target", row.value("target", "")},
+        {"drawn", is_drawn},
+        {"paper_distance_m", is_drawn ? json() : json(paper_d)},
+        {"paper_turns", is_drawn ? json() : json(row.value("paper_turns", 0))},
+        {"truth_distance_m", row.value("truth_distance_m", 0.0)},
+        {"truth_turns", row.value("truth_turns", 0)},
+        {"status", row.value("status", "")},
+        {"distance_m", ok ? json(d) : json()},
+        {"turns", ok ? json(row.value("turns", 0)) : json()},
+        {"within_tolerance", in_tol},
+        {"reach_m", ok ? json(row.value("reach_m", 0.0)) : json()},
+        {"status_no_virtual", row.value("status_no_virtual", "")},
+        {"reach_no_virtual_m",
+         row.value("status_no_virtual", "") == "ok"
+             ? json(row.value("reach_no_virtual_m", 0.0))
+             : json()},
+        {"side_correct", row.value("side_correct", false)}};
     out_rows.push_back(std::move(o));
   }
   if (scene_scenarios.is_array()) {
@@ -438,6 +447,7 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
   }
   r["scenarios"] = {
       {"count", rows.size()},
+      {"drawn", drawn},
       {"within_tolerance", within},
       {"routed", routed},
       {"turns_match_paper", At(metrics, "scenarios.summary.turns_match_paper")},
@@ -450,8 +460,13 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
       {"side_correct", At(metrics, "scenarios.summary.side_correct")},
       {"truth_within_tolerance", truth_within},
       {"tolerance",
-       StrFormat("turns equal and distance within %.0f %% of the paper's",
-                 100 * kScenarioDistanceTolerance)},
+       drawn == 0 ? StrFormat("turns equal and distance within %.0f %% of "
+                              "the paper's",
+                              100 * kScenarioDistanceTolerance)
+                  : StrFormat("turns equal and distance within %.0f %% of "
+                              "the reference (the paper's; for a scenario "
+                              "drawn at random, the store's true route)",
+                              100 * kScenarioDistanceTolerance)},
       {"rows", std::move(out_rows)}};
   r["reach"] = {
       {"virtual_median_m", Median(reach)},
@@ -643,8 +658,14 @@ void LabelCalibrations(nlohmann::json& results) {
            "keyframes.labeler_calls"}},
          {"in_sample", is_default && on({{"paper-grocery", 1}})}});
   }
-  const bool has_scenarios = At(results, "scenarios.count").is_number() &&
-                             At(results, "scenarios.count").get<int>() > 0;
+  // Fitted only where a listed (paper) scenario exists: drawn ones are
+  // picked after stocking and the store is not built to them.
+  const auto count_of = [&](const char* key) {
+    const json v = At(results, key);
+    return v.is_number() ? v.get<int>() : 0;
+  };
+  const bool has_scenarios =
+      count_of("scenarios.count") > count_of("scenarios.drawn");
   list.push_back(
       {{"id", "scenario_fit"},
        {"kind", "fitted"},

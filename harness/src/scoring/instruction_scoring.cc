@@ -33,6 +33,7 @@
 #include "gist/metrics/judge_validity.h"
 #include "gist/models/llm_instructions.h"
 #include "gist/models/llm_judge.h"
+#include "gist/models/llm_navcomposer.h"
 #include "scoring/evaluators.h"
 
 namespace gist::harness {
@@ -130,12 +131,20 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
 
   // The simulated VLM renders the store: made only when there is a route
   // to describe (ci-small has no scenarios).
+  // Its salience weights are assumptions (simulated_navcomposer.h): the map
+  // configuration's "simulated_navcomposer" section sets them, so that a
+  // sweep (scenes/data/sweeps/navcomposer-salience.json) shows how much the
+  // baseline's scores depend on them.
   std::unique_ptr<generators::SimulatedFrameDescriber> describer;
   if (!scene.scenarios.empty() || !scene.probes.empty()) {
     GIST_ASSIGN_OR_RETURN(
-        describer,
-        generators::SimulatedFrameDescriber::Create(
-            scene, catalogue, generators::SimulatedDescriberOptions{}));
+        const generators::SimulatedDescriberOptions vlm_options,
+        generators::SimulatedDescriberOptionsFromJson(
+            ctx.sensors.value("simulated_navcomposer", json::object()),
+            "simulated_navcomposer"));
+    GIST_ASSIGN_OR_RETURN(describer,
+                          generators::SimulatedFrameDescriber::Create(
+                              scene, catalogue, vlm_options));
   }
   const instructions::NavComposerOptions nav_options;
 
@@ -158,12 +167,17 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
 
   // The llm writers (the paper's visual ablation) and judge, when asked.
   std::vector<std::unique_ptr<models::LlmLanguageModel>> llm_writers;
+  // NavComposer's own summariser step (an LLM over its key-frame trace),
+  // scored as "navcomposer_llm" beside the composer's offline text.
+  std::unique_ptr<models::LlmNavComposerSummarizer> llm_summarizer;
   std::unique_ptr<models::LlmJudge> llm_judge;
   json llm_failures = json::array();
   if (ctx.llm.client && ctx.llm.instructions) {
     for (models::VisualInput v : kVisualInputs)
       llm_writers.push_back(std::make_unique<models::LlmLanguageModel>(
           ctx.llm.client, ctx.built, &ctx.topology->graph, v));
+    llm_summarizer =
+        std::make_unique<models::LlmNavComposerSummarizer>(ctx.llm.client);
   }
   if (ctx.llm.client && ctx.llm.judge)
     llm_judge = std::make_unique<models::LlmJudge>(ctx.llm.client);
@@ -186,8 +200,10 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                           "no_distances",
                           "no_chunking"})
       texts[m] = "";
-    if (with_llm)
+    if (with_llm) {
       for (const auto& w : llm_writers) texts[llm_key(*w)] = "";
+      if (llm_summarizer) texts["navcomposer_llm"] = "";
+    }
     auto target =
         instructions::FindRouteTarget(view, query, scene.entrance.p_m);
     if (!target) {
@@ -219,6 +235,21 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
     GIST_ASSIGN_OR_RETURN(auto seen, describer->Describe(frames, target->name));
     texts["navcomposer"] = instructions::ComposeNavComposer(
         frames, seen, target->name, nav_options);
+    if (with_llm && llm_summarizer) {
+      auto text = llm_summarizer->Summarize(
+          instructions::NavComposerTrace(
+              frames, seen, target->name, nav_options),
+          target->name);
+      if (!text && text.error().code != ErrorCode::kParse)
+        return std::unexpected(text.error());
+      if (text) {
+        texts["navcomposer_llm"] = *text;
+      } else {
+        llm_failures.push_back({{"target", query},
+                                {"method", "navcomposer_llm"},
+                                {"failure", text.error().message}});
+      }
+    }
     for (const auto& w : llm_writers) {
       if (!with_llm) break;
       auto text = w->Write(prep.prompt);
@@ -483,10 +514,14 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
       llm[k.substr(4)] = by_method[k].ToJson(k);
       cardinal += w->cardinal_replies();
     }
-    out["llm_instructions"] = {{"writer", llm_writers.front()->name()},
-                               {"visual_ablation", llm},
-                               {"cardinal_replies", cardinal},
-                               {"failures", llm_failures}};
+    out["llm_instructions"] = {
+        {"writer", llm_writers.front()->name()},
+        {"visual_ablation", llm},
+        {"navcomposer_summarizer", llm_summarizer->name()},
+        {"navcomposer_llm",
+         by_method["navcomposer_llm"].ToJson("navcomposer_llm")},
+        {"cardinal_replies", cardinal},
+        {"failures", llm_failures}};
   }
   if (llm_judge) {
     json by;

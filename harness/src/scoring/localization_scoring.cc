@@ -29,6 +29,7 @@
 #include <numbers>
 
 #include "backends.h"
+#include "gist/bundle/map_bundle.h"
 #include "gist/common/json_reader.h"
 #include "gist/common/parallel.h"
 #include "gist/common/strings.h"
@@ -181,8 +182,16 @@ Result<nlohmann::json> ScoreLocalization(const ScoringContext& ctx) {
     eval.many_frames = eval.small_many_frames;
     eval.walk.frames = eval.small_walk_frames;
   }
-  const auto& products = ctx.semantic->products.products;
-  const map::OccupancyGrid& built = *ctx.built;
+  // The map as the bundle holds it (occupancy.pgm and .yaml, map.json's
+  // products): what `gist localize` and `gist serve` read. So the
+  // localizer scored is the one a user gets, and the posemap.bin cached
+  // here is current for them (built from the in-memory grid, whose origin
+  // differs from the YAML's in the last bit, it was rebuilt by the first
+  // `gist localize`).
+  GIST_ASSIGN_OR_RETURN(const bundle::LoadedMap bundle_map,
+                        bundle::ReadMapBundle(ctx.out_dir));
+  const auto& products = bundle_map.products;
+  const map::OccupancyGrid& built = bundle_map.grid;
 
   // The pose map, cached in the bundle for gist localize.
   localize::HashedTfIdfEncoder encoder(eval.localizer.encoder);

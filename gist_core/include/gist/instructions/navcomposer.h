@@ -101,4 +101,35 @@ std::string ComposeNavComposer(const std::vector<ActionFrame>& frames,
                                const std::string& target,
                                const NavComposerOptions& options);
 
+// NavComposer's own last step is an LLM that summarises the per-key-frame
+// list of "action. scene. object." into the instruction
+// (speaker/navcomposer.py). The list, one line per key frame, the objects
+// most salient first with where they are in the image (the same objects
+// ComposeNavComposer names: options.objects_per_frame, the target apart):
+//
+//   Step 1: walk forward. Objects: shopping cart (on your left), shelving
+//   unit (ahead).
+//   Step 2: turn right. Objects: red crates (ahead).
+//   Step 3: stop. Objects: shelving unit (ahead). Target: Swad Blackeye Peas
+//   (on your right).
+std::string NavComposerTrace(const std::vector<ActionFrame>& frames,
+                             const std::vector<std::vector<SeenObject>>& seen,
+                             const std::string& target,
+                             const NavComposerOptions& options);
+
+// The summariser: a language model that turns the trace into one
+// instruction. Optional: without one the composer's text above is the
+// baseline's (the offline default); `gist bench --llm` adds an LLM
+// summariser's text as the method "navcomposer_llm"
+// (models/llm_navcomposer.h).
+class NavComposerSummarizer {
+ public:
+  virtual ~NavComposerSummarizer() = default;
+  virtual std::string name() const = 0;  // "llm:<model>/navcomposer_v1"
+  // Deterministic for equal inputs. A reply that does not parse is a
+  // ParseError (the caller records it; never a stand-in text).
+  virtual Result<std::string> Summarize(const std::string& trace,
+                                        const std::string& target) const = 0;
+};
+
 }  // namespace gist::instructions

@@ -60,13 +60,16 @@ nlohmann::json ToJson(const TopologyScore& score);
 topology::Graph MovedGraph(const topology::Graph& graph,
                            const Eigen::Isometry3d& world_gauge);
 
-// One of the paper's scenarios routed on the built graph from the entrance
+// One of the scene's scenarios routed on the built graph from the entrance
 // to the ground-truth position of its product.
 struct ScenarioScore {
   std::string id;      // "s01"
   std::string target;  // "Laxmi Chana Dal"
   double paper_distance_m = 0.0;
   int paper_turns = 0;
+  // Drawn at random after stocking (scenes::Scenario::drawn): no paper
+  // reference, so the summary holds the route to the truth's instead.
+  bool drawn = false;
   double truth_distance_m = 0.0;  // the generator's aisle-graph route
   int truth_turns = 0;
   Eigen::Vector2d product_m = Eigen::Vector2d::Zero();  // front of its run
@@ -108,10 +111,13 @@ struct ScenarioSummary {
   double max_reach_no_virtual_m = 0.0;
   int reach_within_0_5_m = 0;  // the paper's 0.1–0.5 m claim
   int side_correct = 0;
+  // Against the reference: the paper's table, or for a drawn scenario the
+  // ground-truth route (the keys keep the paper's name).
   int turns_match_paper = 0;
-  // |distance − paper| / paper ≤ 15 %, the generator's own tolerance.
+  // |distance − reference| / reference ≤ 15 %, the generator's own
+  // tolerance.
   int distance_within_15pct = 0;
-  double mean_abs_distance_error_m = 0.0;  // vs the paper's table
+  double mean_abs_distance_error_m = 0.0;  // vs the reference
 };
 ScenarioSummary Summarise(const std::vector<ScenarioScore>& rows);
 

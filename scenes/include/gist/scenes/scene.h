@@ -127,6 +127,12 @@ struct Scenario {
   int turns = 0;
   bool within_tolerance = false;
   bool in_zone = true;  // placed within its category's zone
+  // Drawn at random among the stocked products after stocking (a scenario
+  // set's "draw"), so the store was not fitted to it: there is no paper
+  // reference (paper_distance_m and paper_turns are 0), and the reference a
+  // map's route is held to is the ground-truth route (distance_m, turns).
+  // Absent in scene.json before this field existed: false.
+  bool drawn = false;
   Eigen::Vector2d goal_m = Eigen::Vector2d::Zero();  // where a shopper stands
   std::vector<Eigen::Vector2d> route_m;  // entrance → goal polyline
 };
