@@ -102,7 +102,7 @@ Result<GoldInstruction> ReadEntry(
   if (!e.is_object()) return ParseError(where + ": must be an object");
   GoldInstruction g;
   std::vector<std::string> directions, distances;
-  json landmarks;
+  json counts, landmarks;
   JsonReader r(e, where);
   r.Required("id", g.id);
   r.Required("style", g.style);
@@ -110,7 +110,7 @@ Result<GoldInstruction> ReadEntry(
   r.Required("text", g.text);
   r.Required("directions", directions);
   r.Required("distances", distances);
-  r.Required("counts", g.counts);
+  r.Required("counts", counts);
   r.Required("landmarks", landmarks);
   r.Required("stop", g.stop);
   r.Required("stop_side", g.stop_side);
@@ -147,10 +147,18 @@ Result<GoldInstruction> ReadEntry(
                     distances[i].c_str()));
     g.distances.push_back(*d);
   }
-  for (size_t i = 0; i < g.counts.size(); ++i)
-    if (g.counts[i] < 1)
-      return ParseError(StrFormat(
-          "%s.counts[%zu] = %d: must be >= 1", where.c_str(), i, g.counts[i]));
+  if (!counts.is_array())
+    return ParseError(where + ".counts: must be an array");
+  for (size_t i = 0; i < counts.size(); ++i) {
+    if (!counts[i].is_number_integer() || counts[i].get<int64_t>() < 1)
+      return ParseError(
+          StrFormat("%s.counts[%zu] = %s: must be an integer "
+                    ">= 1",
+                    where.c_str(),
+                    i,
+                    counts[i].dump().c_str()));
+    g.counts.push_back(counts[i].get<int>());
+  }
   if (!landmarks.is_array())
     return ParseError(where + ".landmarks: must be an array");
   const std::string text = LowerAscii(g.text);

@@ -46,4 +46,15 @@ struct TruthWorld {
   }
 };
 
+// The shipped judge config alone, loaded once, for tests that need no store
+// (GIST_CHECKs the load: a fixture, not input).
+inline const metrics::JudgeConfig& ShippedJudgeConfig() {
+  static const metrics::JudgeConfig* c = [] {
+    auto r = metrics::JudgeConfig::Load(metrics::JudgeConfig::DefaultPath());
+    GIST_CHECK(r.has_value(), r.has_value() ? "" : r.error().message);
+    return new metrics::JudgeConfig(*std::move(r));
+  }();
+  return *c;
+}
+
 }  // namespace gist::test_support

@@ -37,15 +37,6 @@ RewriteContent ReadContent(const std::string& text, const JudgeConfig& cfg) {
   return c;
 }
 
-const JudgeConfig& ShippedConfig() {
-  static const JudgeConfig* c = [] {
-    auto r = JudgeConfig::Load(JudgeConfig::DefaultPath());
-    GIST_CHECK(r.has_value(), "judge config");
-    return new JudgeConfig(*r);
-  }();
-  return *c;
-}
-
 TEST(RewriteGistStyles, KeepsEveryTurnDistanceLandmarkAndTheEnd) {
   // GIST's template forms (gist_core/src/instructions/instructions.cc),
   // both endings.
@@ -61,13 +52,15 @@ TEST(RewriteGistStyles, KeepsEveryTurnDistanceLandmarkAndTheEnd) {
                     "about 1 meter. Then stop. The Aachi Biryani Masala "
                     "should be in the Spices & masalas section, on your "
                     "left.")}) {
-    const RewriteContent want = ReadContent(gist, ShippedConfig());
+    const RewriteContent want =
+        ReadContent(gist, test_support::ShippedJudgeConfig());
     const std::vector<StyleRewrite> rw = RewriteGistStyles(gist);
     ASSERT_EQ(rw.size(), 2u);
     for (const StyleRewrite& r : rw) {
       EXPECT_EQ(r.rewritten, r.sentences) << r.style << ": " << r.text;
       EXPECT_NE(r.text, gist);
-      const RewriteContent got = ReadContent(r.text, ShippedConfig());
+      const RewriteContent got =
+          ReadContent(r.text, test_support::ShippedJudgeConfig());
       EXPECT_EQ(got.turns, want.turns) << r.style << ": " << r.text;
       EXPECT_EQ(got.distances, want.distances) << r.style << ": " << r.text;
       EXPECT_EQ(got.marks, want.marks) << r.style << ": " << r.text;

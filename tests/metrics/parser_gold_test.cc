@@ -7,19 +7,12 @@
 
 #include <map>
 
+#include "common/truth_world.h"
+
 namespace gist::metrics {
 namespace {
 
 using nlohmann::json;
-
-const JudgeConfig& GoldJudgeConfig() {
-  static const JudgeConfig* c = [] {
-    auto r = JudgeConfig::Load(JudgeConfig::DefaultPath());
-    GIST_CHECK(r.has_value(), "judge config");
-    return new JudgeConfig(*r);
-  }();
-  return *c;
-}
 
 // A valid one-entry gold file to break one field at a time.
 json MinimalGold() {
@@ -131,7 +124,13 @@ TEST(ParserGold, BadEntriesAreErrorsNamingTheFileTheEntryAndTheField) {
          j["entries"][0]["counts"] = {0};
          return j;
        },
-       "(f-1).counts[0] = 0: must be >= 1"},
+       "(f-1).counts[0] = 0: must be an integer >= 1"},
+      {"fractional count",
+       [](json j) {
+         j["entries"][0]["counts"] = {1.5};
+         return j;
+       },
+       "(f-1).counts[0] = 1.5: must be an integer >= 1"},
       {"a side without a stop",
        [](json j) {
          j["entries"][0]["stop"] = false;
@@ -336,8 +335,9 @@ TEST(ScoreParse, TheRealParserOnATemplateSentence) {
                  {"Swad Blackeye Peas", MentionClass::kTarget, "left"}};
   g.stop = true;
   g.stop_side = "left";
-  const ParserGoldScore s =
-      ScoreParse(ParseInstruction(g.text, GoldJudgeConfig(), g.target), g);
+  const ParserGoldScore s = ScoreParse(
+      ParseInstruction(g.text, test_support::ShippedJudgeConfig(), g.target),
+      g);
   EXPECT_EQ(s.direction.tp, 2);
   EXPECT_EQ(s.distance.tp, 2);
   EXPECT_EQ(s.landmark.tp, 2);
@@ -348,7 +348,8 @@ TEST(ScoreParse, TheRealParserOnATemplateSentence) {
 TEST(ScoreParserGold, TheWholeSetIsScoredPerStyleAndDeterministically) {
   auto gold = ParserGold::Load(ParserGold::DefaultPath());
   ASSERT_TRUE(gold) << gold.error().message;
-  const ParserGoldReport r = ScoreParserGold(*gold, GoldJudgeConfig());
+  const ParserGoldReport r =
+      ScoreParserGold(*gold, test_support::ShippedJudgeConfig());
   EXPECT_EQ(r.overall.instructions, static_cast<int>(gold->entries.size()));
   int sum = 0;
   for (const auto& [style, s] : r.by_style) {
@@ -372,7 +373,9 @@ TEST(ScoreParserGold, TheWholeSetIsScoredPerStyleAndDeterministically) {
     EXPECT_EQ(j["styles"][style]["landmark"]["target"], 0.85);
     EXPECT_EQ(j["styles"][style]["termination"]["target"], 0.95);
   }
-  EXPECT_EQ(ToJson(ScoreParserGold(*gold, GoldJudgeConfig())).dump(), j.dump());
+  EXPECT_EQ(
+      ToJson(ScoreParserGold(*gold, test_support::ShippedJudgeConfig())).dump(),
+      j.dump());
 }
 
 }  // namespace

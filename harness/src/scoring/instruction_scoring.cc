@@ -10,9 +10,11 @@
 // so the CI map test stays fast. Every figure carries the judge's and the
 // follower's versions (judge_version, follower_version); success comes with
 // a two-level bootstrap 95 % interval (routes, then trials), the overall
-// score with one over routes. "judge_validity" holds the research note's V6
-// (Spearman ρ between each criterion and follower success, per
-// instruction) and V7 (1,000 perturbed judge configs).
+// score with one over routes. "judge_validity" holds the research note's V3
+// (the parser's F1 per style on the hand-annotated gold set,
+// metrics/parser_gold.h), V6 (Spearman ρ between each criterion and
+// follower success, per instruction) and V7 (1,000 perturbed judge
+// configs).
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -31,6 +33,7 @@
 #include "gist/metrics/instruction_judge.h"
 #include "gist/metrics/instruction_metrics.h"
 #include "gist/metrics/judge_validity.h"
+#include "gist/metrics/parser_gold.h"
 #include "gist/models/llm_instructions.h"
 #include "gist/models/llm_judge.h"
 #include "scoring/evaluators.h"
@@ -659,8 +662,14 @@ Result<json> ScoreInstructions(const ScoringContext& ctx) {
                     static_cast<double>(cs.at_most_2) / cs.routes},
                    {"mean", m}};
     }
+    // V3: the parser against the hand-annotated gold set (metrics/
+    // parser_gold.h); it does not depend on the scene.
+    GIST_ASSIGN_OR_RETURN(
+        const metrics::ParserGold parser_gold,
+        metrics::ParserGold::Load(metrics::ParserGold::DefaultPath()));
     out["judge_validity"] = {
         {"judge_version", judge.version},
+        {"v3", metrics::ToJson(metrics::ScoreParserGold(parser_gold, judge))},
         {"follower_version", metrics::kFollowerVersion},
         {"v1",
          {{"reference_mean", refj},
