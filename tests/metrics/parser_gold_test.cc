@@ -59,6 +59,24 @@ TEST(ParserGold, TheShippedSetHasFourStylesOfAtLeastThirty) {
   EXPECT_GT(visual, 0);
 }
 
+// FNV-1a 64 of the gold file's bytes per released version: the gold is a
+// measurement's reference, so an edit (after seeing what the parser does)
+// comes with a new version, parser_gold_vN.json, and a new row here.
+const std::map<std::string, std::string> kGoldHashes = {
+    {"parser_gold_v1", "12e2c013bc28c1e1"},
+};
+
+TEST(ParserGold, TheShippedFilesHashBelongsToItsVersion) {
+  auto gold = ParserGold::Load(ParserGold::DefaultPath());
+  ASSERT_TRUE(gold) << gold.error().message;
+  auto it = kGoldHashes.find(gold->version);
+  ASSERT_NE(it, kGoldHashes.end()) << "a new gold version " << gold->version
+                                   << ": add its row, sha = " << gold->sha;
+  EXPECT_EQ(gold->sha, it->second)
+      << ParserGold::DefaultPath() << " changed without a version bump; its "
+      << "sha is now " << gold->sha;
+}
+
 TEST(ParserGold, TheMinimalFileLoads) {
   auto gold = ParserGold::FromJson(MinimalGold(), "gold.json");
   ASSERT_TRUE(gold) << gold.error().message;

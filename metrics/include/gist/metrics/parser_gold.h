@@ -18,7 +18,8 @@
 //                   step's dir with its magnitude class (magnitude_deg 0 →
 //                   normal, < 90° → slight, > 90° → sharp), and each walk
 //                   step's dir when it has one ("straight", a compass word,
-//                   "store"). Matched in order: tp is the length of the
+//                   "store"; hyphens dropped, "north-east" = "northeast").
+//                   Matched in order: tp is the length of the
 //                   longest common subsequence of the two lists, items equal
 //                   when dir and magnitude class are.
 //   distance/count  the stated distances and counts, each list matched in
@@ -89,8 +90,10 @@ struct GoldInstruction {
 };
 
 struct ParserGold {
-  std::string version;  // "parser_gold_v1"; the file is named after it
-  std::string sha;      // FNV-1a 64 of the file's bytes, hex
+  // "parser_gold_v1"; the file is named after it, and an edit to the file
+  // bumps it (tests/metrics/parser_gold_test.cc holds each version's sha).
+  std::string version;
+  std::string sha;  // FNV-1a 64 of the file's bytes, hex
   // Style name → its description.
   std::map<std::string, std::string> styles;
   std::vector<GoldInstruction> entries;
