@@ -21,6 +21,7 @@
 
 #include "bench/bench_config.h"
 #include "bench/bench_results.h"
+#include "bench/bench_seeds.h"
 #include "bench/stage_cache.h"
 #include "cli_flags.h"
 #include "commands.h"
@@ -48,6 +49,7 @@ using nlohmann::json;
 struct BenchArgs {
   bench::ConfigRequest request;
   uint64_t seed = 1;
+  std::string seeds;  // --seeds 1,2,3: one bench per seed and the headline
   std::string out;
   std::string cache;       // --cache DIR ("" = OUT/cache)
   std::string stop_after;  // --stop-after generate|render|map ("" = report)
@@ -121,9 +123,12 @@ int RunCompare(const BenchArgs& args, CliContext& ctx) {
   return 0;
 }
 
+int RunSeeds(const BenchArgs& args, CliContext& ctx);
+
 int RunBench(const BenchArgs& args, CliContext& ctx) {
   RemoveStagingOnInterrupt();
   if (!args.compare.empty()) return RunCompare(args, ctx);
+  if (!args.seeds.empty()) return RunSeeds(args, ctx);
   const auto t_start = std::chrono::steady_clock::now();
   auto fail = [&](const Error& e) { return ctx.Fail("bench", e); };
   auto config = bench::ResolveBenchConfig(args.request);
@@ -462,6 +467,80 @@ int RunBench(const BenchArgs& args, CliContext& ctx) {
   return 0;
 }
 
+// `--seeds`: one bench per seed in OUT/seed-N, sharing the stage cache, then
+// the headline over seeds (bench/bench_seeds.h) in OUT/results.json,
+// OUT/report.md and OUT/tables/seeds.csv. Fails at the first seed that
+// fails, leaving no OUT/results.json.
+int RunSeeds(const BenchArgs& args, CliContext& ctx) {
+  auto fail = [&](const Error& e) { return ctx.Fail("bench", e); };
+  if (args.print_config || !args.stop_after.empty())
+    return fail(
+        InvalidArgument(
+            "--seeds runs whole benches: it takes neither --print-config nor "
+            "--stop-after (use --seed N for one)")
+            .error());
+  auto seeds = bench::ParseSeedList(args.seeds);
+  if (!seeds) return fail(seeds.error());
+  auto config = bench::ResolveBenchConfig(args.request);
+  if (!config) return fail(config.error());
+  std::string list;
+  for (uint64_t s : *seeds)
+    list += (list.empty() ? "" : "-") + std::to_string(s);
+  const fs::path out =
+      args.out.empty()
+          ? fs::path("out/bench-" + config->spec.name + "-seeds" + list)
+          : fs::path(args.out);
+  if (auto s = io::ClaimOutputFolder(
+          out, {.kind = "bench-seeds", .force = args.force});
+      !s)
+    return fail(s.error());
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec)
+    return fail(
+        Error{ErrorCode::kIo,
+              out.string() + ": cannot create folder: " + ec.message()});
+  if (auto s = io::WriteOutputMarker(out, "bench-seeds"); !s)
+    return fail(s.error());
+  fs::remove(out / "results.json", ec);
+  std::vector<bench::SeedRun> runs;
+  for (uint64_t seed : *seeds) {
+    BenchArgs one = args;
+    one.seeds.clear();
+    one.seed = seed;
+    one.out = (out / ("seed-" + std::to_string(seed))).string();
+    if (one.cache.empty()) one.cache = (out / "cache").string();
+    if (const int rc = RunBench(one, ctx); rc != 0) return rc;
+    auto results = ReadJsonFile(fs::path(one.out) / "results.json");
+    if (!results) return fail(results.error());
+    runs.push_back({seed, "seed-" + std::to_string(seed), *std::move(results)});
+  }
+  const json summary = bench::SummariseSeeds(config->spec.name, runs);
+  const reports::ReportTable table = bench::SeedsTable(summary);
+  auto tables_stage =
+      io::StagedDirectory::Create(out / "tables", {.kind = "tables"});
+  if (!tables_stage) return fail(tables_stage.error());
+  if (auto s = io::WriteFileAtomic(tables_stage->path() / "seeds.csv",
+                                   reports::TableCsv(table));
+      !s)
+    return fail(s.error());
+  if (auto s = tables_stage->Commit(); !s) return fail(s.error());
+  if (auto s = io::WriteFileAtomic(out / "report.md",
+                                   bench::SeedsReportMarkdown(summary, table));
+      !s)
+    return fail(s.error());
+  if (auto s =
+          io::WriteFileAtomic(out / "results.json", summary.dump(1) + "\n");
+      !s)
+    return fail(s.error());
+  ctx.Info(StrFormat("%s seeds %s: headline over %zu seeds → %s",
+                     config->spec.name.c_str(),
+                     args.seeds.c_str(),
+                     seeds->size(),
+                     Shorten(out / "report.md").c_str()));
+  return 0;
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
@@ -474,10 +553,20 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   args->request.preset,
                   "Store preset (gist generate --list-presets)")
       ->capture_default_str();
-  cmd->add_option(
-         "--seed", args->seed, "Seed of the store, the walk and the sensors")
-      ->capture_default_str()
-      ->check(SeedValue());
+  CLI::Option* seed_option =
+      cmd->add_option("--seed",
+                      args->seed,
+                      "Seed of the store, the walk and the sensors")
+          ->capture_default_str()
+          ->check(SeedValue());
+  CLI::Option* seeds_option =
+      cmd->add_option("--seeds",
+                      args->seeds,
+                      "Run one bench per seed (\"1,2,3\", \"1-5\") into "
+                      "OUT/seed-N and report every headline figure as the mean "
+                      "and 95 % interval over seeds (OUT/results.json, "
+                      "OUT/report.md)");
+  seeds_option->excludes(seed_option);
   cmd->add_option("--out",
                   args->out,
                   "Output folder (default out/bench-<preset>-seed<N>); stage "
@@ -530,11 +619,13 @@ void AddBenchCommand(CLI::App& app, CliContext& ctx, int* exit_code) {
                   "Worker threads for render and map (default: every core for "
                   "render, 2 for map)")
       ->check(IntegerIn(1, 1024));
-  cmd->add_option("--compare",
-                  args->compare,
-                  "Compare two results.json files: each numeric key, A, B, "
-                  "difference, relative difference")
-      ->expected(2);
+  CLI::Option* compare_option =
+      cmd->add_option("--compare",
+                      args->compare,
+                      "Compare two results.json files: each numeric key, A, B, "
+                      "difference, relative difference")
+          ->expected(2);
+  seeds_option->excludes(compare_option);
   cmd->callback([args, &ctx, exit_code] { *exit_code = RunBench(*args, ctx); });
 }
 

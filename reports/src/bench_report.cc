@@ -1132,6 +1132,8 @@ std::string TableCsv(const ReportTable& t) {
   return o;
 }
 
+std::string TableMarkdown(const ReportTable& table) { return MdTable(table); }
+
 std::string BenchReportMarkdown(const nlohmann::json& r,
                                 const std::vector<ReportTable>& tables,
                                 const std::vector<ReportFigure>& figures) {

@@ -123,6 +123,28 @@ every_of() {  # bench args... → the effective render.trajectory.frame_every
   fail "--set render.trajectory.frame_every did not override ci-small's"
 [ "$(every_of --preset paper-grocery)" = 6 ] || fail "paper-grocery's default --every is not 6"
 
+# --seeds: a bench per seed (short walks here) and the headline over them.
+"$gist" -q bench --preset ci-small --seeds 1-2 --frames 20 --out "$work/seeds" --cache "$work/seeds-cache" \
+  2>"$work/log3.txt" || fail "bench --seeds: $(cat "$work/log3.txt")"
+for f in seed-1/results.json seed-2/results.json results.json report.md tables/seeds.csv; do
+  [ -s "$work/seeds/$f" ] || fail "bench --seeds wrote no $f"
+done
+python3 - "$work/seeds" <<'PY' || fail "bench --seeds results.json"
+import json, math, os, sys
+d = sys.argv[1]
+s = json.load(open(os.path.join(d, "results.json")))
+assert s["kind"] == "seeds" and s["seeds"] == [1, 2], s["seeds"]
+per = [json.load(open(os.path.join(d, "seed-%d" % k, "results.json"))) for k in (1, 2)]
+assert per[0]["seed"] == 1 and per[1]["seed"] == 2
+row = next(r for r in s["headline"] if r["key"] == "occupancy.iou_occupied")
+vals = [p["occupancy"]["iou_occupied"] for p in per]
+assert row["values"] == vals and row["n"] == 2, row
+assert abs(row["mean"] - sum(vals) / 2) < 1e-12, row
+half = 12.706 * abs(vals[0] - vals[1]) / math.sqrt(2) / math.sqrt(2)
+assert abs(row["ci95"][1] - row["mean"] - half) < 1e-9, row
+PY
+grep -q '^| Occupancy IoU (occupied) |' "$work/seeds/report.md" || fail "bench --seeds report: $(head -20 "$work/seeds/report.md")"
+
 expect_error() {  # name, pattern, command...
   local name=$1 pattern=$2
   shift 2
@@ -141,6 +163,8 @@ expect_error unknown-section "nonsense" bench --preset ci-small --out "$work/e3"
 expect_error bad-value "accuracy = 1.5" bench --preset ci-small --out "$work/e4" \
   --set simulated_labeler.accuracy=1.5
 [ ! -e "$work/e4" ] || fail "output folder after a bad value"
+expect_error bad-seeds "seed 2 is given twice" bench --preset ci-small --seeds 1,2,2 --out "$work/e5"
+[ ! -e "$work/e5" ] || fail "output folder after a bad --seeds"
 
 if [ "$failures" -gt 0 ]; then
   echo "$failures failure(s)"

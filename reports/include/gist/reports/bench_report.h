@@ -58,6 +58,8 @@ Result<std::vector<ReportTable>> BenchTables(const nlohmann::json& results);
 
 // RFC 4180 CSV of the table (header row first).
 std::string TableCsv(const ReportTable& table);
+// A Markdown (GFM) table, numbers right-aligned; "—" where a cell is empty.
+std::string TableMarkdown(const ReportTable& table);
 
 std::string BenchReportMarkdown(const nlohmann::json& results,
                                 const std::vector<ReportTable>& tables,
