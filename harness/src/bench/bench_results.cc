@@ -717,6 +717,40 @@ void LabelCalibrations(nlohmann::json& results) {
          "search.success_rate"}},
        {"in_sample", true}});
   list.push_back(
+      {{"id", "navcomposer_salience"},
+       {"kind", "assumed"},
+       {"parameter", "map.simulated_navcomposer"},
+       {"value",
+        [&] {
+          // "clutter 4, wall 3, product 1.5, fixture 0.5; 4 objects"
+          auto g = [&](const char* k) {
+            const json v = value_at(
+                (std::string("map.simulated_navcomposer.") + k).c_str());
+            return v.is_number() ? StrFormat("%g", v.get<double>())
+                                 : std::string("?");
+          };
+          return "clutter " + g("clutter_weight") + ", wall " +
+                 g("wall_section_weight") + ", product " + g("product_weight") +
+                 ", fixture " + g("fixture_weight") + "; " + g("max_objects") +
+                 " objects";
+        }()},
+       {"calibrated_on",
+        "nothing: how often a VLM names clutter, walls, products or "
+        "shelving in a store frame is not measured "
+        "(generators/simulated_navcomposer.h)"},
+       {"how",
+        "the NavComposer baseline's simulated VLM ranks what it sees by "
+        "area x an assumed weight per kind; the navcomposer-salience sweep "
+        "(8 random draws of the weights, paper-grocery seed 1, 2026-12-25) "
+        "moved its judge average over 3.39-3.83 (default 3.43) and its "
+        "sighted follower success over 0.55-0.64 (default 0.535), GIST's "
+        "4.49 and 0.569 unchanged"},
+       {"figures",
+        {"instructions.navcomposer",
+         "instructions.personas",
+         "instructions.judge_validity"}},
+       {"in_sample", true}});
+  list.push_back(
       {{"id", "pose_refinement"},
        {"kind", "tuned"},
        {"parameter", "map.pose_refinement"},
