@@ -266,6 +266,39 @@ void Count(std::vector<std::pair<std::string, int>>& v, const std::string& k) {
   v.emplace_back(k, 1);
 }
 
+// Adds one scored query to a summary, lenient and strict.
+void Tally(TypeSummary& t, const QueryScore& row, bool any_unmapped) {
+  ++t.queries;
+  if (any_unmapped) ++t.unmapped;
+  if (row.strict_success) {
+    ++t.strict.success;
+    if (any_unmapped) ++t.strict.unmapped_success;
+    if (row.strict_outcome == "exact_hit") {
+      ++t.strict.exact_hit;
+    } else {
+      ++t.strict.fallback_correct;
+    }
+  } else {
+    Count(t.strict.failures, row.strict_outcome);
+  }
+  if (row.success) {
+    ++t.success;
+    if (row.outcome == "exact_hit") {
+      ++t.exact_hit;
+    } else {
+      ++t.fallback_correct;
+    }
+  } else {
+    Count(t.failures, row.outcome);
+  }
+}
+
+TypeSummary* FindType(std::vector<TypeSummary>& v, const std::string& type) {
+  for (auto& t : v)
+    if (t.type == type) return &t;
+  return nullptr;
+}
+
 }  // namespace
 
 SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
@@ -284,12 +317,19 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
   }
   for (const auto& type : scenes::QueryTypes())
     score.by_type.push_back({.type = type});
+  for (const auto& split : scenes::QuerySplits()) {
+    SplitSummary sp{.split = split, .total = {.type = "all"}};
+    for (const auto& type : scenes::QueryTypes())
+      sp.by_type.push_back({.type = type});
+    score.by_split.push_back(std::move(sp));
+  }
   double route_sum = 0;
   for (const QueryRun& run : runs) {
     const scenes::SearchQuery& q = *run.query;
     QueryScore row;
     row.id = q.id;
     row.type = q.type;
+    row.split = q.split;
     row.text = q.text;
     row.status = std::string(semantic::SearchStatusName(run.answer.status));
     row.route_m = run.route_m;
@@ -341,41 +381,36 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
                          : strict_all_exact  ? "exact_hit"
                                              : "fallback_correct";
     ++score.queries;
-    TypeSummary* ty = nullptr;
-    for (auto& t : score.by_type)
-      if (t.type == q.type) ty = &t;
-    ++ty->queries;
     if (any_unmapped) {
       ++score.unmapped;
-      ++ty->unmapped;
       if (row.success) ++score.unmapped_success;
     }
-    for (StrictTally* tally : {&score.strict, &ty->strict}) {
-      if (row.strict_success) {
-        ++tally->success;
-        if (any_unmapped && tally == &score.strict) ++tally->unmapped_success;
-        if (row.strict_outcome == "exact_hit") {
-          ++tally->exact_hit;
-        } else {
-          ++tally->fallback_correct;
-        }
+    if (row.strict_success) {
+      ++score.strict.success;
+      if (any_unmapped) ++score.strict.unmapped_success;
+      if (row.strict_outcome == "exact_hit") {
+        ++score.strict.exact_hit;
       } else {
-        Count(tally->failures, row.strict_outcome);
+        ++score.strict.fallback_correct;
       }
+    } else {
+      Count(score.strict.failures, row.strict_outcome);
     }
     if (row.success) {
       ++score.success;
-      ++ty->success;
       if (row.outcome == "exact_hit") {
         ++score.exact_hit;
-        ++ty->exact_hit;
       } else {
         ++score.fallback_correct;
-        ++ty->fallback_correct;
       }
     } else {
       Count(score.failures, row.outcome);
-      Count(ty->failures, row.outcome);
+    }
+    Tally(*FindType(score.by_type, q.type), row, any_unmapped);
+    for (SplitSummary& sp : score.by_split) {
+      if (sp.split != q.split) continue;
+      Tally(sp.total, row, any_unmapped);
+      Tally(*FindType(sp.by_type, q.type), row, any_unmapped);
     }
     if (run.route_m) {
       ++score.routed;
@@ -384,8 +419,11 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
     score.rows.push_back(std::move(row));
   }
   if (score.routed > 0) score.mean_route_m = route_sum / score.routed;
-  std::erase_if(score.by_type,
-                [](const TypeSummary& t) { return t.queries == 0; });
+  auto empty = [](const TypeSummary& t) { return t.queries == 0; };
+  std::erase_if(score.by_type, empty);
+  for (SplitSummary& sp : score.by_split) std::erase_if(sp.by_type, empty);
+  std::erase_if(score.by_split,
+                [](const SplitSummary& sp) { return sp.total.queries == 0; });
   return score;
 }
 
@@ -396,22 +434,27 @@ nlohmann::json ToJson(const SearchScore& s) {
     for (const auto& [k, n] : v) j[k] = n;
     return j;
   };
-  nlohmann::json by_type = nlohmann::json::array();
-  for (const auto& t : s.by_type) {
-    by_type.push_back(
-        {{"type", t.type},
-         {"queries", t.queries},
-         {"success_rate", rate(t.strict.success, t.queries)},
-         {"exact_hit_rate", rate(t.strict.exact_hit, t.queries)},
-         {"fallback_correct_rate", rate(t.strict.fallback_correct, t.queries)},
-         {"unmapped", t.unmapped},
-         {"failures", counts(t.strict.failures)},
-         {"lenient",
-          {{"success_rate", rate(t.success, t.queries)},
-           {"exact_hit_rate", rate(t.exact_hit, t.queries)},
-           {"fallback_correct_rate", rate(t.fallback_correct, t.queries)},
-           {"failures", counts(t.failures)}}}});
-  }
+  auto summary = [&](const TypeSummary& t) {
+    return nlohmann::json{
+        {"type", t.type},
+        {"queries", t.queries},
+        {"success_rate", rate(t.strict.success, t.queries)},
+        {"exact_hit_rate", rate(t.strict.exact_hit, t.queries)},
+        {"fallback_correct_rate", rate(t.strict.fallback_correct, t.queries)},
+        {"unmapped", t.unmapped},
+        {"failures", counts(t.strict.failures)},
+        {"lenient",
+         {{"success_rate", rate(t.success, t.queries)},
+          {"exact_hit_rate", rate(t.exact_hit, t.queries)},
+          {"fallback_correct_rate", rate(t.fallback_correct, t.queries)},
+          {"failures", counts(t.failures)}}}};
+  };
+  auto summaries = [&](const std::vector<TypeSummary>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& t : v) a.push_back(summary(t));
+    return a;
+  };
+  nlohmann::json by_type = summaries(s.by_type);
   auto metres = [](double v) {
     return std::isfinite(v) ? nlohmann::json(std::round(v * 1000) / 1000)
                             : nlohmann::json();
@@ -432,6 +475,7 @@ nlohmann::json ToJson(const SearchScore& s) {
     rows.push_back(
         {{"id", r.id},
          {"type", r.type},
+         {"split", r.split},
          {"text", r.text},
          {"status", r.status},
          {"success", r.strict_success},
@@ -442,7 +486,7 @@ nlohmann::json ToJson(const SearchScore& s) {
          {"route_m", r.route_m ? nlohmann::json(*r.route_m) : nlohmann::json()},
          {"targets", std::move(targets)}});
   }
-  return {
+  nlohmann::json out = {
       {"scoring",
        StrFormat("strict: an exact hit is a product target whose label "
                  "names a correct product, within a %.1f m walk of an "
@@ -473,6 +517,16 @@ nlohmann::json ToJson(const SearchScore& s) {
         {"failures", counts(s.failures)}}},
       {"by_type", std::move(by_type)},
       {"rows", std::move(rows)}};
+  nlohmann::json splits = nlohmann::json::array();
+  for (const SplitSummary& sp : s.by_split) {
+    nlohmann::json j = summary(sp.total);
+    j.erase("type");
+    j["by_type"] = summaries(sp.by_type);
+    out[sp.split] = std::move(j);
+    splits.push_back(sp.split);
+  }
+  out["splits"] = std::move(splits);
+  return out;
 }
 
 }  // namespace gist::metrics

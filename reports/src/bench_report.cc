@@ -170,6 +170,18 @@ ReportTable Headline(const json& r, const PaperFigures& paper) {
   t.rows.push_back({"Reach, median, graph nodes only (m)",
                     Num(At(r, "reach.no_virtual_median_m"), 2),
                     kNone});
+  // Search: the held-out split first, strict with lenient beside it.
+  for (const char* split : {"test", "dev"}) {
+    const json sp = At(r, std::string("search.") + split);
+    if (!sp.is_object()) continue;
+    t.rows.push_back(
+        {StrFormat("Search success, %s split (%s queries), strict; lenient",
+                   split,
+                   Count(At(sp, "queries")).c_str()),
+         Pct(At(sp, "success_rate")) + "; " +
+             Pct(At(sp, "lenient.success_rate")),
+         kNone});
+  }
   t.rows.push_back({"SKU recall of the product map",
                     Pct(At(r, "semantic_map.sku_recall")),
                     kNone});
@@ -502,8 +514,9 @@ std::optional<ReportTable> Search(const json& r) {
   const json s = At(r, "search");
   if (!s.is_object() || !At(s, "success_rate").is_number()) return std::nullopt;
   ReportTable t{"search",
-                "Search by query type",
-                "Strict (the headline): an exact hit is a product target whose "
+                "Search by query type, both splits",
+                "Every query of the dev and test splits. Strict (the "
+                "headline): an exact hit is a product target whose "
                 "label names a correct product within a 1.5 m walk of a "
                 "ground-truth instance on the store's free space (the far "
                 "side of a gondola is a walk around it); a fallback is a zone "
@@ -562,6 +575,58 @@ std::optional<ReportTable> Search(const json& r) {
       Num(At(s, "mean_route_m"), 1).c_str(),
       Num(At(s, "query_median_ms"), 3).c_str(),
       Num(At(s, "query_p99_ms"), 3).c_str());
+  return t;
+}
+
+// Dev and test side by side: search changes may cite dev only; test is held
+// out (scenes/queries.h). Rows: the splits' totals, then each type.
+std::optional<ReportTable> SearchSplits(const json& r) {
+  const json s = At(r, "search");
+  const json dev = At(s, "dev"), test = At(s, "test");
+  if (!dev.is_object() && !test.is_object()) return std::nullopt;
+  ReportTable t{
+      "search_splits",
+      "Search on the dev and test splits",
+      "Each cell is dev / test. Dev: the queries search changes may be "
+      "tuned on and cite; test: held out, among them the shopper queries "
+      "written from the catalogue, not from the method's ontology (all but "
+      "10 dev examples). Strict and lenient as in the table below; the "
+      "overall figures there count every query of both splits.",
+      {"Type",
+       "Queries",
+       "Success",
+       "Success, lenient",
+       "Exact hit",
+       "Exact hit, lenient",
+       "Unmapped"},
+      {}};
+  auto pair = [](const json& a, const json& b, auto format) {
+    return format(a) + " / " + format(b);
+  };
+  auto pct = [](const json& v) { return Pct(v); };
+  auto count = [](const json& v) { return Count(v); };
+  auto row = [&](const std::string& name, const json& d, const json& x) {
+    t.rows.push_back(
+        {name,
+         pair(At(d, "queries"), At(x, "queries"), count),
+         pair(At(d, "success_rate"), At(x, "success_rate"), pct),
+         pair(
+             At(d, "lenient.success_rate"), At(x, "lenient.success_rate"), pct),
+         pair(At(d, "exact_hit_rate"), At(x, "exact_hit_rate"), pct),
+         pair(At(d, "lenient.exact_hit_rate"),
+              At(x, "lenient.exact_hit_rate"),
+              pct),
+         pair(At(d, "unmapped"), At(x, "unmapped"), count)});
+  };
+  row("All", dev, test);
+  // Types in the overall table's order; a type one split lacks shows "—".
+  auto of_type = [](const json& split, const json& type) {
+    for (const json& ty : ArrayOr(At(split, "by_type")))
+      if (ty.value("type", json()) == type) return ty;
+    return json();
+  };
+  for (const json& ty : ArrayOr(At(s, "by_type")))
+    row(Num(ty["type"]), of_type(dev, ty["type"]), of_type(test, ty["type"]));
   return t;
 }
 
@@ -1017,7 +1082,8 @@ const std::vector<Section>& Sections() {
         "t:coverage_by_level",
         "t:recall_vs_calls",
         "t:keyframes"}},
-      {"Zones and search", {"f:zones", "t:zones", "t:search"}},
+      {"Zones and search",
+       {"f:zones", "t:zones", "t:search_splits", "t:search"}},
       {"Localization",
        {"t:localization_headline",
         "t:localization",
@@ -1096,6 +1162,7 @@ std::vector<ReportTable> BenchTablesOrThrow(const nlohmann::json& r) {
   if (auto x = RecallAgainstCalls(r)) t.push_back(*std::move(x));
   t.push_back(Keyframes(r, paper));
   if (auto x = Zones(r)) t.push_back(*std::move(x));
+  if (auto x = SearchSplits(r)) t.push_back(*std::move(x));
   if (auto x = Search(r)) t.push_back(*std::move(x));
   if (auto x = LocalizationHeadline(r)) t.push_back(*std::move(x));
   if (auto x = Localization(r)) t.push_back(*std::move(x));

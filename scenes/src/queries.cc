@@ -99,8 +99,14 @@ const std::vector<std::string>& QueryTypes() {
                                                   "category",
                                                   "attribute",
                                                   "dish",
-                                                  "unstocked"};
+                                                  "unstocked",
+                                                  "shopper"};
   return kTypes;
+}
+
+const std::vector<std::string>& QuerySplits() {
+  static const std::vector<std::string> kSplits = {"dev", "test"};
+  return kSplits;
 }
 
 Result<QuerySet> QuerySetFromJson(const nlohmann::json& j,
@@ -138,6 +144,7 @@ Result<QuerySet> QuerySetFromJson(const nlohmann::json& j,
     JsonReader rr(qj, path);
     rr.Required("id", q.id);
     rr.Required("type", q.type);
+    rr.Required("split", q.split);
     rr.Required("text", q.text);
     rr.Optional("source", q.source);
     rr.Optional("answers", answers);
@@ -148,6 +155,10 @@ Result<QuerySet> QuerySetFromJson(const nlohmann::json& j,
       return InvalidArgument(path + ": id is empty or repeated");
     if (std::find(types.begin(), types.end(), q.type) == types.end())
       return InvalidArgument(path + ": unknown type '" + q.type + "'");
+    const auto& splits = QuerySplits();
+    if (std::find(splits.begin(), splits.end(), q.split) == splits.end())
+      return InvalidArgument(path + ": split '" + q.split +
+                             "' must be \"dev\" or \"test\"");
     if (q.type == "dish") {
       if (!answers.is_null() || !zones.is_null())
         return InvalidArgument(

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "gist/scenes/embedded_data.h"
+#include "gist/scenes/queries.h"
 
 namespace gist::generators {
 namespace {
@@ -394,6 +395,42 @@ TEST(CatalogueBuilder, MoreSkusThanTheSourceCanYieldFails) {
   EXPECT_NE(c.error().message.find("catalogue/grocery.json can yield only"),
             std::string::npos)
       << c.error().message;
+}
+
+// Every answer of every query (scenes/data/queries/grocery.json, the shopper
+// queries included) matches some SKU the source can yield: the catalogue
+// built with every combination the source has (its yield, read from the
+// error asking for more) plus the paper's pinned products. A predicate
+// pairing a brand with a type it does not make, or a variant the type lacks,
+// could never be answered and would count against any search.
+TEST(CatalogueBuilder, EveryQueryAnswerMatchesASkuTheSourceCanYield) {
+  CatalogueOptions o;
+  o.sku_count = 100000;
+  auto too_many = BuildCatalogue(o, PaperPinned(), 7);
+  ASSERT_FALSE(too_many.has_value());
+  const std::string& message = too_many.error().message;
+  const std::string marker = "can yield only ";
+  const size_t at = message.find(marker);
+  ASSERT_NE(at, std::string::npos) << message;
+  o.sku_count = std::stoi(message.substr(at + marker.size()));
+  auto all = BuildCatalogue(o, PaperPinned(), 7);
+  ASSERT_TRUE(all.has_value()) << all.error().message;
+  auto set = scenes::EmbeddedQuerySet("grocery");
+  ASSERT_TRUE(set.has_value()) << set.error().message;
+  int answers = 0;
+  for (const scenes::SearchQuery& q : set->queries) {
+    for (const scenes::QueryTarget& t : q.targets) {
+      for (const scenes::SkuPredicate& a : t.answers) {
+        ++answers;
+        const bool any =
+            std::any_of(all->skus.begin(), all->skus.end(), [&](const Sku& s) {
+              return a.Matches(s);
+            });
+        EXPECT_TRUE(any) << q.id << " \"" << t.label << "\": " << a.ToString();
+      }
+    }
+  }
+  EXPECT_GT(answers, 300);
 }
 
 TEST(CatalogueBuilder, PinnedProductWithUnknownCategoryFails) {

@@ -169,6 +169,67 @@ QueryRun RanLabelled(const scenes::SearchQuery& q,
   return r;
 }
 
+// The per-split figures count each split's queries only, and add up to the
+// overall ones (which count every query, whatever its split).
+TEST(ScoreSearch, EachSplitIsScoredOverItsOwnQueries) {
+  const Store s;
+  auto query = [](const char* id, const char* type, const char* split) {
+    scenes::SearchQuery q = Query(id, type, {Asks("Laxmi", "Chana Dal")});
+    q.split = split;
+    return q;
+  };
+  const auto d1 = query("d1", "exact", "dev");
+  const auto d2 = query("d2", "shopper", "dev");
+  const auto t1 = query("t1", "exact", "test");
+  const auto t2 = query("t2", "shopper", "test");
+  const auto t3 = query("t3", "shopper", "test");
+  const Vector2d near(1.3, 1.0), far(8.0, 1.0);
+  const std::vector<QueryRun> runs = {
+      RanLabelled(d1, TargetKind::kProduct, near, "Laxmi Chana Dal"),  // hit
+      RanLabelled(d2, TargetKind::kProduct, far, "Swad Rajma"),        // wrong
+      RanLabelled(t1, TargetKind::kProduct, near, "Laxmi Chana Dal"),  // hit
+      // Lenient only: near the chana dal, but labelled as something else.
+      RanLabelled(t2, TargetKind::kProduct, near, "Swad Rajma"),
+      RanLabelled(t3, TargetKind::kProduct, far, "Swad Rajma"),  // wrong
+  };
+  const SearchScore score = ScoreSearch(runs, s.truth);
+  ASSERT_EQ(score.by_split.size(), 2u);
+  const SplitSummary& dev = score.by_split[0];
+  const SplitSummary& test = score.by_split[1];
+  EXPECT_EQ(dev.split, "dev");
+  EXPECT_EQ(test.split, "test");
+  EXPECT_EQ(dev.total.queries, 2);
+  EXPECT_EQ(test.total.queries, 3);
+  EXPECT_EQ(dev.total.strict.success, 1);
+  EXPECT_EQ(test.total.strict.success, 1);
+  EXPECT_EQ(test.total.success, 2);  // lenient: t2 too
+  EXPECT_EQ(score.strict.success,
+            dev.total.strict.success + test.total.strict.success);
+  EXPECT_EQ(score.success, dev.total.success + test.total.success);
+  ASSERT_EQ(test.by_type.size(), 2u);
+  EXPECT_EQ(test.by_type[0].type, "exact");
+  EXPECT_EQ(test.by_type[1].type, "shopper");
+  EXPECT_EQ(test.by_type[1].queries, 2);
+  EXPECT_EQ(test.by_type[1].strict.success, 0);
+  EXPECT_EQ(test.by_type[1].success, 1);
+  const nlohmann::json j = ToJson(score);
+  EXPECT_EQ(j["splits"], nlohmann::json({"dev", "test"}));
+  EXPECT_EQ(j["queries"], 5);  // overall: every query
+  EXPECT_EQ(j["dev"]["queries"], 2);
+  EXPECT_NEAR(j["dev"]["success_rate"].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(j["test"]["success_rate"].get<double>(), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(j["test"]["exact_hit_rate"].get<double>(), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(
+      j["test"]["lenient"]["success_rate"].get<double>(), 2.0 / 3.0, 1e-12);
+  EXPECT_EQ(j["test"]["by_type"][1]["type"], "shopper");
+  EXPECT_EQ(j["test"]["failures"]["wrong_product"], 2);
+  EXPECT_EQ(j["rows"][3]["split"], "test");
+  // A set with one split writes only that one.
+  const SearchScore only_dev = ScoreSearch({runs[0], runs[1]}, s.truth);
+  EXPECT_EQ(ToJson(only_dev)["splits"], nlohmann::json({"dev"}));
+  EXPECT_FALSE(ToJson(only_dev).contains("test"));
+}
+
 // Each strict rule, with a case the lenient reading accepts and the strict
 // one rejects, and one both accept.
 TEST(ScoreSearch, StrictScoringChecksTheLabelTheWalkAndTheKind) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -23,6 +25,57 @@ TEST(QuerySet, TheGrocerySetCoversEveryTypeWithAtLeast150Queries) {
   for (const auto& q : set->queries) texts.insert(q.text);
   for (const char* t : {"vegan protein", "biryani ingredients", "Ragi", "Gud"})
     EXPECT_TRUE(texts.count(t)) << t;
+}
+
+// The split rule of scenes/queries.h, recomputed from ids, types and texts
+// in file order, holds for every query of the shipped set; and it splits each
+// type other than shopper in half (within one), the shopper queries 10 dev,
+// the rest test.
+TEST(QuerySet, EveryQueryIsInTheSplitTheRuleGivesIt) {
+  auto set = EmbeddedQuerySet("grocery");
+  ASSERT_TRUE(set.has_value()) << set.error().message;
+  std::map<std::string, std::string> split_of_text;          // lower-cased text
+  std::map<std::string, int> new_texts;                      // per type
+  std::map<std::string, std::map<std::string, int>> counts;  // type, split
+  for (const auto& q : set->queries) {
+    std::string text = q.text;
+    for (char& c : text) c = static_cast<char>(std::tolower(c));
+    std::string want;
+    if (auto it = split_of_text.find(text); it != split_of_text.end()) {
+      want = it->second;
+    } else {
+      const int n = new_texts[q.type]++;
+      want = q.type == "shopper" ? (n < 10 ? "dev" : "test")
+                                 : (n % 2 == 0 ? "dev" : "test");
+      split_of_text[text] = want;
+    }
+    EXPECT_EQ(q.split, want) << q.id << " \"" << q.text << "\"";
+    ++counts[q.type][q.split];
+  }
+  for (const auto& [type, by_split] : counts) {
+    const int dev = by_split.count("dev") ? by_split.at("dev") : 0;
+    const int test = by_split.count("test") ? by_split.at("test") : 0;
+    if (type == "shopper") {
+      EXPECT_EQ(dev, 10);
+      EXPECT_GE(test, 50);
+    } else {
+      // Repeated texts follow their first query, so allow one more each.
+      EXPECT_LE(std::abs(dev - test), 2) << type;
+    }
+  }
+}
+
+TEST(QuerySet, ShopperQueriesAreShopperWrittenAndMostlyTest) {
+  auto set = EmbeddedQuerySet("grocery");
+  ASSERT_TRUE(set.has_value());
+  int shopper = 0;
+  for (const auto& q : set->queries) {
+    if (q.type != "shopper") continue;
+    ++shopper;
+    EXPECT_EQ(q.source, "shopper-written") << q.id;
+    EXPECT_FALSE(q.targets.front().zones.empty()) << q.id;
+  }
+  EXPECT_GE(shopper, 60);
 }
 
 // Every answer names things the catalogue source has: a product type of its
@@ -111,7 +164,7 @@ TEST(QuerySet, MalformedSetsAreErrorsNamingTheQuery) {
     return QuerySetFromJson(*j, "q.json");
   };
   const char* ok =
-      R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{"brand": "B"}]}]})";
+      R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "split": "dev", "text": "x", "answers": [{"brand": "B"}]}]})";
   EXPECT_TRUE(parse(ok).has_value());
   struct Case {
     const char* text;
@@ -122,26 +175,36 @@ TEST(QuerySet, MalformedSetsAreErrorsNamingTheQuery) {
           Case{R"({"format_version": 2, "queries": []})", "format_version 2"},
           Case{R"({"format_version": 1, "queries": []})", "non-empty"},
           Case{
-              R"({"format_version": 1, "queries": [{"id": "a", "type": "weird", "text": "x", "answers": [{"brand": "B"}]}]})",
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "weird", "split": "dev", "text": "x", "answers": [{"brand": "B"}]}]})",
               "(a): unknown type 'weird'"},
           Case{
-              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": []}]})",
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "split": "dev", "text": "x", "answers": []}]})",
               "(a).answers: must be a non-empty array"},
           Case{
-              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{}]}]})",
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "split": "dev", "text": "x", "answers": [{}]}]})",
               "at least one field"},
           Case{
-              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{"brnad": "B"}]}]})",
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "split": "dev", "text": "x", "answers": [{"brnad": "B"}]}]})",
               "brnad"},
           Case{
-              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{"brand": "B"}]}, {"id": "a", "type": "exact", "text": "y", "answers": [{"brand": "B"}]}]})",
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "split": "dev", "text": "x", "answers": [{"brand": "B"}]}, {"id": "a", "type": "exact", "split": "dev", "text": "y", "answers": [{"brand": "B"}]}]})",
               "repeated"},
           Case{
-              R"({"format_version": 1, "queries": [{"id": "d", "type": "dish", "text": "x", "answers": [{"brand": "B"}]}]})",
+              R"({"format_version": 1, "queries": [{"id": "d", "type": "dish", "split": "test", "text": "x", "answers": [{"brand": "B"}]}]})",
               "a dish has ingredients"},
           Case{
-              R"({"format_version": 1, "queries": [{"id": "d", "type": "dish", "text": "x", "ingredients": [{"label": "rice"}]}]})",
+              R"({"format_version": 1, "queries": [{"id": "d", "type": "dish", "split": "test", "text": "x", "ingredients": [{"label": "rice"}]}]})",
               "answers"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "text": "x", "answers": [{"brand": "B"}]}]})",
+              "q.json.queries[0] (a).split: required key is missing"},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "split": "train", "text": "x", "answers": [{"brand": "B"}]}]})",
+              "q.json.queries[0] (a): split 'train' must be \"dev\" or "
+              "\"test\""},
+          Case{
+              R"({"format_version": 1, "queries": [{"id": "a", "type": "exact", "split": 1, "text": "x", "answers": [{"brand": "B"}]}]})",
+              "(a).split"},
       }) {
     auto s = parse(c.text);
     ASSERT_FALSE(s.has_value()) << c.text;

@@ -581,6 +581,17 @@ Status CollectResults(const CollectInput& in, nlohmann::json& r) {
                    {"scoring", At(sr, "scoring")},
                    {"lenient", At(sr, "lenient")},
                    {"by_type", std::move(by_type)}};
+    // The same figures per split (dev: search changes may cite it; test:
+    // held out), as metrics.json has them.
+    const json splits = At(sr, "splits");
+    if (splits.is_array()) {
+      r["search"]["splits"] = splits;
+      for (const json& split : splits) {
+        if (!split.is_string()) continue;
+        const std::string name = split.get<std::string>();
+        r["search"][name] = At(sr, name);
+      }
+    }
     if (!timings.is_null()) {
       r["search"]["query_median_ms"] = At(timings, "search.query_median_ms");
       r["search"]["query_p99_ms"] = At(timings, "search.query_p99_ms");

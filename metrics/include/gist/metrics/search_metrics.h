@@ -44,6 +44,11 @@
 // Both are reported: the strict counts in SearchScore::strict, the lenient
 // in the plain fields.
 //
+// Each query belongs to a split (scenes/queries.h: "dev", which search
+// changes may cite, or "test", held out); the overall figures count every
+// query, by_split the same figures over each split's queries (and per type
+// within it).
+//
 //   std::vector<QueryRun> runs = ...;  // answer + route length per query
 //   SearchScore s = ScoreSearch(runs, truth);
 #pragma once
@@ -102,7 +107,7 @@ struct TargetScore {
 };
 
 struct QueryScore {
-  std::string id, type, text;
+  std::string id, type, split, text;
   std::string status;    // the search's SearchStatus name
   bool success = false;  // lenient
   std::string outcome;   // the target's; a dish: "dish" + counts below
@@ -129,13 +134,22 @@ struct TypeSummary {
   StrictTally strict;
 };
 
+// One split's queries: the figures of TypeSummary over all of them (total,
+// type "all") and per type.
+struct SplitSummary {
+  std::string split;                 // "dev", "test"
+  TypeSummary total;                 // total.type == "all"
+  std::vector<TypeSummary> by_type;  // QueryTypes() order, only those present
+};
+
 struct SearchScore {
   int queries = 0, success = 0, exact_hit = 0, fallback_correct = 0;
   int targets = 0, targets_met = 0;  // every target, ingredients included
   int unmapped = 0, unmapped_success = 0;
   int routed = 0;
   double mean_route_m = 0;
-  std::vector<TypeSummary> by_type;                   // QueryTypes() order
+  std::vector<TypeSummary> by_type;    // QueryTypes() order
+  std::vector<SplitSummary> by_split;  // QuerySplits() order, those present
   std::vector<std::pair<std::string, int>> failures;  // outcome → count
   std::vector<QueryScore> rows;
   StrictTally strict;
@@ -146,7 +160,9 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
                         const SearchTruth& truth);
 // The strict figures at the top ("success_rate", "exact_hit_rate", ...,
 // "failures"; rows' "outcome" and "success"), the lenient ones under
-// "lenient" (and rows' "lenient_outcome", "lenient_success").
+// "lenient" (and rows' "lenient_outcome", "lenient_success"); each split's
+// under its name ("dev": {"queries", "success_rate", ..., "lenient",
+// "by_type"}), and "splits" lists the names present.
 nlohmann::json ToJson(const SearchScore& s);
 
 }  // namespace gist::metrics
