@@ -620,12 +620,15 @@ std::optional<ReportTable> SearchSplits(const json& r) {
   };
   row("All", dev, test);
   // Types in the overall table's order; a type one split lacks shows "—".
+  // (At returns a copy: bind it before ArrayOr takes a reference.)
   auto of_type = [](const json& split, const json& type) {
-    for (const json& ty : ArrayOr(At(split, "by_type")))
+    const json types = At(split, "by_type");
+    for (const json& ty : ArrayOr(types))
       if (ty.value("type", json()) == type) return ty;
     return json();
   };
-  for (const json& ty : ArrayOr(At(s, "by_type")))
+  const json types = At(s, "by_type");
+  for (const json& ty : ArrayOr(types))
     row(Num(ty["type"]), of_type(dev, ty["type"]), of_type(test, ty["type"]));
   return t;
 }

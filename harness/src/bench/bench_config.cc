@@ -9,6 +9,7 @@
 #include "gist/generators/simulated_navcomposer.h"
 #include "gist/generators/simulated_sensors.h"
 #include "gist/generators/store_generator.h"
+#include "gist/scenes/embedded_data.h"
 
 namespace gist::harness::bench {
 namespace {
@@ -115,6 +116,23 @@ Result<BenchConfig> ResolveBenchConfig(const ConfigRequest& args) {
   return c;
 }
 
+namespace {
+
+// The compiled-in query sets' bytes, hashed: the map stage scores search on
+// them (harness/src/scoring/search_scoring.cc).
+std::string QuerySetsHash() {
+  std::string bytes;
+  for (const std::string& name : scenes::EmbeddedFiles()) {
+    if (!name.starts_with("queries/")) continue;
+    bytes += name;
+    bytes += '\0';
+    bytes += *scenes::EmbeddedFile(name);
+  }
+  return HashHex(bytes);
+}
+
+}  // namespace
+
 StageKeys MakeStageKeys(const json& doc,
                         uint64_t seed,
                         const std::string& gist_version) {
@@ -138,6 +156,7 @@ StageKeys MakeStageKeys(const json& doc,
            {"gist_version", gist_version},
            {"upstream", StageHash(k.render)},
            {"config", doc["map"]},
+           {"query_sets", QuerySetsHash()},
            {"sensor_seed", seed}};
   return k;
 }

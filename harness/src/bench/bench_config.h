@@ -26,8 +26,11 @@ namespace gist::harness::bench {
 inline constexpr int kCacheVersion = 1;
 // The map stage's own: bumped when what the stage writes changes for the same
 // configuration (2: MAP/submission/, MAP/drift_walk/ and metrics.json
-// "tasks" for gist tasks and gist score; 3: metrics.json "topology_aligned").
-inline constexpr int kMapCacheVersion = 3;
+// "tasks" for gist tasks and gist score; 3: metrics.json "topology_aligned";
+// 4: metrics.json "search" per split, "dev" and "test"). The map key also
+// holds a hash of the compiled-in query sets (scenes/data/queries/), which
+// the stage scores, so an edited query set is scored afresh.
+inline constexpr int kMapCacheVersion = 4;
 
 // What the configuration is made of, as on bench's command line.
 struct ConfigRequest {
