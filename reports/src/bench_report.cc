@@ -579,7 +579,7 @@ std::optional<ReportTable> Search(const json& r) {
 }
 
 // Dev and test side by side: search changes may cite dev only; test is held
-// out (scenes/queries.h). Rows: the splits' totals, then each type.
+// out (scenes/queries.h). Rows: each type, then the splits' totals.
 std::optional<ReportTable> SearchSplits(const json& r) {
   const json s = At(r, "search");
   const json dev = At(s, "dev"), test = At(s, "test");
@@ -594,9 +594,9 @@ std::optional<ReportTable> SearchSplits(const json& r) {
       "overall figures there count every query of both splits.",
       {"Type",
        "Queries",
-       "Success",
+       "Success, strict",
        "Success, lenient",
-       "Exact hit",
+       "Exact hit, strict",
        "Exact hit, lenient",
        "Unmapped"},
       {}};
@@ -618,7 +618,6 @@ std::optional<ReportTable> SearchSplits(const json& r) {
               pct),
          pair(At(d, "unmapped"), At(x, "unmapped"), count)});
   };
-  row("All", dev, test);
   // Types in the overall table's order; a type one split lacks shows "—".
   // (At returns a copy: bind it before ArrayOr takes a reference.)
   auto of_type = [](const json& split, const json& type) {
@@ -630,6 +629,7 @@ std::optional<ReportTable> SearchSplits(const json& r) {
   const json types = At(s, "by_type");
   for (const json& ty : ArrayOr(types))
     row(Num(ty["type"]), of_type(dev, ty["type"]), of_type(test, ty["type"]));
+  row("All", dev, test);
   return t;
 }
 

@@ -28,6 +28,8 @@ done
 grep -q '<html lang="en">' "$keep/report.html" || fail "report.html lang"
 grep -q 'src="data:image/png;base64,' "$keep/report.html" || fail "report.html embeds no image"
 grep -q '<th scope="col">' "$keep/report.html" || fail "report.html table headers"
+grep -q '^### Search on the dev and test splits' "$keep/report.md" || fail "report.md: no dev/test search table"
+grep -q '^| Search success, test split' "$keep/report.md" || fail "report.md: no test-split search headline"
 grep -q 'render: [0-9]* frames' "$work/log1.txt" || fail "first run did not render: $(cat "$work/log1.txt")"
 
 # Keys, pending capabilities as null, and the committed lower bounds.
