@@ -270,6 +270,7 @@ void Count(std::vector<std::pair<std::string, int>>& v, const std::string& k) {
 void Tally(TypeSummary& t, const QueryScore& row, bool any_unmapped) {
   ++t.queries;
   if (any_unmapped) ++t.unmapped;
+  if (any_unmapped && row.success) ++t.unmapped_success;
   if (row.strict_success) {
     ++t.strict.success;
     if (any_unmapped) ++t.strict.unmapped_success;
@@ -324,6 +325,7 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
     score.by_split.push_back(std::move(sp));
   }
   double route_sum = 0;
+  TypeSummary all{.type = "all"};
   for (const QueryRun& run : runs) {
     const scenes::SearchQuery& q = *run.query;
     QueryScore row;
@@ -380,32 +382,7 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
     row.strict_outcome = !row.strict_success ? strict_first_failure
                          : strict_all_exact  ? "exact_hit"
                                              : "fallback_correct";
-    ++score.queries;
-    if (any_unmapped) {
-      ++score.unmapped;
-      if (row.success) ++score.unmapped_success;
-    }
-    if (row.strict_success) {
-      ++score.strict.success;
-      if (any_unmapped) ++score.strict.unmapped_success;
-      if (row.strict_outcome == "exact_hit") {
-        ++score.strict.exact_hit;
-      } else {
-        ++score.strict.fallback_correct;
-      }
-    } else {
-      Count(score.strict.failures, row.strict_outcome);
-    }
-    if (row.success) {
-      ++score.success;
-      if (row.outcome == "exact_hit") {
-        ++score.exact_hit;
-      } else {
-        ++score.fallback_correct;
-      }
-    } else {
-      Count(score.failures, row.outcome);
-    }
+    Tally(all, row, any_unmapped);
     Tally(*FindType(score.by_type, q.type), row, any_unmapped);
     for (SplitSummary& sp : score.by_split) {
       if (sp.split != q.split) continue;
@@ -418,6 +395,18 @@ SearchScore ScoreSearch(const std::vector<QueryRun>& runs,
     }
     score.rows.push_back(std::move(row));
   }
+  score.queries = all.queries;
+  score.success = all.success;
+  score.exact_hit = all.exact_hit;
+  score.fallback_correct = all.fallback_correct;
+  score.unmapped = all.unmapped;
+  score.unmapped_success = all.unmapped_success;
+  score.failures = std::move(all.failures);
+  score.strict.success = all.strict.success;
+  score.strict.exact_hit = all.strict.exact_hit;
+  score.strict.fallback_correct = all.strict.fallback_correct;
+  score.strict.unmapped_success = all.strict.unmapped_success;
+  score.strict.failures = std::move(all.strict.failures);
   if (score.routed > 0) score.mean_route_m = route_sum / score.routed;
   auto empty = [](const TypeSummary& t) { return t.queries == 0; };
   std::erase_if(score.by_type, empty);

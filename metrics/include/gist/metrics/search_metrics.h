@@ -129,7 +129,8 @@ struct StrictTally {
 struct TypeSummary {
   std::string type;
   int queries = 0, success = 0, exact_hit = 0, fallback_correct = 0;
-  int unmapped = 0;  // queries some target of which is not mapped
+  int unmapped = 0;          // queries some target of which is not mapped
+  int unmapped_success = 0;  // of them, answered (lenient)
   std::vector<std::pair<std::string, int>> failures;  // outcome → count
   StrictTally strict;
 };
