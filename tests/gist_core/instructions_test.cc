@@ -152,6 +152,17 @@ TEST(NaiveInstruction, CardinalDirectionDistanceAndStoreSize) {
             "directly in front of you.");
 }
 
+// What the vision model reports at the fixture route's five key frames.
+std::vector<std::vector<SeenObject>> SeenAlongTheFixture() {
+  return {
+      {{"shelving unit", -0.6, 0.3, false}, {"shopping cart", 0.1, 0.2, false}},
+      {{"red crates", 0.5, 0.4, false}},
+      {{"yellow wall", 0.0, 0.5, false}},
+      {},
+      {{"Swad Blackeye Peas", 0.6, 0.1, true},
+       {"shelving unit", 0.5, 0.3, false}}};
+}
+
 TEST(NavComposer, ActionFramesOnePerRunAndNoDistancesInTheText) {
   Fixture f;
   NavComposerOptions o;
@@ -162,13 +173,7 @@ TEST(NavComposer, ActionFramesOnePerRunAndNoDistancesInTheText) {
   EXPECT_EQ(frames[1].action, NavAction::kForward);
   EXPECT_EQ(frames[2].action, NavAction::kTurnLeft);
   EXPECT_EQ(frames[4].action, NavAction::kStop);
-  std::vector<std::vector<SeenObject>> seen = {
-      {{"shelving unit", -0.6, 0.3, false}, {"shopping cart", 0.1, 0.2, false}},
-      {{"red crates", 0.5, 0.4, false}},
-      {{"yellow wall", 0.0, 0.5, false}},
-      {},
-      {{"Swad Blackeye Peas", 0.6, 0.1, true},
-       {"shelving unit", 0.5, 0.3, false}}};
+  const std::vector<std::vector<SeenObject>> seen = SeenAlongTheFixture();
   const std::string text =
       ComposeNavComposer(frames, seen, "Swad Blackeye Peas", o);
   EXPECT_NE(text.find("shopping cart"), std::string::npos) << text;
@@ -190,13 +195,7 @@ TEST(NavComposer, TraceListsEachKeyFramesActionAndObjects) {
   o.objects_per_frame = 1;
   const auto frames = ActionFrames(f.route, o);
   ASSERT_EQ(frames.size(), 5u);
-  std::vector<std::vector<SeenObject>> seen = {
-      {{"shelving unit", -0.6, 0.3, false}, {"shopping cart", 0.1, 0.2, false}},
-      {{"red crates", 0.5, 0.4, false}},
-      {{"yellow wall", 0.0, 0.5, false}},
-      {},
-      {{"Swad Blackeye Peas", 0.6, 0.1, true},
-       {"shelving unit", 0.5, 0.3, false}}};
+  const std::vector<std::vector<SeenObject>> seen = SeenAlongTheFixture();
   EXPECT_EQ(NavComposerTrace(frames, seen, "Swad Blackeye Peas", o),
             "Step 1: walk forward. Objects: shelving unit (on your left).\n"
             "Step 2: walk forward. Objects: red crates (on your right).\n"
