@@ -10,79 +10,79 @@ namespace {
 
 using nlohmann::json;
 
-enum class Format { kNumber, kPercent, kMetres, kCount };
+enum class SeedFormat { kNumber, kPercent, kMetres, kCount };
 
-struct Figure {
+struct SeedFigure {
   const char* key;  // results.json path
   const char* label;
-  Format format;
+  SeedFormat format;
 };
 
 // The bench report's headline figures and the ones each later section
 // leads with (reports/src/bench_report.cc), in report order.
-constexpr Figure kFigures[] = {
-    {"occupancy.iou_occupied", "Occupancy IoU (occupied)", Format::kNumber},
+constexpr SeedFigure kSeedFigures[] = {
+    {"occupancy.iou_occupied", "Occupancy IoU (occupied)", SeedFormat::kNumber},
     {"occupancy.iou_occupied_aligned",
      "Occupancy IoU, map frame aligned to the truth",
-     Format::kNumber},
+     SeedFormat::kNumber},
     {"topology.gt_aisle_coverage",
      "Ground-truth aisle coverage",
-     Format::kPercent},
+     SeedFormat::kPercent},
     {"topology.edges_through_obstacles",
      "Graph edges through obstacles",
-     Format::kCount},
+     SeedFormat::kCount},
     {"trajectory.ate_odometry_m",
      "Trajectory ATE, odometry (m)",
-     Format::kMetres},
+     SeedFormat::kMetres},
     {"trajectory.ate_refined_m",
      "Trajectory ATE, refined (m)",
-     Format::kMetres},
-    {"scenarios.routed", "Scenarios routed", Format::kCount},
+     SeedFormat::kMetres},
+    {"scenarios.routed", "Scenarios routed", SeedFormat::kCount},
     {"scenarios.within_tolerance",
      "Scenarios within tolerance",
-     Format::kCount},
+     SeedFormat::kCount},
     {"reach.virtual_median_m",
      "Reach, median, virtual nodes (m)",
-     Format::kMetres},
+     SeedFormat::kMetres},
     {"semantic_map.sku_recall",
      "SKU recall of the product map",
-     Format::kPercent},
+     SeedFormat::kPercent},
     {"semantic_map.position_error_median_m",
      "Product position error, median (m)",
-     Format::kMetres},
-    {"zones.pixel_accuracy", "Zone pixel accuracy", Format::kPercent},
-    {"zones.macro_f1", "Zone macro-F1", Format::kNumber},
-    {"search.success_rate", "Search success (strict)", Format::kPercent},
+     SeedFormat::kMetres},
+    {"zones.pixel_accuracy", "Zone pixel accuracy", SeedFormat::kPercent},
+    {"zones.macro_f1", "Zone macro-F1", SeedFormat::kNumber},
+    {"search.success_rate", "Search success (strict)", SeedFormat::kPercent},
     {"search.lenient.success_rate",
      "Search success (lenient)",
-     Format::kPercent},
+     SeedFormat::kPercent},
     {"localization.headline.recall.top1_within_1m.rate",
      "Localization R@1 within 1 m (second walk)",
-     Format::kPercent},
+     SeedFormat::kPercent},
     {"localization.headline.recall.top5_within_2m.rate",
      "Localization R@5 within 2 m (second walk)",
-     Format::kPercent},
+     SeedFormat::kPercent},
     {"localization.headline.top1_m",
      "Localization top-1 error, mean (m) (second walk)",
-     Format::kMetres},
-    {"instructions.gist.avg", "Judge average, GIST", Format::kNumber},
+     SeedFormat::kMetres},
+    {"instructions.gist.avg", "Judge average, GIST", SeedFormat::kNumber},
     {"instructions.navcomposer.avg",
      "Judge average, NavComposer",
-     Format::kNumber},
-    {"instructions.naive.avg", "Judge average, Naive", Format::kNumber},
+     SeedFormat::kNumber},
+    {"instructions.naive.avg", "Judge average, Naive", SeedFormat::kNumber},
     {"instructions.gist.follower_success",
      "Follower success (sighted), GIST",
-     Format::kPercent},
+     SeedFormat::kPercent},
     {"instructions.navcomposer.follower_success",
      "Follower success (sighted), NavComposer",
-     Format::kPercent},
+     SeedFormat::kPercent},
     {"instructions.naive.follower_success",
      "Follower success (sighted), Naive",
-     Format::kPercent},
-    {"keyframes.keyframes", "Keyframes", Format::kCount},
+     SeedFormat::kPercent},
+    {"keyframes.keyframes", "Keyframes", SeedFormat::kCount},
 };
 
-const json* At(const json& j, const std::string& dotted) {
+const json* FigureAt(const json& j, const std::string& dotted) {
   const json* cur = &j;
   size_t start = 0;
   while (start <= dotted.size()) {
@@ -97,18 +97,18 @@ const json* At(const json& j, const std::string& dotted) {
   return cur;
 }
 
-std::string Show(const json& v, Format f) {
+std::string ShowFigure(const json& v, SeedFormat f) {
   if (!v.is_number()) return "—";
   const double x = v.get<double>();
   switch (f) {
-    case Format::kPercent:
+    case SeedFormat::kPercent:
       return StrFormat("%.1f %%", 100.0 * x);
-    case Format::kMetres:
+    case SeedFormat::kMetres:
       return StrFormat("%.2f", x);
-    case Format::kCount:
+    case SeedFormat::kCount:
       return std::abs(x - std::round(x)) < 1e-9 ? StrFormat("%.0f", x)
                                                 : StrFormat("%.1f", x);
-    case Format::kNumber:
+    case SeedFormat::kNumber:
       break;
   }
   return StrFormat("%.3f", x);
@@ -174,11 +174,11 @@ json SummariseSeeds(const std::string& preset,
     dirs.push_back({{"seed", r.seed}, {"dir", r.dir}});
   }
   json headline = json::array();
-  for (const Figure& f : kFigures) {
+  for (const SeedFigure& f : kSeedFigures) {
     json values = json::array();
     std::vector<double> xs;
     for (const SeedRun& r : runs) {
-      const json* v = At(r.results, f.key);
+      const json* v = FigureAt(r.results, f.key);
       if (v != nullptr && v->is_number() && !v->is_boolean()) {
         values.push_back(*v);
         xs.push_back(v->get<double>());
@@ -235,18 +235,18 @@ reports::ReportTable SeedsTable(const json& summary) {
   for (const json& s : summary.value("seeds", json::array()))
     t.columns.push_back("Seed " + std::to_string(s.get<uint64_t>()));
   for (const json& row : summary.value("headline", json::array())) {
-    Format format = Format::kNumber;
-    for (const Figure& f : kFigures)
+    SeedFormat format = SeedFormat::kNumber;
+    for (const SeedFigure& f : kSeedFigures)
       if (row.value("key", "") == f.key) format = f.format;
-    std::string mean = Show(row["mean"], format);
+    std::string mean = ShowFigure(row["mean"], format);
     if (row["ci95"].is_array())
-      mean += " [" + Show(row["ci95"][0], format) + ", " +
-              Show(row["ci95"][1], format) + "]";
+      mean += " [" + ShowFigure(row["ci95"][0], format) + ", " +
+              ShowFigure(row["ci95"][1], format) + "]";
     std::vector<std::string> cells = {row.value("label", ""),
                                       mean,
-                                      Show(row["sd"], format),
+                                      ShowFigure(row["sd"], format),
                                       std::to_string(row.value("n", 0))};
-    for (const json& v : row["values"]) cells.push_back(Show(v, format));
+    for (const json& v : row["values"]) cells.push_back(ShowFigure(v, format));
     t.rows.push_back(std::move(cells));
   }
   return t;
